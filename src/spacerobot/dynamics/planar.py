@@ -1,0 +1,318 @@
+"""Public planar free-floating dynamics: kinematics, inertia, bias terms, reduced model.
+
+Every function takes a :class:`~spacerobot.robot.PlanarRobot` and states either of one robot
+(``q`` of shape ``(3+n,)``) or of a batch (``q`` of shape ``(N, 3+n)``, other arguments
+broadcast to it); outputs gain the same leading dimension. The work is done by the compiled
+kernels of :mod:`spacerobot.dynamics._kernels`, one algorithm for every n.
+
+Glossary
+--------
+q    : ``[x0, y0, theta0, q1..qn]``: base CoM (m), base angle and joint angles (rad).
+qd   : dq/dt;  qd_m: the joint rates alone;  tau: joint torques (N m).
+H    : generalized inertia;  c: Coriolis and centrifugal terms (no gravity in orbit).
+J*   : generalized Jacobian (Umetani & Yoshida 1989);  H*, c*: zero-momentum reduced model.
+
+References
+----------
+Design specification, sections 1.2 to 1.8; Zhang et al. (2015), eqs. (1) to (4).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from spacerobot.dynamics import _kernels as _k
+from spacerobot.robot import PlanarRobot
+
+__all__ = [
+    "center_of_mass",
+    "end_effector",
+    "end_effector_jacobian",
+    "forward_dynamics",
+    "generalized_jacobian",
+    "kinetic_energy",
+    "mass_matrix",
+    "momentum",
+    "nonlinear_terms",
+    "reduced_inertia",
+    "reduced_nonlinear_terms",
+    "zero_momentum_base_velocity",
+]
+
+Array = NDArray[np.float64]
+
+
+def _states(robot: PlanarRobot, q: ArrayLike) -> tuple[Array, bool]:
+    """q as a C-contiguous (N, 3+n) array, and whether the caller gave a single state."""
+    arr = np.ascontiguousarray(q, dtype=np.float64)
+    d = robot.n_coordinates
+    if arr.shape[-1:] != (d,) or arr.ndim not in (1, 2):
+        raise ValueError(f"q: expected shape ({d},) or (N, {d}) for this robot, got {arr.shape}")
+    single = arr.ndim == 1
+    return (arr.reshape(1, d) if single else arr), single
+
+
+def _rows(name: str, x: ArrayLike, n_rows: int, width: int) -> Array:
+    """x broadcast to a C-contiguous (n_rows, width) array."""
+    arr = np.ascontiguousarray(x, dtype=np.float64)
+    if arr.shape == (n_rows, width):
+        return arr
+    if arr.shape == (width,) and n_rows == 1:
+        return arr.reshape(1, width)
+    if arr.shape[-1:] != (width,) or arr.ndim > 2:
+        raise ValueError(f"{name}: expected shape ({width},) or (N, {width}), got {arr.shape}")
+    return np.ascontiguousarray(np.broadcast_to(arr, (n_rows, width)))
+
+
+def _f64(x: ArrayLike) -> Array:
+    """x as a float64 ndarray, without a call when it already is one."""
+    if type(x) is np.ndarray and x.dtype.char == "d":
+        return x
+    return np.asarray(x, dtype=np.float64)
+
+
+def _out(arr: Array, single: bool) -> Array:
+    return arr[0] if single else arr
+
+
+def end_effector(robot: PlanarRobot, q: ArrayLike) -> Array:
+    """End-effector position r_e in the world frame.
+
+    Parameters
+    ----------
+    robot : PlanarRobot
+    q : array_like, shape (3+n,) or (N, 3+n)
+
+    Returns
+    -------
+    ndarray, shape (2,) or (N, 2)
+
+    References
+    ----------
+    Spec section 1.2 (x = r_e).
+    """
+    Q, single = _states(robot, q)
+    X = np.empty((Q.shape[0], 2))
+    _k.batch_end_effector(robot.packed, Q, X, np.empty((1, 2, 1)), False)
+    return _out(X, single)
+
+
+def end_effector_jacobian(robot: PlanarRobot, q: ArrayLike) -> Array:
+    """Jacobian of the end-effector position with respect to q, ``[J_b | J_m]``.
+
+    Returns
+    -------
+    ndarray, shape (2, 3+n) or (N, 2, 3+n)
+
+    References
+    ----------
+    Spec section 1.2.
+    """
+    Q, single = _states(robot, q)
+    X = np.empty((Q.shape[0], 2))
+    J = np.empty((Q.shape[0], 2, robot.n_coordinates))
+    _k.batch_end_effector(robot.packed, Q, X, J, True)
+    return _out(J, single)
+
+
+def mass_matrix(robot: PlanarRobot, q: ArrayLike) -> Array:
+    """Generalized inertia H(q), symmetric positive definite.
+
+    Returns
+    -------
+    ndarray, shape (3+n, 3+n) or (N, 3+n, 3+n)
+
+    References
+    ----------
+    Spec section 1.3 (closed form for n = 2).
+    """
+    Q, single = _states(robot, q)
+    d = robot.n_coordinates
+    H = np.empty((Q.shape[0], d, d))
+    _k.batch_mass_matrix(robot.packed, Q, H)
+    return _out(H, single)
+
+
+def nonlinear_terms(robot: PlanarRobot, q: ArrayLike, qd: ArrayLike) -> Array:
+    """Coriolis and centrifugal vector c(q, qd); no gravity.
+
+    Returns
+    -------
+    ndarray, shape (3+n,) or (N, 3+n)
+
+    References
+    ----------
+    Spec section 1.4.
+    """
+    Q, single = _states(robot, q)
+    d = robot.n_coordinates
+    QD = _rows("qd", qd, Q.shape[0], d)
+    C = np.empty((Q.shape[0], d))
+    _k.batch_nonlinear_terms(robot.packed, Q, QD, C)
+    return _out(C, single)
+
+
+def forward_dynamics(robot: PlanarRobot, q: ArrayLike, qd: ArrayLike, tau: ArrayLike) -> Array:
+    """Accelerations of the free-floating robot under joint torques, base unactuated.
+
+    Solves ``H(q) qdd + c(q, qd) = [0, 0, 0, tau]``.
+
+    Parameters
+    ----------
+    tau : array_like, shape (n,) or (N, n)
+        Joint torques in N m (any joint-space disturbance already added).
+
+    Returns
+    -------
+    ndarray, shape (3+n,) or (N, 3+n)
+
+    References
+    ----------
+    Spec section 1.5; Zhang et al. (2015), eq. (1).
+    """
+    q, qd, tau = _f64(q), _f64(qd), _f64(tau)
+    if q.ndim == 1:  # single-state fast path: one compiled call, no reshaping
+        n = robot._n  # type: ignore[attr-defined]
+        if q.shape != (n + 3,) or qd.shape != (n + 3,) or tau.shape != (n,):
+            _states(robot, q)
+            _rows("qd", qd, 1, robot.n_coordinates)
+            _rows("tau", tau, 1, robot.n_joints)
+        out = np.empty(n + 3)
+        _k.forward_dynamics_one(robot.packed, q, qd, tau, out)
+        return out
+    Q, single = _states(robot, q)
+    d = robot.n_coordinates
+    QD = _rows("qd", qd, Q.shape[0], d)
+    TAU = _rows("tau", tau, Q.shape[0], robot.n_joints)
+    OUT = np.empty((Q.shape[0], d))
+    _k.batch_forward_dynamics(robot.packed, Q, QD, TAU, OUT)
+    return _out(OUT, single)
+
+
+def _reduced(robot: PlanarRobot, q: ArrayLike, qd_m: ArrayLike | None) -> tuple[Array, ...]:
+    Q, single = _states(robot, q)
+    n = robot.n_joints
+    N = Q.shape[0]
+    QDM = np.zeros((N, n)) if qd_m is None else _rows("qd_m", qd_m, N, n)
+    JS = np.empty((N, 2, n))
+    HS = np.empty((N, n, n))
+    CS = np.empty((N, n))
+    QDB = np.empty((N, 3))
+    _k.batch_reduced(robot.packed, Q, QDM, JS, HS, CS, QDB)
+    return tuple(_out(a, single) for a in (JS, HS, CS, QDB))
+
+
+def generalized_jacobian(robot: PlanarRobot, q: ArrayLike) -> Array:
+    """Generalized Jacobian ``J* = J_m - J_b H_b^-1 H_bm`` (zero momentum: xdot = J* qd_m).
+
+    Returns
+    -------
+    ndarray, shape (2, n) or (N, 2, n)
+
+    References
+    ----------
+    Umetani & Yoshida (1989); spec section 1.7; the paper's J_G, eq. (3).
+    """
+    return _reduced(robot, q, None)[0]
+
+
+def reduced_inertia(robot: PlanarRobot, q: ArrayLike) -> Array:
+    """Reduced (zero-momentum) inertia ``H* = H_m - H_bm^T H_b^-1 H_bm``.
+
+    Returns
+    -------
+    ndarray, shape (n, n) or (N, n, n)
+
+    References
+    ----------
+    Spec section 1.8; the paper's M, eq. (4).
+    """
+    return _reduced(robot, q, None)[1]
+
+
+def reduced_nonlinear_terms(robot: PlanarRobot, q: ArrayLike, qd_m: ArrayLike) -> Array:
+    """Reduced bias ``c* = c_m - H_bm^T H_b^-1 c_b``, c at the zero-momentum base rates.
+
+    Parameters
+    ----------
+    qd_m : array_like, shape (n,) or (N, n)
+        Joint rates (rad/s).
+
+    Returns
+    -------
+    ndarray, shape (n,) or (N, n)
+
+    References
+    ----------
+    Spec section 1.8; the paper's C q_m-dot, eq. (4).
+    """
+    return _reduced(robot, q, qd_m)[2]
+
+
+def zero_momentum_base_velocity(robot: PlanarRobot, q: ArrayLike, qd_m: ArrayLike) -> Array:
+    """Base rates ``qd_b = -H_b^-1 H_bm qd_m`` that make the total momentum zero.
+
+    Returns
+    -------
+    ndarray, shape (3,) or (N, 3)
+        ``[x0_dot, y0_dot, theta0_dot]``.
+
+    References
+    ----------
+    Spec section 1.6.
+    """
+    return _reduced(robot, q, qd_m)[3]
+
+
+def momentum(robot: PlanarRobot, q: ArrayLike, qd: ArrayLike) -> tuple[Array, Array]:
+    """Linear momentum and angular momentum about the world origin.
+
+    Returns
+    -------
+    linear : ndarray, shape (2,) or (N, 2)
+        P in kg m/s.
+    angular : float ndarray, shape () or (N,)
+        L_O = L_r0 + (r0 x P)_z in kg m^2/s.
+
+    References
+    ----------
+    Spec section 1.6.
+    """
+    Q, single = _states(robot, q)
+    QD = _rows("qd", qd, Q.shape[0], robot.n_coordinates)
+    OUT = np.empty((Q.shape[0], 3))
+    _k.batch_momentum(robot.packed, Q, QD, OUT)
+    res = _out(OUT, single)
+    return res[..., :2], res[..., 2]
+
+
+def center_of_mass(robot: PlanarRobot, q: ArrayLike) -> Array:
+    """System centre of mass r_G.
+
+    Returns
+    -------
+    ndarray, shape (2,) or (N, 2)
+
+    References
+    ----------
+    Spec section 1.6.
+    """
+    Q, single = _states(robot, q)
+    OUT = np.empty((Q.shape[0], 2))
+    _k.batch_center_of_mass(robot.packed, Q, OUT)
+    return _out(OUT, single)
+
+
+def kinetic_energy(robot: PlanarRobot, q: ArrayLike, qd: ArrayLike) -> Array:
+    """Kinetic energy ``T = 1/2 qd^T H qd`` in J.
+
+    Returns
+    -------
+    float ndarray, shape () or (N,)
+    """
+    Q, single = _states(robot, q)
+    QD = _rows("qd", qd, Q.shape[0], robot.n_coordinates)
+    OUT = np.empty(Q.shape[0])
+    _k.batch_kinetic_energy(robot.packed, Q, QD, OUT)
+    return _out(OUT, single)
