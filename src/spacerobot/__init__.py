@@ -18,11 +18,13 @@ from spacerobot.dynamics import (
     zero_momentum_base_velocity,
 )
 from spacerobot.robot import PlanarRobot, paper2015, planar_robot
+from spacerobot.simulation import PlantResult, simulate_plant
 
 __version__ = "0.1.0"
 
 __all__ = [
     "PlanarRobot",
+    "PlantResult",
     "__version__",
     "center_of_mass",
     "end_effector",
@@ -37,5 +39,6 @@ __all__ = [
     "planar_robot",
     "reduced_inertia",
     "reduced_nonlinear_terms",
+    "simulate_plant",
     "zero_momentum_base_velocity",
 ]

@@ -234,21 +234,87 @@ def base_elimination(p, H, Lc, X):  # type: ignore[no-untyped-def]
 
 
 @njit(**_OPTS)
-def reduced_into(p, q, qd_m, Jstar, Hstar, cstar, qd_b, ws):  # type: ignore[no-untyped-def]
-    """J* (2, n), H* (n, n), c* (n,) and the zero-momentum base rates (3,) (spec 1.7-1.8)."""
-    piv, com, phi, om, H, c, Lc, X, qd = ws
+def generalized_jacobian_into(p, q, Jstar, ws):  # type: ignore[no-untyped-def]
+    """J* = J_m - J_b H_b^-1 H_bm (2, n); leaves kinematics, H and X = H_b^-1 H_bm in ws."""
+    piv, com, phi, _, H, _, Lc, X, _ = ws
     n = n_of(p)
     kinematics(p, q, piv, com, phi)
     mass_matrix_from_kin(p, piv, com, H)
     base_elimination(p, H, Lc, X)
     xe = piv[n + 1, 0]
     ye = piv[n + 1, 1]
-    # J* = Jm - Jb X; Jb = [I2 | S(x - r0)], Jm columns S(x - J_k)
+    # J_b = [I2 | S(x - r0)], J_m columns S(x - J_k)
     for k in range(n):
         jx = -(ye - piv[1 + k, 1])
         jy = xe - piv[1 + k, 0]
         Jstar[0, k] = jx - X[0, k] + (ye - piv[0, 1]) * X[2, k]
         Jstar[1, k] = jy - X[1, k] - (xe - piv[0, 0]) * X[2, k]
+
+
+@njit(**_OPTS)
+def generalized_jacobian_rate(p, qd, piv, com, H, Lc, X, Jd, vp, vc, Hd, Xd):  # type: ignore[no-untyped-def]
+    """dJ*/dt along the motion qd, from the kinematics, H, the Cholesky factor of H_b and
+    X = H_b^-1 H_bm left by :func:`generalized_jacobian_into`.
+
+    ``dJ*/dt = dJ_m/dt - dJ_b/dt X - J_b dX/dt`` with ``dX/dt = H_b^-1 (dH_bm/dt - dH_b/dt X)``;
+    the rows 0..2 of dH/dt come from the point velocities of the chain. Scratch: vp (n+2, 2),
+    vc (n+1, 2), Hd (3, 3+n), Xd (3, n).
+    """
+    n = n_of(p)
+    d = 3 + n
+    vp[0, 0] = qd[0]
+    vp[0, 1] = qd[1]
+    w = 0.0
+    for i in range(n + 1):
+        w += qd[2 + i]
+        vc[i, 0] = vp[i, 0] - w * (com[i, 1] - piv[i, 1])
+        vc[i, 1] = vp[i, 1] + w * (com[i, 0] - piv[i, 0])
+        vp[i + 1, 0] = vp[i, 0] - w * (piv[i + 1, 1] - piv[i, 1])
+        vp[i + 1, 1] = vp[i, 1] + w * (piv[i + 1, 0] - piv[i, 0])
+    for r in range(3):
+        for c in range(d):
+            Hd[r, c] = 0.0
+    for i in range(n + 1):
+        mi = p[2 + i]
+        d0x = com[i, 0] - piv[0, 0]
+        d0y = com[i, 1] - piv[0, 1]
+        v0x = vc[i, 0] - vp[0, 0]
+        v0y = vc[i, 1] - vp[0, 1]
+        for k in range(i + 1):
+            dvx = vc[i, 0] - vp[k, 0]
+            dvy = vc[i, 1] - vp[k, 1]
+            Hd[0, 2 + k] -= mi * dvy
+            Hd[1, 2 + k] += mi * dvx
+            dkx = com[i, 0] - piv[k, 0]
+            dky = com[i, 1] - piv[k, 1]
+            Hd[2, 2 + k] += mi * (v0x * dkx + v0y * dky + d0x * dvx + d0y * dvy)
+    Hd[2, 0] = Hd[0, 2]
+    Hd[2, 1] = Hd[1, 2]
+    col = Lc[3]
+    for k in range(n):
+        for r in range(3):
+            s = Hd[r, 3 + k]
+            for c in range(3):
+                s -= Hd[r, c] * X[c, k]
+            col[r] = s
+        cholesky_solve(Lc, col, 3)
+        for r in range(3):
+            Xd[r, k] = col[r]
+    xe = piv[n + 1, 0]
+    ye = piv[n + 1, 1]
+    vx = vp[n + 1, 0]
+    vy = vp[n + 1, 1]
+    for k in range(n):
+        Jd[0, k] = -(vy - vp[1 + k, 1]) + (vy - vp[0, 1]) * X[2, k] - Xd[0, k] + (ye - piv[0, 1]) * Xd[2, k]
+        Jd[1, k] = (vx - vp[1 + k, 0]) - (vx - vp[0, 0]) * X[2, k] - Xd[1, k] - (xe - piv[0, 0]) * Xd[2, k]
+
+
+@njit(**_OPTS)
+def reduced_into(p, q, qd_m, Jstar, Hstar, cstar, qd_b, ws):  # type: ignore[no-untyped-def]
+    """J* (2, n), H* (n, n), c* (n,) and the zero-momentum base rates (3,) (spec 1.7-1.8)."""
+    piv, com, phi, om, H, c, Lc, X, qd = ws
+    n = n_of(p)
+    generalized_jacobian_into(p, q, Jstar, ws)
     for j in range(n):
         for k in range(n):
             s = H[3 + j, 3 + k]

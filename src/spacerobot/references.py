@@ -1,0 +1,520 @@
+"""Desired end-effector trajectories in the plane: vectorised functions of time only.
+
+Every reference returns the desired position and its first three time derivatives at once, so
+the compiled simulator can tabulate it on the RK4 stage grid ``t_j = j dt / 2`` before a run.
+
+Glossary
+--------
+x_d, xdot_d, xddot_d, xdddot_d : desired end-effector position (m) and its first three time
+    derivatives (m/s, m/s^2, m/s^3), each of shape (2,).
+c, R, R omega : centre (m), size (m) and speed (m/s) that scale the network inputs into
+    [-1, 1] (spec section 2.3: ``(x - c)/R``, ``(x_d - c)/R``, ``xdot_d/(R omega)``).
+s(tau) : the quintic rest-to-rest time law ``10 tau^3 - 15 tau^4 + 6 tau^5``, tau in [0, 1].
+
+References
+----------
+Design specification, sections 2.3 and 5.3; Zhang et al. (2015), section 4 ("a circle in the
+XY plane with radius 1 m").
+"""
+
+from __future__ import annotations
+
+import abc
+import dataclasses
+import math
+from collections.abc import Callable
+from typing import Any, ClassVar, final
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from spacerobot.dynamics import center_of_mass, end_effector
+from spacerobot.robot import PlanarRobot, paper2015
+
+__all__ = [
+    "REFERENCES",
+    "CallableReference",
+    "Circle",
+    "Line",
+    "Lissajous",
+    "PointToPoint",
+    "Reference",
+]
+
+Array = NDArray[np.float64]
+Scale = tuple[Array, float, float]
+
+#: Smallest size (m) and speed (m/s) a reference reports in ``scale``.
+SCALE_FLOOR = 1e-3
+
+_PAPER_Q0 = (0.0, 0.0, 0.0, math.pi / 4, 2 * math.pi / 3)
+
+
+class Reference(abc.ABC):
+    """A desired end-effector trajectory ``t -> [x_d, xdot_d, xddot_d, xdddot_d]``.
+
+    Subclasses are frozen dataclasses in SI units; ``name`` is their registry key.
+    """
+
+    name: ClassVar[str]
+
+    @abc.abstractmethod
+    def evaluate(self, t: ArrayLike) -> Array:
+        """The desired position and its first three time derivatives.
+
+        Parameters
+        ----------
+        t : float or array_like, shape (T,)
+            Times in s.
+
+        Returns
+        -------
+        ndarray, shape (T, 4, 2), or (4, 2) for a scalar ``t``
+            ``[x_d, xdot_d, xddot_d, xdddot_d]`` in m, m/s, m/s^2 and m/s^3.
+        """
+
+    @property
+    @abc.abstractmethod
+    def scale(self) -> Scale:
+        """``(c, R, R omega)``: centre (2,) in m, size in m and speed in m/s, each size > 0.
+
+        The network inputs are ``(x - c)/R``, ``(x_d - c)/R`` and ``xdot_d/(R omega)``
+        (spec section 2.3). Sizes and speeds are floored at ``SCALE_FLOOR``.
+        """
+
+    @abc.abstractmethod
+    def to_dict(self) -> dict[str, Any]:
+        """The parameters as plain numbers, with the registry name under ``'type'``."""
+
+
+@final
+@dataclasses.dataclass(frozen=True)
+class Circle(Reference):
+    """Uniform circular motion, counter-clockwise for ``omega > 0``.
+
+    ``x_d = c + R [cos(omega t + phi0), sin(omega t + phi0)]``, with exact derivatives
+    (``xdddot_d = -omega^2 xdot_d``).
+
+    Parameters
+    ----------
+    centre : tuple of float, length 2
+        c, the circle centre in m. Spec section 5.3: the nominal system CoM.
+    radius : float, optional
+        R > 0, in m. Paper: 1.
+    omega : float, optional
+        omega, angular rate in rad/s (negative: clockwise). Spec section 5.3: 2 pi / 10.
+    phase : float, optional
+        phi0, the angle of ``x_d(0) - c`` in rad. Spec section 5.3: 1.4283662.
+
+    Raises
+    ------
+    ValueError
+        For a non-positive radius, a non-finite number or a centre not of length 2; the message
+        names the field.
+    """
+
+    centre: tuple[float, float]
+    radius: float = 1.0
+    omega: float = 2 * math.pi / 10
+    phase: float = 0.0
+    name: ClassVar[str] = "circle"
+
+    def __post_init__(self) -> None:
+        _set(self, "centre", _point("centre", self.centre))
+        _set(self, "radius", _positive("radius", self.radius))
+        _set(self, "omega", _finite("omega", self.omega))
+        _set(self, "phase", _finite("phase", self.phase))
+
+    @classmethod
+    def paper(cls, robot: PlanarRobot | None = None, q0: ArrayLike = _PAPER_Q0) -> Circle:
+        """The spec's default circle: centred on the nominal CoM, through-radial start error.
+
+        Parameters
+        ----------
+        robot : PlanarRobot, optional
+            The nominal model; ``paper2015()`` if None.
+        q0 : array_like, shape (3+n,), optional
+            The initial configuration; spec section 5.3: ``[0, 0, 0, pi/4, 2 pi/3]``.
+
+        Returns
+        -------
+        Circle
+            R = 1 m, omega = 2 pi / 10 rad/s, c = r_G(q0) = [0.1161114, 0.0937601] and
+            phi0 = atan2(x(q0) - c) = 1.4283662 rad for the paper's robot.
+
+        References
+        ----------
+        Design specification, section 5.3.
+        """
+        robot = paper2015() if robot is None else robot
+        c = center_of_mass(robot, q0)
+        d = end_effector(robot, q0) - c
+        phase = math.atan2(float(d[1]), float(d[0]))
+        return cls(centre=(float(c[0]), float(c[1])), phase=phase)
+
+    def evaluate(self, t: ArrayLike) -> Array:
+        ts, scalar = _times(t)
+        th = self.omega * ts + self.phase
+        u = np.stack([np.cos(th), np.sin(th)], axis=-1)
+        v = np.stack([-np.sin(th), np.cos(th)], axis=-1)
+        R, w = self.radius, self.omega
+        out = np.stack([R * u, R * w * v, -R * w**2 * u, -R * w**3 * v], axis=1)
+        out[:, 0] += np.asarray(self.centre)
+        return _result(out, scalar)
+
+    @property
+    def scale(self) -> Scale:
+        """``(c, R, R |omega|)``, the speed floored at ``SCALE_FLOOR``."""
+        speed = max(self.radius * abs(self.omega), SCALE_FLOOR)
+        return np.array(self.centre), self.radius, speed
+
+    def to_dict(self) -> dict[str, Any]:
+        """``{'type': 'circle', 'centre': [cx, cy], 'radius', 'omega', 'phase'}``."""
+        return _plain(self)
+
+
+@final
+@dataclasses.dataclass(frozen=True)
+class Line(Reference):
+    """A straight rest-to-rest move with the quintic time law s(tau).
+
+    ``x_d = p0 + s((t - t0)/D) (p1 - p0)``: held at p0 before t0 and at p1 after ``t0 + D``.
+    Velocity and acceleration vanish at both ends; the jerk is that of the motion on the
+    half-open interval ``[t0, t0 + D)`` and zero outside it.
+
+    Parameters
+    ----------
+    start, end : tuple of float, length 2
+        p0 and p1, in m.
+    duration : float
+        D > 0, the time of the move in s.
+    t_start : float, optional
+        t0, when the move begins, in s.
+
+    Raises
+    ------
+    ValueError
+        For a non-positive duration, a non-finite number or a point not of length 2; the
+        message names the field.
+    """
+
+    start: tuple[float, float]
+    end: tuple[float, float]
+    duration: float
+    t_start: float = 0.0
+    name: ClassVar[str] = "line"
+
+    def __post_init__(self) -> None:
+        _set(self, "start", _point("start", self.start))
+        _set(self, "end", _point("end", self.end))
+        _set(self, "duration", _positive("duration", self.duration))
+        _set(self, "t_start", _finite("t_start", self.t_start))
+
+    def evaluate(self, t: ArrayLike) -> Array:
+        ts, scalar = _times(t)
+        p0 = np.broadcast_to(np.asarray(self.start), (ts.size, 2))
+        p1 = np.broadcast_to(np.asarray(self.end), (ts.size, 2))
+        out = _blend(p0, p1, (ts - self.t_start) / self.duration, self.duration)
+        return _result(out, scalar)
+
+    @property
+    def scale(self) -> Scale:
+        """Midpoint, larger half-side of the bounding box, peak velocity component."""
+        return _polyline_scale(np.array([self.start, self.end]), self.duration)
+
+    def to_dict(self) -> dict[str, Any]:
+        """``{'type': 'line', 'start', 'end', 'duration', 't_start'}``."""
+        return _plain(self)
+
+
+@final
+@dataclasses.dataclass(frozen=True)
+class PointToPoint(Reference):
+    """Quintic rest-to-rest segments through successive waypoints.
+
+    Segment k (from waypoint k to k+1) starts at ``k (T_s + T_w)`` and lasts ``T_s``; the
+    reference then dwells ``T_w`` at waypoint k+1. It holds the first waypoint before t = 0
+    and the last one after the final segment.
+
+    Parameters
+    ----------
+    waypoints : tuple of (float, float), at least 2
+        The points visited in order, in m.
+    segment_time : float
+        T_s > 0, the duration of each move in s.
+    dwell : float, optional
+        T_w >= 0, the rest at each reached waypoint before the next move, in s.
+
+    Raises
+    ------
+    ValueError
+        For fewer than two waypoints, a waypoint not of length 2, a non-positive segment time,
+        a negative dwell or a non-finite number; the message names the field.
+    """
+
+    waypoints: tuple[tuple[float, float], ...]
+    segment_time: float
+    dwell: float = 0.0
+    name: ClassVar[str] = "point_to_point"
+
+    def __post_init__(self) -> None:
+        _set(self, "waypoints", _waypoints(self.waypoints))
+        _set(self, "segment_time", _positive("segment_time", self.segment_time))
+        _set(self, "dwell", _finite("dwell", self.dwell))
+        if self.dwell < 0:
+            raise ValueError(f"dwell: must be non-negative, got {self.dwell}")
+
+    def evaluate(self, t: ArrayLike) -> Array:
+        ts, scalar = _times(t)
+        P = np.array(self.waypoints)
+        period = self.segment_time + self.dwell
+        k = np.clip(np.floor(ts / period), 0, len(P) - 2).astype(np.intp)
+        tau = (ts - k * period) / self.segment_time
+        out = _blend(P[k], P[k + 1], tau, self.segment_time)
+        return _result(out, scalar)
+
+    @property
+    def duration(self) -> float:
+        """The time at which the last waypoint is reached, in s."""
+        n_seg = len(self.waypoints) - 1
+        return n_seg * self.segment_time + (n_seg - 1) * self.dwell
+
+    @property
+    def scale(self) -> Scale:
+        """Bounding-box centre, its larger half-side, peak velocity component."""
+        return _polyline_scale(np.array(self.waypoints), self.segment_time)
+
+    def to_dict(self) -> dict[str, Any]:
+        """``{'type': 'point_to_point', 'waypoints': [[x, y], ...], 'segment_time', 'dwell'}``."""
+        return _plain(self)
+
+
+@final
+@dataclasses.dataclass(frozen=True)
+class Lissajous(Reference):
+    """A Lissajous figure ``x = cx + ax sin(wx t + px)``, ``y = cy + ay sin(wy t + py)``.
+
+    With the default phases and ``wx = wy`` it is an ellipse traced counter-clockwise.
+
+    Parameters
+    ----------
+    centre : tuple of float, length 2
+        (cx, cy), in m.
+    amplitude : tuple of float, length 2
+        (ax, ay) >= 0, in m.
+    frequency : tuple of float, length 2
+        (wx, wy), in rad/s.
+    phase : tuple of float, length 2, optional
+        (px, py), in rad.
+
+    Raises
+    ------
+    ValueError
+        For a negative amplitude, a non-finite number or a pair not of length 2; the message
+        names the field.
+    """
+
+    centre: tuple[float, float]
+    amplitude: tuple[float, float]
+    frequency: tuple[float, float]
+    phase: tuple[float, float] = (math.pi / 2, 0.0)
+    name: ClassVar[str] = "lissajous"
+
+    def __post_init__(self) -> None:
+        for field in ("centre", "amplitude", "frequency", "phase"):
+            _set(self, field, _point(field, getattr(self, field)))
+        if min(self.amplitude) < 0:
+            raise ValueError(f"amplitude: must be non-negative, got {self.amplitude}")
+
+    def evaluate(self, t: ArrayLike) -> Array:
+        ts, scalar = _times(t)
+        a, w = np.asarray(self.amplitude), np.asarray(self.frequency)
+        th = ts[:, None] * w + np.asarray(self.phase)
+        sn, cs = np.sin(th), np.cos(th)
+        out = np.stack([a * sn, a * w * cs, -a * w**2 * sn, -a * w**3 * cs], axis=1)
+        out[:, 0] += np.asarray(self.centre)
+        return _result(out, scalar)
+
+    @property
+    def scale(self) -> Scale:
+        """``(c, max a_i, max a_i |w_i|)``, floored at ``SCALE_FLOOR``."""
+        a, w = np.asarray(self.amplitude), np.abs(self.frequency)
+        size = max(float(a.max()), SCALE_FLOOR)
+        return np.array(self.centre), size, max(float((a * w).max()), SCALE_FLOOR)
+
+    def to_dict(self) -> dict[str, Any]:
+        """``{'type': 'lissajous', 'centre', 'amplitude', 'frequency', 'phase'}``."""
+        return _plain(self)
+
+
+@final
+@dataclasses.dataclass(frozen=True, init=False)
+class CallableReference(Reference):
+    """A user function ``fn(t) -> [x_d, xdot_d, xddot_d, xdddot_d]`` of shape (4, 2).
+
+    ``evaluate`` calls ``fn`` once per time and checks each value's shape and finiteness. The
+    derivatives are taken as given: keep them consistent with the position.
+
+    Parameters
+    ----------
+    fn : callable ``(float) -> array_like, shape (4, 2)``
+        The trajectory, in m, m/s, m/s^2, m/s^3.
+    scale : tuple ``(centre, R, speed)``
+        Centre (length 2, m), size R > 0 (m) and speed > 0 (m/s) for the network inputs.
+
+    Raises
+    ------
+    ValueError
+        From the constructor for a non-callable ``fn`` (naming 'fn') or a bad ``scale``
+        (naming 'scale'); from ``evaluate`` naming 'reference' when ``fn`` returns a value of
+        the wrong shape or a non-finite one.
+    """
+
+    fn: Callable[[float], ArrayLike]
+    centre: tuple[float, float]
+    size: float
+    speed: float
+    name: ClassVar[str] = "callable"
+
+    def __init__(
+        self, fn: Callable[[float], ArrayLike], scale: tuple[ArrayLike, float, float]
+    ) -> None:
+        if not callable(fn):
+            raise ValueError(f"fn: expected a callable, got {fn!r}")
+        try:
+            centre, size, speed = scale
+        except (TypeError, ValueError):
+            raise ValueError(f"scale: expected (centre, R, speed), got {scale!r}") from None
+        _set(self, "fn", fn)
+        _set(self, "centre", _point("scale centre", centre))
+        _set(self, "size", _positive("scale R", size))
+        _set(self, "speed", _positive("scale speed", speed))
+
+    def evaluate(self, t: ArrayLike) -> Array:
+        ts, scalar = _times(t)
+        out = np.stack([self._call(float(ti)) for ti in ts]) if ts.size else np.empty((0, 4, 2))
+        return _result(out, scalar)
+
+    def _call(self, t: float) -> Array:
+        value = np.asarray(self.fn(t), dtype=np.float64)
+        if value.shape != (4, 2):
+            raise ValueError(f"reference: fn({t}) returned shape {value.shape}, expected (4, 2)")
+        if not np.all(np.isfinite(value)):
+            raise ValueError(f"reference: fn({t}) returned a non-finite value {value.tolist()}")
+        return value
+
+    @property
+    def scale(self) -> Scale:
+        """The ``(centre, R, speed)`` given to the constructor."""
+        return np.array(self.centre), self.size, self.speed
+
+    def to_dict(self) -> dict[str, Any]:
+        """``{'type': 'callable', 'fn': qualified name, 'scale': [[cx, cy], R, speed]}``."""
+        fn_name = getattr(self.fn, "__qualname__", repr(self.fn))
+        return {
+            "type": self.name,
+            "fn": fn_name,
+            "scale": [list(self.centre), self.size, self.speed],
+        }
+
+
+#: Registry: CLI name -> reference class (``REFERENCES[d["type"]]``).
+REFERENCES: dict[str, type[Reference]] = {
+    cls.name: cls for cls in (Circle, Line, PointToPoint, Lissajous, CallableReference)
+}
+
+
+def _quintic(tau: Array, duration: float) -> Array:
+    """s(tau) and its first three time derivatives, shape (T, 4); held outside [0, 1)."""
+    u = np.clip(tau, 0.0, 1.0)
+    moving = (tau >= 0.0) & (tau < 1.0)
+    s = u**3 * (10.0 - 15.0 * u + 6.0 * u**2)
+    sd = 30.0 * u**2 * (1.0 - u) ** 2 / duration
+    sdd = 60.0 * u * (1.0 - u) * (1.0 - 2.0 * u) / duration**2
+    sddd = np.where(moving, 60.0 * (1.0 - 6.0 * u + 6.0 * u**2), 0.0) / duration**3
+    return np.stack([s, sd, sdd, sddd], axis=-1)
+
+
+def _blend(p0: Array, p1: Array, tau: Array, duration: float) -> Array:
+    """``(1 - s) p0 + s p1`` (exact at both ends) and its derivatives, shape (T, 4, 2)."""
+    s = _quintic(tau, duration)
+    out = s[:, :, None] * (p1 - p0)[:, None, :]
+    out[:, 0] = (1.0 - s[:, :1]) * p0 + s[:, :1] * p1
+    return out
+
+
+def _polyline_scale(points: Array, segment_time: float) -> Scale:
+    """Scale of quintic moves between ``points`` (K, 2), each lasting ``segment_time``."""
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    size = max(float((hi - lo).max()) / 2, SCALE_FLOOR)
+    step = float(np.abs(np.diff(points, axis=0)).max())
+    speed = max(1.875 * step / segment_time, SCALE_FLOOR)  # max s'(tau) = s'(1/2) = 15/8
+    return (lo + hi) / 2, size, speed
+
+
+def _times(t: ArrayLike) -> tuple[Array, bool]:
+    """t as a finite float64 vector (T,), and whether the caller gave a scalar."""
+    arr = np.asarray(t, dtype=np.float64)
+    if arr.ndim > 1:
+        raise ValueError(f"t: expected a scalar or shape (T,), got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError("t: times must be finite")
+    return arr.reshape(-1), arr.ndim == 0
+
+
+def _result(out: Array, scalar: bool) -> Array:
+    return out[0] if scalar else out
+
+
+def _set(obj: object, field: str, value: Any) -> None:
+    object.__setattr__(obj, field, value)
+
+
+def _finite(field: str, value: Any) -> float:
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{field}: expected a number, got {value!r}") from None
+    if not math.isfinite(x):
+        raise ValueError(f"{field}: must be finite, got {x}")
+    return x
+
+
+def _positive(field: str, value: Any) -> float:
+    x = _finite(field, value)
+    if x <= 0:
+        raise ValueError(f"{field}: must be positive, got {x}")
+    return x
+
+
+def _point(field: str, value: Any) -> tuple[float, float]:
+    try:
+        items = list(value)
+    except TypeError:
+        raise ValueError(f"{field}: expected two numbers, got {value!r}") from None
+    if len(items) != 2:
+        raise ValueError(f"{field}: expected two numbers, got {len(items)}")
+    return _finite(field, items[0]), _finite(field, items[1])
+
+
+def _waypoints(value: Any) -> tuple[tuple[float, float], ...]:
+    try:
+        points = tuple(_point(f"waypoints[{i}]", p) for i, p in enumerate(value))
+    except TypeError:
+        raise ValueError(f"waypoints: expected a sequence of (x, y), got {value!r}") from None
+    if len(points) < 2:
+        raise ValueError(f"waypoints: need at least two points, got {len(points)}")
+    return points
+
+
+def _plain(ref: Any) -> dict[str, Any]:
+    """A reference dataclass's fields as plain numbers and lists, with ``'type'`` first."""
+    return {"type": ref.name, **_lists(dataclasses.asdict(ref))}
+
+
+def _lists(d: dict[str, Any]) -> dict[str, Any]:
+    return {k: _listify(v) for k, v in d.items()}
+
+
+def _listify(v: Any) -> Any:
+    return [_listify(x) for x in v] if isinstance(v, tuple | list) else v
