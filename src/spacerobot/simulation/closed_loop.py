@@ -164,9 +164,9 @@ def _validate_scenario(s: Scenario) -> None:
     qd_m0 = s.initial_condition.qd_m0
     if qd_m0 is not None and len(qd_m0) != n:
         raise ValueError(f"initial_condition.qd_m0: needs {n} joint rates, got {len(qd_m0)}")
-    for f in s.faults:
+    for i, f in enumerate(s.faults):
         if not 0 <= f.joint < n:
-            raise ValueError(f"faults.joint: {f.joint} is not a joint index in 0..{n - 1}")
+            raise ValueError(f"faults[{i}].joint: {f.joint} is not a joint index in 0..{n - 1}")
 
 
 @dataclasses.dataclass(frozen=True)

@@ -1,0 +1,238 @@
+"""The ``spacerobot`` command line.
+
+Exit codes: 0 success, 1 a run finished with a non-success status, 2 bad input. Bad input gets
+one line on stderr naming the file and field, never a traceback, and nothing is written.
+
+Examples
+--------
+    spacerobot reproduce --quick
+    spacerobot simulate examples/paper_C1.toml --out results/C1 --plot
+    spacerobot validate examples/paper_C1.toml
+    spacerobot check-gains --k1 10 --k2 5 --q2-range 70 146
+    spacerobot list
+    spacerobot schema
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import shutil
+import sys
+import tempfile
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+from spacerobot import __version__
+
+__all__ = ["main"]
+
+EXIT_OK, EXIT_RUN_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports a usage error as one line with exit code 2."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see --help)\n")
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = _Parser(
+        prog="spacerobot",
+        description="Free-floating space robots: simulate, control, reproduce Zhang et al. (2015).",
+        epilog="Run 'spacerobot COMMAND --help' for a command's options and examples.",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("--version", action="version", version=f"spacerobot {__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    _add(sub, "reproduce", "reproduce the paper's numerical example (figures, data, report)",
+         "spacerobot reproduce\nspacerobot reproduce --out paper --quick")  # fmt: skip
+    sub.choices["reproduce"].add_argument("--out", default="reproduce-paper2015", help="results folder (default: %(default)s)")
+    sub.choices["reproduce"].add_argument("--quick", action="store_true", help="shorter runs, for a quick look")
+    sub.choices["reproduce"].add_argument("--no-progress", action="store_true", help="no progress line")
+    s = _add(sub, "simulate", "run one scenario file", "spacerobot simulate examples/paper_C1.toml --out results/C1 --plot")
+    s.add_argument("scenario", help="scenario TOML file")
+    s.add_argument("--out", help="results folder (default: results/NAME)")
+    s.add_argument("--plot", action="store_true", help="also write figures")
+    v = _add(sub, "validate", "check a scenario file without running it", "spacerobot validate examples/paper_C1.toml")
+    v.add_argument("scenario", help="scenario TOML file")
+    g = _add(sub, "check-gains", "check Theorem 4's gain conditions (19) and (20)",
+             "spacerobot check-gains --k1 10 --k2 5\nspacerobot check-gains --k1 10 --k2 50 --gamma 0.3 --q2-range 70 146")  # fmt: skip
+    for name, default, text in (
+        ("k1", 10.0, "k1 (Table 1: 10)"), ("k2", 5.0, "k2 (Table 1: 5)"),
+        ("eta1", 0.5, "eta1"), ("eta2", 0.7, "eta2"), ("rho1", 2.2, "varrho1"),
+        ("lambda1", 1.0, "lambda1"), ("lambda2", 1.0, "lambda2"),
+        ("W-M1", 1.0, "bound W_M1 on tr(W1*^T W1*)"), ("W-M2", 1.0, "bound W_M2 on tr(W2*^T W2*)"),
+    ):  # fmt: skip
+        g.add_argument(f"--{name}", type=float, default=default, help=f"{text} (default: {default})")
+    g.add_argument("--gamma", type=float, default=None, help="attenuation level gamma (default: report gamma_min)")
+    g.add_argument("--q2-range", type=float, nargs=2, metavar=("LO", "HI"), default=(70.0, 146.0),
+                   help="region of q2 in degrees for the bounds (default: 70 146, the paper circle's)")  # fmt: skip
+    g.add_argument("--json", action="store_true", help="print JSON")
+    _add(sub, "list", "list robots, controllers, references, disturbances and uncertainty presets", "spacerobot list")
+    _add(sub, "schema", "print the scenario file format with every field's unit, default and symbol", "spacerobot schema")
+    return p
+
+
+def _add(sub: Any, name: str, help_text: str, example: str) -> argparse.ArgumentParser:
+    parser: argparse.ArgumentParser = sub.add_parser(
+        name, help=help_text, description=help_text, epilog=f"example:\n  {example.replace(chr(10), chr(10) + '  ')}",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``spacerobot`` console script; returns the exit code."""
+    args = _parser().parse_args(argv)
+    commands: dict[str, Callable[[argparse.Namespace], int]] = {
+        "reproduce": _reproduce, "simulate": _simulate, "validate": _validate,
+        "check-gains": _check_gains, "list": _list, "schema": _schema,
+    }  # fmt: skip
+    if args.command is None:
+        _parser().print_help()
+        return EXIT_OK
+    from spacerobot.config import InputError
+
+    try:
+        return commands[args.command](args)
+    except InputError as exc:
+        print(f"spacerobot {args.command}: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("spacerobot: interrupted", file=sys.stderr)
+        return 130
+
+
+def _validate(args: argparse.Namespace) -> int:
+    from spacerobot.config import load_scenario
+
+    scenario, _ = load_scenario(args.scenario)
+    print(f"{args.scenario}: valid ({scenario.name}: {scenario.controller.name}, "
+          f"{scenario.reference.name}, {scenario.t_final:g} s at dt = {scenario.dt:g} s)")  # fmt: skip
+    return EXIT_OK
+
+
+def _simulate(args: argparse.Namespace) -> int:
+    from spacerobot.config import load_scenario
+    from spacerobot.outputs import write_run
+
+    scenario, spec = load_scenario(args.scenario)
+    out = Path(args.out) if args.out else Path("results") / _safe_name(scenario.name)
+    _check_writable(out)
+    from spacerobot.simulation.closed_loop import simulate
+
+    result = simulate(scenario)
+    _atomic_dir(out, lambda tmp: write_run(tmp, result, spec, plot=args.plot or spec.outputs.plot))
+    m = result.metrics
+    rms = m.get("rms_z1_5_10")
+    rms_text = "n/a" if rms is None else f"{1e3 * rms:.3f} mm"
+    print(f"{scenario.name}: {result.status}: {result.message}; rms|z1| 5-10 s = {rms_text}; "
+          f"max|tau| = {m.get('max_abs_tau', float('nan')):.3g} N m -> {out}")  # fmt: skip
+    return EXIT_OK if result.ok else EXIT_RUN_FAILED
+
+
+def _reproduce(args: argparse.Namespace) -> int:
+    from spacerobot.reproduce import run
+
+    _check_writable(Path(args.out))
+    run(args.out, quick=args.quick, progress=not args.no_progress)
+    print(f"spacerobot reproduce: wrote {args.out}/report.html and {args.out}/summary.json")
+    return EXIT_OK
+
+
+def _check_gains(args: argparse.Namespace) -> int:
+    from spacerobot.analysis import check_gains, model_bounds
+    from spacerobot.config import InputError
+    from spacerobot.robot import paper2015
+
+    for name in ("k1", "k2", "eta1", "eta2", "rho1", "lambda1", "lambda2", "W_M1", "W_M2", "gamma"):
+        v = getattr(args, name)
+        if v is not None and not (math.isfinite(v) and v >= 0 and (v > 0 or name not in ("k1", "k2", "gamma"))):
+            raise InputError(f"--{name.replace('_', '-')}: must be a finite {'positive' if name in ('k1', 'k2', 'gamma') else 'non-negative'} number, got {v}")
+    lo, hi = args.q2_range
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+        raise InputError(f"--q2-range: needs LO < HI in degrees, got {lo} {hi}")
+    bounds = model_bounds(paper2015(), q2_range=(math.radians(lo), math.radians(hi)))
+    report = check_gains(
+        args.k1, args.k2, eta1=args.eta1, eta2=args.eta2, rho1=args.rho1, lambda1=args.lambda1,
+        lambda2=args.lambda2, gamma=args.gamma, W_M1=args.W_M1, W_M2=args.W_M2, bounds=bounds,
+    )  # fmt: skip
+    if args.json:
+        print(json.dumps({"bounds": bounds.to_dict(), "theorem4": report.to_dict()}, indent=2, default=str))
+    else:
+        print(f"bounds over q2 in [{lo:g}, {hi:g}] deg: Delta_JG0 = {bounds.delta_J:.4f}, "
+              f"sigma_J = {bounds.sigma_J:.4f}, Delta_M0inv = {bounds.delta_Minv:.4f}")  # fmt: skip
+        print(report.format_table())
+    return EXIT_OK
+
+
+def _list(args: argparse.Namespace) -> int:
+    from spacerobot.control.controllers import CONTROLLERS
+    from spacerobot.disturbances import DISTURBANCES
+    from spacerobot.references import REFERENCES
+    from spacerobot.scenarios import PAPER_CASES
+    from spacerobot.uncertainty import UNCERTAINTY_PRESETS
+
+    rows = {
+        "robots": ["paper2015"],
+        "controllers": sorted(CONTROLLERS),
+        "references": sorted(n for n in REFERENCES if n != "callable"),
+        "disturbances": sorted(["paper", "visible", *(n for n in DISTURBANCES if n not in ("callable", "sum", "zero", "paper"))]),
+        "uncertainty presets": list(UNCERTAINTY_PRESETS),
+        "paper cases": list(PAPER_CASES),
+    }
+    for key, names in rows.items():
+        print(f"{key + ':':22s}{', '.join(names)}")
+    return EXIT_OK
+
+
+def _schema(args: argparse.Namespace) -> int:
+    from spacerobot.outputs import schema_text
+
+    print(schema_text())
+    return EXIT_OK
+
+
+def _safe_name(name: str) -> str:
+    keep = "".join(c if c.isalnum() or c in "-_." else "_" for c in name).strip("._")
+    return keep or "scenario"
+
+
+def _check_writable(out: Path) -> None:
+    from spacerobot.config import InputError
+
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out: {out} exists and is not a folder; choose another path")
+    parent = out.resolve().parent
+    probe = parent
+    while not probe.exists():
+        probe = probe.parent
+    if not os.access(probe, os.W_OK):
+        raise InputError(f"--out: cannot write under {probe}; choose a writable folder")
+
+
+def _atomic_dir(out: Path, fill: Callable[[Path], None]) -> None:
+    """Write into a temporary folder beside ``out`` and move it into place when complete."""
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    try:
+        fill(tmp)
+        if out.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old.", dir=out.parent))
+            os.replace(out, old / out.name)
+            os.replace(tmp, out)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.replace(tmp, out)
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,158 @@
+"""Results folders of single runs, and the printed scenario schema.
+
+A results folder holds ``timeseries.csv`` / ``timeseries.parquet`` (one column per logged
+signal component), ``summary.json`` (status, message, metrics), ``scenario.toml`` (the fully
+resolved scenario, so the run can be repeated exactly) and, on request, figures.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+    from spacerobot.config import ScenarioFile
+    from spacerobot.simulation.closed_loop import SimulationResult
+
+__all__ = ["schema_text", "timeseries_frame", "write_run"]
+
+_SKIP = ("theta", "W1", "W2")
+
+
+def timeseries_frame(result: SimulationResult) -> pd.DataFrame:
+    """The logged signals as a table, one column per component (``z1_0``, ``q_3``, ...)."""
+    import pandas as pd
+
+    cols: dict[str, np.ndarray] = {}
+    for name, arr in result.data.items():
+        if name in _SKIP:
+            continue
+        if arr.ndim == 1:
+            cols[name] = arr
+        else:
+            for j in range(arr.shape[1]):
+                cols[f"{name}_{j}"] = arr[:, j]
+    return pd.DataFrame(cols)
+
+
+def _jsonable(v: Any) -> Any:
+    if isinstance(v, dict):
+        return {k: _jsonable(x) for k, x in v.items()}
+    if isinstance(v, list | tuple):
+        return [_jsonable(x) for x in v]
+    if isinstance(v, np.generic):
+        v = v.item()
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    return v
+
+
+def write_run(folder: Path, result: SimulationResult, spec: ScenarioFile, *, plot: bool = False) -> None:
+    """Write one run's results folder (see module docstring)."""
+    import tomli_w
+
+    from spacerobot.config import scenario_to_dict
+
+    frame = timeseries_frame(result)
+    formats = spec.outputs.formats
+    if "csv" in formats:
+        frame.to_csv(folder / "timeseries.csv", index=False)
+    if "parquet" in formats:
+        frame.to_parquet(folder / "timeseries.parquet", index=False)
+    summary = {
+        "name": result.scenario.name,
+        "status": result.status,
+        "message": result.message,
+        "metrics": _jsonable(result.metrics),
+    }
+    (folder / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    resolved = scenario_to_dict(spec, result.scenario)
+    (folder / "scenario.toml").write_bytes(tomli_w.dumps(resolved).encode())
+    if plot:
+        _plots(folder, result)
+
+
+def _plots(folder: Path, result: SimulationResult) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    d = result.data
+    t = d["t"]
+    fig, axes = plt.subplots(2, 2, figsize=(8, 6), constrained_layout=True)
+    ax = axes[0, 0]
+    ax.plot(d["xd"][:, 0], d["xd"][:, 1], "-", label="desired")
+    ax.plot(d["x"][:, 0], d["x"][:, 1], "--", label="actual")
+    ax.set(xlabel="x (m)", ylabel="y (m)", aspect="equal", title="end-effector")
+    ax.legend()
+    ax = axes[0, 1]
+    ax.semilogy(t, np.linalg.norm(d["z1"], axis=1) + 1e-16)
+    ax.set(xlabel="t (s)", ylabel="|z1| (m)", title="position error")
+    ax = axes[1, 0]
+    ax.plot(t, d["tau"])
+    ax.set(xlabel="t (s)", ylabel="tau (N m)", title="joint torques")
+    ax = axes[1, 1]
+    ax.plot(t, d["W1_fro"], label="|W1|_F")
+    ax.plot(t, d["W2_fro"], label="|W2|_F")
+    ax.set(xlabel="t (s)", ylabel="Frobenius norm", title="network weights")
+    ax.legend()
+    fig.savefig(folder / "overview.png", dpi=120)
+    plt.close(fig)
+
+
+def schema_text() -> str:
+    """The scenario file format, field by field, with unit, default and symbol."""
+    from spacerobot.config import ScenarioFile
+
+    lines = ["# spacerobot scenario file (TOML). Every key is optional; defaults reproduce case C1.", ""]
+    _describe(ScenarioFile, "", lines)
+    return "\n".join(lines)
+
+
+def _describe(model: Any, prefix: str, lines: list[str]) -> None:
+    from pydantic import BaseModel
+
+    from spacerobot.config import _models_in
+
+    nested: list[tuple[str, list[Any], bool]] = []
+    for name, field in model.model_fields.items():
+        subs = [m for m in _models_in(field.annotation) if issubclass(m, BaseModel)]
+        if subs:
+            is_list = "list" in str(field.annotation)
+            nested.append((name, subs, is_list))
+            continue
+        default = "required" if field.is_required() else repr(field.get_default(call_default_factory=True))
+        lines.append(f"{prefix}{name} = {default:<14s} # {field.description or ''}")
+    for name, subs, is_list in nested:
+        key = f"{prefix}{name}"
+        for sub in subs:
+            tag = sub.model_fields.get("type")
+            label = f" (type = {tag.annotation.__args__})" if tag is not None and len(subs) > 1 else ""
+            lines.append("")
+            lines.append(f"[{'[' if is_list else ''}{key}{']' if is_list else ''}]{label}   # {(sub.__doc__ or '').strip().splitlines()[0]}")
+            _describe_fields(sub, lines)
+
+
+def _describe_fields(model: Any, lines: list[str]) -> None:
+    from pydantic import BaseModel
+
+    from spacerobot.config import _models_in
+
+    for name, field in model.model_fields.items():
+        subs = [m for m in _models_in(field.annotation) if issubclass(m, BaseModel)]
+        if subs:
+            lines.append(f"{name}: a table, see [{name}] of {model.__name__}")
+            for sub in subs:
+                for n2, f2 in sub.model_fields.items():
+                    default = "required" if f2.is_required() else repr(f2.get_default(call_default_factory=True))
+                    lines.append(f"  {name}.{n2} = {default:<12s} # {f2.description or ''}")
+            continue
+        default = "required" if field.is_required() else repr(field.get_default(call_default_factory=True))
+        lines.append(f"{name} = {default:<14s} # {field.description or ''}")

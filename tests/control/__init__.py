@@ -1,0 +1,1 @@
+"""Tests of spacerobot.control: the Chebyshev basis, the input maps and the controllers."""
