@@ -73,6 +73,14 @@ def _parser() -> argparse.ArgumentParser:
     g.add_argument("--q2-range", type=float, nargs=2, metavar=("LO", "HI"), default=(70.0, 146.0),
                    help="region of q2 in degrees for the bounds (default: 70 146, the paper circle's)")  # fmt: skip
     g.add_argument("--json", action="store_true", help="print JSON")
+    st = _add(sub, "study", "run a study (grid, Monte Carlo, comparison) on all cores or a Dask cluster",
+              "spacerobot study examples/study_small.toml --out results/small\nspacerobot study examples/study_k1_k2_grid.toml --workers 2 --resume\nspacerobot study STUDY.toml --scheduler tcp://127.0.0.1:8786")  # fmt: skip
+    st.add_argument("study", help="study TOML file")
+    st.add_argument("--out", help="results folder (default: results/NAME)")
+    st.add_argument("--workers", type=int, default=None, help="local worker processes (default: all cores)")
+    st.add_argument("--scheduler", default=None, help="Dask scheduler address tcp://HOST:PORT")
+    st.add_argument("--resume", action="store_true", help="carry on an interrupted study in --out")
+    st.add_argument("--no-progress", action="store_true", help="no progress bar")
     _add(sub, "list", "list robots, controllers, references, disturbances and uncertainty presets", "spacerobot list")
     _add(sub, "schema", "print the scenario file format with every field's unit, default and symbol", "spacerobot schema")
     return p
@@ -91,7 +99,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     commands: dict[str, Callable[[argparse.Namespace], int]] = {
         "reproduce": _reproduce, "simulate": _simulate, "validate": _validate,
-        "check-gains": _check_gains, "list": _list, "schema": _schema,
+        "check-gains": _check_gains, "list": _list, "schema": _schema, "study": _study,
     }  # fmt: skip
     if args.command is None:
         _parser().print_help()
@@ -168,6 +176,22 @@ def _check_gains(args: argparse.Namespace) -> int:
         print(f"bounds over q2 in [{lo:g}, {hi:g}] deg: Delta_JG0 = {bounds.delta_J:.4f}, "
               f"sigma_J = {bounds.sigma_J:.4f}, Delta_M0inv = {bounds.delta_Minv:.4f}")  # fmt: skip
         print(report.format_table())
+    return EXIT_OK
+
+
+def _study(args: argparse.Namespace) -> int:
+    from spacerobot.config import InputError
+    from spacerobot.studies import load_study, run_study
+
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers: must be at least 1, got {args.workers}")
+    spec, _ = load_study(args.study)
+    out = Path(args.out) if args.out else Path("results") / _safe_name(spec.name)
+    _check_writable(out)
+    frame = run_study(args.study, out, workers=args.workers, scheduler=args.scheduler,
+                      resume=args.resume, progress=not args.no_progress)  # fmt: skip
+    failed = int((frame["status"] != "success").sum()) if len(frame) else 0
+    print(f"{spec.name}: {len(frame)} runs, {failed} not successful -> {out}/results.parquet")
     return EXIT_OK
 
 

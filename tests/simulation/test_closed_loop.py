@@ -62,7 +62,6 @@ def test_c1_runs_on_the_specified_grid(c1):
     assert c1.ok and c1.status == "success" and c1.message == "finished at t = 20.000 s"
     assert c1.t.shape == (2001,)
     np.testing.assert_array_equal(c1.t, np.arange(2001) * 10 * 1e-3)
-    assert c1.data["W1"] is not None if "W1" in c1.data else True
     assert "W1" not in c1.data and c1.data["theta"].shape == (2001, 55)
 
 

@@ -1,0 +1,231 @@
+"""Run a study on all local cores or on a Dask cluster, through one code path, resumably.
+
+The parent expands the study into runs, skips those already in the store, and hands chunks of
+runs to an executor: a local process pool (``--workers N``, default all cores) or a Dask
+``distributed`` cluster (``--scheduler tcp://HOST:PORT``), both as ``concurrent.futures``
+executors. Each chunk comes back as rows that are committed to the SQLite store at once, so
+an interrupted study carries on where it stopped, and every run depends only on its own seed:
+the results do not depend on the number of workers or on interruptions.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import math
+import multiprocessing
+import os
+import sys
+import time
+from collections.abc import Callable, Iterator, Sequence
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from spacerobot.config import InputError, scenario_from_dict, scenario_to_dict
+from spacerobot.studies.spec import RunSpec, expand, load_study, scenario_dict_of, study_hash
+from spacerobot.studies.store import ResultStore
+
+__all__ = ["results_frame", "run_chunk", "run_study"]
+
+
+def run_chunk(base: dict[str, Any], runs: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Simulate a chunk of runs (executed in a worker); returns one row per run.
+
+    A run that fails (singularity, NaN, divergence, torque limit) is a row with its status; an
+    invalid run is a row with status "invalid": nothing here raises for one bad run.
+    """
+    from spacerobot.simulation.closed_loop import simulate
+
+    rows = []
+    for raw in runs:
+        run = RunSpec.model_validate(raw)
+        t0 = time.perf_counter()
+        d = scenario_dict_of(base, run)
+        try:
+            scenario, spec = scenario_from_dict(d)
+        except InputError as exc:
+            rows.append(_row(run, d, "invalid", str(exc), {}, time.perf_counter() - t0))
+            continue
+        result = simulate(scenario)
+        resolved = scenario_to_dict(spec, scenario)
+        rows.append(_row(run, resolved, result.status, result.message, result.metrics, time.perf_counter() - t0))
+    return rows
+
+
+def _row(run: RunSpec, scenario: dict[str, Any], status: str, message: str, metrics: dict[str, Any], elapsed: float) -> dict[str, Any]:
+    return {
+        "run_id": run.run_id, "index": run.index, "seed": run.seed, "params": run.params,
+        "scenario": scenario, "status": status, "message": message,
+        "metrics": {k: v for k, v in metrics.items() if k != "status"}, "elapsed": elapsed,
+    }  # fmt: skip
+
+
+def _chunks(runs: Sequence[RunSpec], size: int) -> Iterator[list[dict[str, Any]]]:
+    for i in range(0, len(runs), size):
+        yield [r.model_dump() for r in runs[i : i + size]]
+
+
+def _warm_up(base: dict[str, Any], run: RunSpec) -> None:
+    """Compile (or load) the kernels once in the parent, so forked workers inherit them."""
+    d = scenario_dict_of(base, run)
+    d["t_final"] = 2 * float(d.get("dt", 1e-3))
+    try:
+        scenario, _ = scenario_from_dict(d)
+    except InputError:
+        return
+    from spacerobot.simulation.closed_loop import simulate
+
+    simulate(scenario)
+
+
+def _executor(workers: int, scheduler: str | None) -> tuple[cf.Executor, Callable[[], None]]:
+    if scheduler is not None:
+        try:
+            from distributed import Client
+        except ImportError:
+            raise InputError("--scheduler: needs dask.distributed; install spacerobot[distributed]") from None
+        try:
+            client = Client(scheduler, timeout=10)
+        except (OSError, TimeoutError) as exc:
+            raise InputError(f"--scheduler: cannot reach {scheduler} ({type(exc).__name__}); is the scheduler running?") from None
+        return client.get_executor(), client.close
+    method = "fork" if sys.platform.startswith("linux") else "spawn"
+    pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context(method))
+    return pool, lambda: pool.shutdown(wait=True, cancel_futures=True)
+
+
+def run_study(
+    path: str | Path,
+    out: str | Path,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    resume: bool = False,
+    progress: bool = True,
+) -> pd.DataFrame:
+    """Run (or carry on) a study and write its results folder.
+
+    Parameters
+    ----------
+    path : path
+        The study TOML file.
+    out : path
+        The results folder: ``store.sqlite`` while running, then ``results.parquet``,
+        ``results.csv``, figures and ``report.html``.
+    workers : int, optional
+        Local worker processes (default: all cores); 1 runs in this process.
+    scheduler : str, optional
+        ``tcp://HOST:PORT`` of a Dask scheduler; the runs then execute on its workers.
+    resume : bool
+        Carry on a study whose store exists (required when it does).
+    progress : bool
+        Show a live progress bar on stderr.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The results table, one row per run.
+    """
+    spec, base = load_study(path)
+    out = Path(out)
+    runs = expand(spec, base)
+    fingerprint = study_hash(spec, base)
+    db = out / "store.sqlite"
+    if db.exists() and not resume:
+        raise InputError(f"--out: {out} already holds a study; pass --resume to carry on, or choose another folder")
+    try:
+        store = ResultStore(db, fingerprint)
+    except ValueError as exc:
+        raise InputError(f"--out: {exc}") from None
+    try:
+        todo = [r for r in runs if r.run_id not in store.done()]
+        _execute(store, base, runs, todo, workers or os.cpu_count() or 1, scheduler, progress)
+        frame = results_frame(store)
+    finally:
+        store.close()
+    _write_tables(out, frame)
+    from spacerobot.studies.report import write_study_outputs
+
+    write_study_outputs(out, spec, frame)
+    return frame
+
+
+def _execute(store: ResultStore, base: dict[str, Any], runs: list[RunSpec], todo: list[RunSpec], workers: int, scheduler: str | None, progress: bool) -> None:
+    from tqdm import tqdm
+
+    bar = tqdm(total=len(runs), initial=len(runs) - len(todo), unit="run", disable=not progress,
+               file=sys.stderr, dynamic_ncols=True, smoothing=0.1)  # fmt: skip
+    failures = sum(1 for r in store.rows() if r["status"] != "success")
+    bar.set_postfix(failed=failures)
+
+    def commit(rows: list[dict[str, Any]]) -> None:
+        nonlocal failures
+        store.add(rows)
+        failures += sum(1 for r in rows if r["status"] != "success")
+        bar.update(len(rows))
+        bar.set_postfix(failed=failures)
+
+    try:
+        if not todo:
+            return
+        if workers <= 1 and scheduler is None:
+            for chunk in _chunks(todo, 1):
+                commit(run_chunk(base, chunk))
+            return
+        _warm_up(base, todo[0])
+        size = max(1, min(8, math.ceil(len(todo) / (workers * 8))))
+        executor, close = _executor(workers, scheduler)
+        try:
+            _pump(executor, base, list(_chunks(todo, size)), 2 * workers if scheduler is None else 64, commit)
+        finally:
+            close()
+    finally:
+        bar.close()
+
+
+def _pump(executor: cf.Executor, base: dict[str, Any], chunks: list[list[dict[str, Any]]], window: int, commit: Callable[[list[dict[str, Any]]], None]) -> None:
+    """Keep ``window`` chunks in flight; commit each as it completes."""
+    pending: set[cf.Future[list[dict[str, Any]]]] = set()
+    it = iter(chunks)
+    for chunk in it:
+        pending.add(executor.submit(run_chunk, base, chunk))
+        if len(pending) >= window:
+            break
+    while pending:
+        done, pending = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
+        for fut in done:
+            commit(fut.result())
+            nxt = next(it, None)
+            if nxt is not None:
+                pending.add(executor.submit(run_chunk, base, nxt))
+
+
+def results_frame(store: ResultStore) -> pd.DataFrame:
+    """The results table: run_id, index, the varied fields, seed, status, message, metrics."""
+    records = []
+    for r in store.rows():
+        rec: dict[str, Any] = {"run_id": r["run_id"], "index": r["index"]}
+        rec.update({k: _cell(v) for k, v in r["params"].items()})
+        rec.update({"seed": r["seed"], "status": r["status"], "message": r["message"]})
+        rec.update({k: _cell(v) for k, v in r["metrics"].items()})
+        rec["elapsed_s"] = r["elapsed"]
+        records.append(rec)
+    return pd.DataFrame.from_records(records)
+
+
+def _cell(v: Any) -> Any:
+    if isinstance(v, dict | list):
+        import json
+
+        return json.dumps(v, sort_keys=True)
+    return v
+
+
+def _write_tables(out: Path, frame: pd.DataFrame) -> None:
+    """results.parquet and results.csv, each written to a temporary name then moved."""
+    out.mkdir(parents=True, exist_ok=True)
+    for name, write in (("results.parquet", frame.to_parquet), ("results.csv", frame.to_csv)):
+        tmp = out / f".{name}.tmp"
+        write(tmp, index=False)
+        os.replace(tmp, out / name)

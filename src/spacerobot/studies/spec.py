@@ -1,0 +1,288 @@
+"""Study files: a base scenario and what varies (grids, random samples, replicate seeds).
+
+A study file is TOML:
+
+.. code-block:: toml
+
+    name = "k1_k2_grid"
+    base = "paper_C1.toml"      # a scenario file (relative to this file), or a paper case "C1"
+    seed = 2015                 # root of numpy.random.SeedSequence(seed).spawn(n)
+    replicates = 1              # runs per point
+
+    [overrides]                 # fixed changes to the base scenario
+    t_final = 20.0
+
+    [grid]                      # cartesian product over dotted scenario fields
+    "controller.k1" = [1.0, 3.0, 10.0, 15.0]
+    "controller.k2" = [5.0, 50.0]
+
+    [random]                    # n samples of random fields, crossed with the grid
+    samples = 0
+    # "controller.k1" = { dist = "uniform", low = 1.0, high = 20.0 }
+
+Every run gets a seed from ``SeedSequence(seed).spawn(n_runs)``; it seeds the run's random
+fields, and is written into ``true_robot.seed`` and every noise disturbance's ``seed`` unless the
+study sets those itself, so replicates differ and any run can be repeated alone.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import itertools
+import json
+import math
+import tomllib
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import numpy as np
+import pydantic
+from pydantic import BaseModel, ConfigDict, Field
+
+from spacerobot.config import InputError, _one_line, scenario_from_dict
+
+__all__ = ["RunSpec", "StudySpec", "expand", "load_study", "scenario_dict_of"]
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+class Distribution(_Model):
+    """A random field: uniform, log-uniform, normal, or a choice from values."""
+
+    dist: Literal["uniform", "loguniform", "normal", "choice"] = Field(description="Distribution.")
+    low: float | None = Field(None, description="Lower bound (uniform, loguniform).")
+    high: float | None = Field(None, description="Upper bound (uniform, loguniform).")
+    mean: float | None = Field(None, description="Mean (normal).")
+    std: Annotated[float, Field(gt=0)] | None = Field(None, description="Standard deviation (normal).")
+    values: list[Any] | None = Field(None, description="Values (choice).")
+
+    @pydantic.model_validator(mode="after")
+    def _complete(self) -> Distribution:
+        need = {"uniform": ("low", "high"), "loguniform": ("low", "high"), "normal": ("mean", "std"), "choice": ("values",)}
+        for key in need[self.dist]:
+            if getattr(self, key) is None:
+                raise ValueError(f"dist = {self.dist!r} needs {key!r}")
+        if self.dist in ("uniform", "loguniform") and not self.low < self.high:  # type: ignore[operator]
+            raise ValueError("needs low < high")
+        if self.dist == "loguniform" and not self.low > 0:  # type: ignore[operator]
+            raise ValueError("loguniform needs low > 0")
+        if self.dist == "choice" and not self.values:
+            raise ValueError("choice needs at least one value")
+        return self
+
+    def draw(self, rng: np.random.Generator) -> Any:
+        if self.dist == "uniform":
+            return float(rng.uniform(self.low, self.high))  # type: ignore[arg-type]
+        if self.dist == "loguniform":
+            return float(math.exp(rng.uniform(math.log(self.low), math.log(self.high))))  # type: ignore[arg-type]
+        if self.dist == "normal":
+            return float(rng.normal(self.mean, self.std))  # type: ignore[arg-type]
+        values = self.values or []
+        return copy.deepcopy(values[int(rng.integers(len(values)))])
+
+
+class RandomSpec(_Model):
+    """Random sampling: ``samples`` draws of every listed field."""
+
+    model_config = ConfigDict(extra="allow", frozen=True)
+    samples: Annotated[int, Field(ge=0, le=10_000_000)] = Field(0, description="Number of samples (0: none).")
+
+    def fields(self) -> dict[str, Distribution]:
+        extra = self.model_extra or {}
+        out: dict[str, Distribution] = {}
+        for key, value in extra.items():
+            try:
+                out[key] = Distribution.model_validate(value)
+            except pydantic.ValidationError as exc:
+                raise InputError(f"random.{key}: {_one_line(exc)}") from None
+        return out
+
+
+class StudySpec(_Model):
+    """A study: base scenario, fixed overrides, a grid, random samples and replicates."""
+
+    name: str = Field("study", description="A label.")
+    base: str | dict[str, Any] = Field("C1", description="Scenario file path (relative to the study file), a paper case 'C1'..'C6', or an inline scenario table.")
+    seed: Annotated[int, Field(ge=0)] = Field(0, description="Root seed of SeedSequence(seed).spawn(n).")
+    replicates: Annotated[int, Field(ge=1, le=1_000_000)] = Field(1, description="Runs per grid point and sample.")
+    overrides: dict[str, Any] = Field(default_factory=dict, description="Fixed dotted-field changes to the base scenario.")
+    grid: dict[str, list[Any]] = Field(default_factory=dict, description="Cartesian product over dotted fields, each a list of values.")
+    random: RandomSpec = Field(default_factory=RandomSpec, description="Random samples.")
+    zip: dict[str, list[Any]] = Field(default_factory=dict, description="Fields varied together (equal-length lists), crossed with the grid.")
+
+
+class RunSpec(BaseModel):
+    """One run of a study: its id, the values of the varied fields, and its seed."""
+
+    model_config = ConfigDict(frozen=True)
+    run_id: str
+    index: int
+    params: dict[str, Any]
+    seed: int
+
+
+def _paper_base(case: str) -> dict[str, Any]:
+    from spacerobot.scenarios import PAPER_CASES
+
+    spec = PAPER_CASES[case]
+    base: dict[str, Any] = {
+        "name": case,
+        "controller": {"type": "cnn_l2", "k1": spec["k1"], "k2": spec["k2"]},
+    }
+    if not spec["disturbance"]:
+        base["disturbance"] = []
+    return base
+
+
+def load_study(path: str | Path) -> tuple[StudySpec, dict[str, Any]]:
+    """Read a study file; returns the spec and the base scenario dictionary.
+
+    Raises
+    ------
+    InputError
+        One line naming the file and field.
+    """
+    p = Path(path)
+    try:
+        raw = tomllib.loads(p.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise InputError(f"{p}: no such file; check the path") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{p}: malformed TOML: {exc}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"{p}: cannot be read ({type(exc).__name__})") from None
+    try:
+        spec = StudySpec.model_validate(raw)
+        base = _base_dict(spec, p.parent)
+        expand(spec, base, check=True)
+    except pydantic.ValidationError as exc:
+        raise InputError(f"{p}: {_one_line(exc)}") from None
+    except InputError as exc:
+        raise InputError(f"{p}: {exc}") from None
+    return spec, base
+
+
+def _base_dict(spec: StudySpec, folder: Path) -> dict[str, Any]:
+    from spacerobot.scenarios import PAPER_CASES
+
+    if isinstance(spec.base, dict):
+        base = copy.deepcopy(spec.base)
+    elif spec.base in PAPER_CASES:
+        base = _paper_base(spec.base)
+    else:
+        file = (folder / spec.base).resolve()
+        try:
+            base = tomllib.loads(file.read_text(encoding="utf-8"))
+        except FileNotFoundError:
+            raise InputError(f"base: no scenario file {file} (nor a paper case C1..C6)") from None
+        except tomllib.TOMLDecodeError as exc:
+            raise InputError(f"base: {file}: malformed TOML: {exc}") from None
+    for key, value in spec.overrides.items():
+        _set(base, key, value, "overrides")
+    return base
+
+
+def _set(d: dict[str, Any], dotted: str, value: Any, where: str) -> None:
+    """Set a dotted field (``controller.k1``, ``disturbance.0.amplitude``) in a nested dict."""
+    parts = dotted.split(".")
+    node: Any = d
+    for i, part in enumerate(parts[:-1]):
+        nxt_is_index = parts[i + 1].isdigit()
+        if isinstance(node, list):
+            if not part.isdigit() or int(part) >= len(node):
+                raise InputError(f"{where}.{dotted}: {part!r} is not an index of a list of {len(node)}")
+            node = node[int(part)]
+            continue
+        if not isinstance(node, dict):
+            raise InputError(f"{where}.{dotted}: {'.'.join(parts[:i])} is not a table")
+        if part not in node:
+            node[part] = [] if nxt_is_index else {}
+        node = node[part]
+    last = parts[-1]
+    if isinstance(node, list):
+        if not last.isdigit() or int(last) >= len(node):
+            raise InputError(f"{where}.{dotted}: {last!r} is not an index of a list of {len(node)}")
+        node[int(last)] = value
+    elif isinstance(node, dict):
+        node[last] = value
+    else:
+        raise InputError(f"{where}.{dotted}: {'.'.join(parts[:-1])} is not a table")
+
+
+def _has(d: dict[str, Any], dotted: str) -> bool:
+    return dotted in d
+
+
+def expand(spec: StudySpec, base: dict[str, Any], *, check: bool = False) -> list[RunSpec]:
+    """All runs of a study, in a fixed order (grid x zip x samples x replicates).
+
+    With ``check``, the first run of each grid point is validated into a Scenario, so a bad
+    value fails before anything runs.
+    """
+    grid_keys = list(spec.grid)
+    for key, values in spec.grid.items():
+        if not values:
+            raise InputError(f"grid.{key}: needs at least one value")
+    lengths = {len(v) for v in spec.zip.values()}
+    if len(lengths) > 1:
+        raise InputError(f"zip: all lists need the same length, got {sorted(lengths)}")
+    n_zip = lengths.pop() if lengths else 1
+    rand = spec.random.fields()
+    n_samples = spec.random.samples if rand else 1
+    if rand and spec.random.samples == 0:
+        raise InputError("random.samples: random fields are listed but samples = 0")
+    points = list(itertools.product(*(spec.grid[k] for k in grid_keys))) or [()]
+    n_runs = len(points) * n_zip * n_samples * spec.replicates
+    if n_runs > 10_000_000:
+        raise InputError(f"grid: {n_runs} runs is too many (limit 10,000,000)")
+    # common random numbers: draw j (sample x replicate) has the same seed at every grid point,
+    # so controllers and gains are compared under identical uncertainties and disturbances
+    children = np.random.SeedSequence(spec.seed).spawn(n_samples * spec.replicates)
+    runs: list[RunSpec] = []
+    idx = 0
+    for point in points:
+        for z in range(n_zip):
+            for j_sample in range(n_samples):
+                for j_rep in range(spec.replicates):
+                    child = children[j_sample * spec.replicates + j_rep]
+                    rng = np.random.default_rng(child)
+                    params: dict[str, Any] = dict(zip(grid_keys, point, strict=True))
+                    params.update({k: v[z] for k, v in spec.zip.items()})
+                    params.update({k: dist.draw(rng) for k, dist in rand.items()})
+                    seed = int(child.generate_state(1, dtype=np.uint32)[0])
+                    runs.append(RunSpec(run_id=f"r{idx:07d}", index=idx, params=params, seed=seed))
+                    idx += 1
+    if check:
+        for run in runs[:: max(1, n_zip * n_samples * spec.replicates)][:1000]:
+            scenario_dict_of(base, run, validate=True)
+    return runs
+
+
+def scenario_dict_of(base: dict[str, Any], run: RunSpec, *, validate: bool = False) -> dict[str, Any]:
+    """The scenario dictionary of one run: base, then the run's fields, then its seeds."""
+    d = copy.deepcopy(base)
+    for key, value in run.params.items():
+        _set(d, key, value, "grid")
+    tr = d.get("true_robot")
+    if isinstance(tr, dict) and "true_robot.seed" not in run.params:
+        tr["seed"] = run.seed
+    elif tr is None:
+        d["true_robot"] = {"seed": run.seed}
+    for i, term in enumerate(d.get("disturbance", []) or []):
+        if isinstance(term, dict) and term.get("type") == "noise" and f"disturbance.{i}.seed" not in run.params:
+            term["seed"] = run.seed
+    if validate:
+        try:
+            scenario_from_dict(d)
+        except InputError as exc:
+            raise InputError(f"run {run.run_id} {run.params}: {exc}") from None
+    return d
+
+
+def study_hash(spec: StudySpec, base: dict[str, Any]) -> str:
+    """A fingerprint of what the study runs (to refuse resuming a different study)."""
+    text = json.dumps({"spec": spec.model_dump(mode="json"), "base": base}, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
