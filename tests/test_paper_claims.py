@@ -9,6 +9,7 @@ implementation gives (x86-64). Every scenario runs once per module (fixtures bel
 from __future__ import annotations
 
 import dataclasses
+import itertools
 
 import numpy as np
 import pytest
@@ -123,7 +124,7 @@ def test_settling_time_decreases_with_k1(paper):
     0.3 %; the 10-s protocol of the prototype is tested separately below."""
     t = [paper[c].metrics["settling_time_5mm"] for c in K1_CASES]
     assert all(v is not None for v in t)
-    assert all(a > b for a, b in zip(t, t[1:], strict=False)), t
+    assert all(a > b for a, b in itertools.pairwise(t)), t
 
 
 def test_k1_table_matches_prototype(short):
@@ -143,7 +144,7 @@ def test_k1_table_matches_prototype(short):
     }
     for key, ref in prototype.items():
         got = [short[f"{c}_10s"].metrics[key] for c in K1_CASES]
-        assert all(a > b for a, b in zip(got, got[1:], strict=False)), (key, got)
+        assert all(a > b for a, b in itertools.pairwise(got)), (key, got)
         np.testing.assert_allclose(got, ref, rtol=0.10, err_msg=key)
 
 

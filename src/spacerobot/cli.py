@@ -81,6 +81,14 @@ def _parser() -> argparse.ArgumentParser:
     st.add_argument("--scheduler", default=None, help="Dask scheduler address tcp://HOST:PORT")
     st.add_argument("--resume", action="store_true", help="carry on an interrupted study in --out")
     st.add_argument("--no-progress", action="store_true", help="no progress bar")
+    tu = _add(sub, "tune", "search gains that minimise a metric under constraints (differential evolution)",
+              "spacerobot tune examples/tune_k1_k2.toml --out results/tune")  # fmt: skip
+    tu.add_argument("tune", help="tuning TOML file")
+    tu.add_argument("--out", help="results folder (default: results/NAME)")
+    tu.add_argument("--workers", type=int, default=None, help="local worker processes (default: all cores)")
+    tu.add_argument("--scheduler", default=None, help="Dask scheduler address tcp://HOST:PORT")
+    tu.add_argument("--resume", action="store_true", help="carry on an interrupted tuning run in --out")
+    tu.add_argument("--no-progress", action="store_true", help="no progress line")
     _add(sub, "list", "list robots, controllers, references, disturbances and uncertainty presets", "spacerobot list")
     _add(sub, "schema", "print the scenario file format with every field's unit, default and symbol", "spacerobot schema")
     return p
@@ -99,7 +107,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     commands: dict[str, Callable[[argparse.Namespace], int]] = {
         "reproduce": _reproduce, "simulate": _simulate, "validate": _validate,
-        "check-gains": _check_gains, "list": _list, "schema": _schema, "study": _study,
+        "check-gains": _check_gains, "list": _list, "schema": _schema, "study": _study, "tune": _tune,
     }  # fmt: skip
     if args.command is None:
         _parser().print_help()
@@ -192,6 +200,24 @@ def _study(args: argparse.Namespace) -> int:
                       resume=args.resume, progress=not args.no_progress)  # fmt: skip
     failed = int((frame["status"] != "success").sum()) if len(frame) else 0
     print(f"{spec.name}: {len(frame)} runs, {failed} not successful -> {out}/results.parquet")
+    return EXIT_OK
+
+
+def _tune(args: argparse.Namespace) -> int:
+    from spacerobot.config import InputError
+    from spacerobot.studies.tune import load_tune, run_tune
+
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers: must be at least 1, got {args.workers}")
+    spec, _ = load_tune(args.tune)
+    out = Path(args.out) if args.out else Path("results") / _safe_name(spec.name)
+    _check_writable(out)
+    best = run_tune(args.tune, out, workers=args.workers, scheduler=args.scheduler,
+                    resume=args.resume, progress=not args.no_progress)  # fmt: skip
+    if not best["feasible"]:
+        print(f"{spec.name}: no feasible gains found -> {out}/best.json")
+        return EXIT_RUN_FAILED
+    print(f"{spec.name}: best {best['objective']} = {best['value']:.6g} at {best['params']} -> {out}/best.json")
     return EXIT_OK
 
 

@@ -90,20 +90,25 @@ def test_basis_rate_matches_chebyshev_derivative(t, order):
 
 @pytest.mark.parametrize("seed", range(5))
 def test_basis_rate_is_derivative_along_input_motion(seed):
-    """d/dh Theta(X + h Xd) at h = 0 equals ``basis_rate(X, Xd)[1]`` (central difference).
+    """d/dh Theta(X + h Xd) at h = 0 equals ``basis_rate(X, Xd)[1]``.
 
     X uniform in [-1.1, 1.1]^18 (inputs may leave [-1, 1] slightly, spec 2.3), Xd uniform in
-    [-2, 2]^18, order 3, h = 1e-5. Theta is a cubic in h, so the central difference is off by
-    exactly h^2 T''' xd^3 / 6 = 4 h^2 xd^3 <= 3.2e-9, plus rounding ~1e-11: tolerance 5e-9.
+    [-2, 2]^18, order 3. Theta(X + h Xd) is a cubic in h, so the five-point stencil
+    (h = 1e-3) is exact but for rounding: tolerance 1e-10, measured 1.6e-12. (The plain
+    central difference would carry its own error h^2 T3''' xd^3 / 6 = 4 h^2 xd^3.)
     """
     rng = np.random.default_rng(seed)
     X = rng.uniform(-1.1, 1.1, 18)
     Xd = rng.uniform(-2.0, 2.0, 18)
     net = ChebyshevNetwork(n_inputs=18, order=3)
-    h = 1e-5
-    fd = (net.basis(X + h * Xd) - net.basis(X - h * Xd)) / (2 * h)
+    h = 1e-3
+
+    def at(k: int) -> np.ndarray:
+        return net.basis(X + k * h * Xd)
+
+    fd = (-at(2) + 8 * at(1) - 8 * at(-1) + at(-2)) / (12 * h)
     _, thetad = net.basis_rate(X, Xd)
-    np.testing.assert_allclose(thetad, fd, rtol=0, atol=5e-9)
+    np.testing.assert_allclose(thetad, fd, rtol=0, atol=1e-10)
 
 
 def test_network_output_is_weights_times_basis():

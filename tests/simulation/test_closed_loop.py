@@ -87,8 +87,9 @@ def test_s_hat_equals_J0_z2(c1_dense):
 
 
 def test_z2_is_joint_rate_minus_virtual_command(c1_dense):
-    """z2 = q_m' - q_bar (eq. 12) in the log, and q_bar = J0^-1(-k1 z1 + x_d' - f1_hat)
-    (eq. 11) from the public Jacobian, both to 1e-12 relative."""
+    """z2 = q_m' - q_bar (eq. 12) in the log (1e-14 rad/s, measured exact), and
+    q_bar = J0^-1(-k1 z1 + x_d' - f1_hat) (eq. 11) from the public Jacobian to 1e-12 of
+    max |q_bar| = 2.7 rad/s (measured 1.2e-15 relative)."""
     d = c1_dense.data
     np.testing.assert_allclose(d["z2"], d["qd"][:, 3:] - d["qbar"], rtol=0, atol=1e-14)
     J0 = sr.generalized_jacobian(c1_dense.scenario.robot, d["q"])
@@ -219,7 +220,8 @@ def test_invariants_conserved_in_closed_loop(c1):
 
 def test_logged_signals_match_public_functions(c1_dense):
     """x = r_e(q), x' = [J_b J_m] q', and f1 = x' - J0 q_m' (spec 2.6) recomputed from the
-    public kinematics (true model for x', nominal J0), to 1e-13 m/s absolute (|x'| ~ 0.8)."""
+    public kinematics (true model for x', nominal J0), to 1e-13 m/s absolute (|x'| up to
+    1.23 m/s, |f1| up to 0.13 m/s; measured 2e-16 and 4e-16)."""
     d, s = c1_dense.data, c1_dense.scenario
     np.testing.assert_allclose(d["x"], sr.end_effector(s.true_robot, d["q"]), rtol=0, atol=1e-14)
     J = sr.end_effector_jacobian(s.true_robot, d["q"])
@@ -241,8 +243,12 @@ def test_logged_weights_and_network_outputs():
     assert np.all(d["W1"][0] == 0.0) and np.all(d["W2"][0] == 0.0)
     np.testing.assert_allclose(np.linalg.norm(d["W1"], axis=(1, 2)), d["W1_fro"], atol=1e-14)
     np.testing.assert_allclose(np.linalg.norm(d["W2"], axis=(1, 2)), d["W2_fro"], atol=1e-14)
-    np.testing.assert_allclose(np.einsum("tli,tl->ti", d["W1"], d["theta"]), d["f1_hat"], atol=1e-14)
-    np.testing.assert_allclose(np.einsum("tli,tl->ti", d["W2"], d["theta"]), d["f2_hat"], atol=1e-14)
+    np.testing.assert_allclose(
+        np.einsum("tli,tl->ti", d["W1"], d["theta"]), d["f1_hat"], atol=1e-14
+    )
+    np.testing.assert_allclose(
+        np.einsum("tli,tl->ti", d["W2"], d["theta"]), d["f2_hat"], atol=1e-14
+    )
     assert d["W1_fro"][-1] > 0.01
 
 

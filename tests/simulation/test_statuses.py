@@ -127,7 +127,9 @@ def test_extreme_gain_returns_failure(controller):
 def test_torque_limit_abort_at_start():
     """torque_limit = 5 N m in mode 'abort': C1 needs 12 N m at t = 0, so the run stops at
     once with status 'torque_limit' and a message naming the limit."""
-    r = simulate(replace(paper_scenario("C1", t_final=2.0), torque_limit=5.0, torque_limit_mode="abort"))
+    r = simulate(
+        replace(paper_scenario("C1", t_final=2.0), torque_limit=5.0, torque_limit_mode="abort")
+    )
     check_failure_result(r, "torque_limit")
     assert "limit 5 N m" in r.message and r.t.size == 1
 
@@ -162,7 +164,9 @@ def test_torque_limit_abort_during_run():
 def test_metrics_keys_present_when_stopped_at_start():
     """Even a run stopped at t = 0 reports every tracking-metric key (None where undefined),
     so a study can tabulate all runs with the same columns."""
-    r = simulate(replace(paper_scenario("C1", t_final=2.0), torque_limit=5.0, torque_limit_mode="abort"))
+    r = simulate(
+        replace(paper_scenario("C1", t_final=2.0), torque_limit=5.0, torque_limit_mode="abort")
+    )
     assert r.status == "torque_limit"
     missing = set(METRIC_KEYS) - r.metrics.keys()
     assert not missing, sorted(missing)

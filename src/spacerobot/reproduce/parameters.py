@@ -6,7 +6,6 @@ that fills a gap the paper leaves (spec sections 1.1, 2.3, 2.5, 2.7, 2.8, 3, 5.2
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 from spacerobot.control.controllers import CNNL2Controller
@@ -55,7 +54,7 @@ def _controller_rows(c: CNNL2Controller) -> list[dict[str, Any]]:
         _row("rho1", c.rho1, "-", PAPER + " (as rho1; varrho1 in the text, spec 7 item 18)", "eq. (16)"),
         _row("N", c.order, "-", "paper, section 3 / Table 1", "Chebyshev order"),
         _row("W_hat(0)", "0", "-", PAPER + " (the estimate, spec 7 item 14)", "initial weights"),
-        _row("X", f"{c.input_map.kind}, 18 channels, L = 55", "-",
+        _row("X", f"{c.input_map.kind}, {c.input_map.n_inputs(2)} channels, L = {c.network_size(2)}", "-",
              "spec decision, section 2.3 (55 = 1 + 3 x 18 from Table 1)", "network input"),
         _row("dq_bar/dt", c.derivative + " (option A)", "-", "spec decision, section 2.5",
              "virtual-command derivative"),
@@ -118,7 +117,3 @@ def parameter_rows(scenario: Scenario, t_final: float) -> list[dict[str, Any]]:
     if not isinstance(c, CNNL2Controller):
         raise TypeError("parameter_rows: expected the CNN L2 controller")
     return _plant_rows(scenario) + _controller_rows(c) + _task_rows(scenario, t_final)
-
-
-def _deg(x: float) -> float:
-    return math.degrees(x)
