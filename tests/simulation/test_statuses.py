@@ -152,15 +152,6 @@ def test_torque_limit_abort_during_run():
     assert r.metrics["rms_z1_5_10"] is not None
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason=(
-        "BUG: scenario_metrics returns only {'final_time', 'status'} for a run that stopped "
-        "with fewer than 2 logged samples, although its docstring promises every "
-        "tracking-metric key (None where undefined); a study reading "
-        "metrics['rms_z1_5_10'] gets a KeyError"
-    ),
-)
 def test_metrics_keys_present_when_stopped_at_start():
     """Even a run stopped at t = 0 reports every tracking-metric key (None where undefined),
     so a study can tabulate all runs with the same columns."""

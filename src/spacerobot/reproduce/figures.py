@@ -52,8 +52,6 @@ STYLE = {
     "axes.grid": True,
     "grid.alpha": 0.3,
     "legend.framealpha": 0.8,
-    "savefig.bbox": "tight",
-    "savefig.pad_inches": 0.02,
     "pdf.compression": 6,
 }
 
@@ -61,9 +59,25 @@ WIDTH = 3.5
 _COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
 
 
+#: Fixed margins in inches (left, right, top, bottom, gap between panels): a fixed layout is
+#: several times cheaper to save than the constrained or tight one.
+_MARGINS = (0.62, 0.12, 0.22, 0.42, 0.42)
+
+
+def _layout(fig: Figure, rows: int) -> None:
+    w, h = fig.get_size_inches()
+    left, right, top, bottom, gap = _MARGINS
+    panel = (h - top - bottom - gap * (rows - 1)) / rows
+    fig.subplots_adjust(
+        left=left / w, right=1 - right / w, top=1 - top / h, bottom=bottom / h,
+        hspace=gap / panel if rows > 1 else 0.2,
+    )  # fmt: skip
+
+
 def _figure(rows: int = 1, height: float = 2.4, sharex: bool = True) -> tuple[Figure, list[Axes]]:
-    fig = Figure(figsize=(WIDTH, height), layout="constrained")
+    fig = Figure(figsize=(WIDTH, height))
     axes = fig.subplots(rows, 1, sharex=sharex, squeeze=False)[:, 0]
+    _layout(fig, rows)
     return fig, list(axes)
 
 
@@ -100,8 +114,7 @@ def _norm(x: Array) -> Array:
 
 def trajectory(d: Data, case: str) -> Figure:
     """Figs 1 and 9: desired (solid) and actual (dashed) end-effector path in the XY plane."""
-    fig = Figure(figsize=(WIDTH, 3.2), layout="constrained")
-    ax = fig.subplots()
+    fig, (ax,) = _figure(1, 3.2)
     ax.plot(d["xd"][:, 0], d["xd"][:, 1], "-", color="k", lw=1.0, label="desired $x_d$")
     ax.plot(d["x"][:, 0], d["x"][:, 1], "--", color="tab:red", lw=1.0, label="actual $x$")
     ax.plot(*d["x"][0], "o", color="tab:red", ms=3, label="start of $x$")

@@ -13,7 +13,7 @@ import numpy as np
 
 from spacerobot import dynamics
 from spacerobot.analysis.gamma import gamma_star
-from spacerobot.analysis.metrics import tracking_metrics
+from spacerobot.analysis.metrics import METRIC_KEYS, tracking_metrics
 
 if TYPE_CHECKING:
     from spacerobot.simulation.closed_loop import SimulationResult
@@ -38,7 +38,11 @@ def scenario_metrics(result: SimulationResult) -> dict[str, Any]:
     d = result.data
     s = result.scenario
     if d["t"].size < 2:
-        return {"final_time": float(d["t"][-1]) if d["t"].size else 0.0, "status": result.status}
+        undefined: dict[str, Any] = dict.fromkeys(METRIC_KEYS)
+        undefined.update(dict.fromkeys(("gamma_star_ls", "gamma_star_resid", "gamma_star_taud")))
+        undefined["final_time"] = float(d["t"][-1]) if d["t"].size else 0.0
+        undefined["status"] = result.status
+        return undefined
     P, L = dynamics.momentum(s.true_robot, d["q"], d["qd"])
     metrics: dict[str, Any] = tracking_metrics(
         d["t"], d["z1"], d["tau"],
