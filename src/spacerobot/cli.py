@@ -51,14 +51,30 @@ def _parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     _add(sub, "reproduce", "reproduce the paper's numerical example (figures, data, report)",
          "spacerobot reproduce\nspacerobot reproduce --out paper --quick")  # fmt: skip
-    sub.choices["reproduce"].add_argument("--out", default="reproduce-paper2015", help="results folder (default: %(default)s)")
-    sub.choices["reproduce"].add_argument("--quick", action="store_true", help="shorter runs, for a quick look")
-    sub.choices["reproduce"].add_argument("--no-progress", action="store_true", help="no progress line")
-    s = _add(sub, "simulate", "run one scenario file", "spacerobot simulate examples/paper_C1.toml --out results/C1 --plot")
+    sub.choices["reproduce"].add_argument(
+        "--out", default="reproduce-paper2015", help="results folder (default: %(default)s)"
+    )
+    sub.choices["reproduce"].add_argument(
+        "--quick", action="store_true", help="shorter runs, for a quick look"
+    )
+    sub.choices["reproduce"].add_argument(
+        "--no-progress", action="store_true", help="no progress line"
+    )
+    s = _add(
+        sub,
+        "simulate",
+        "run one scenario file",
+        "spacerobot simulate examples/paper_C1.toml --out results/C1 --plot",
+    )
     s.add_argument("scenario", help="scenario TOML file")
     s.add_argument("--out", help="results folder (default: results/NAME)")
     s.add_argument("--plot", action="store_true", help="also write figures")
-    v = _add(sub, "validate", "check a scenario file without running it", "spacerobot validate examples/paper_C1.toml")
+    v = _add(
+        sub,
+        "validate",
+        "check a scenario file without running it",
+        "spacerobot validate examples/paper_C1.toml",
+    )
     v.add_argument("scenario", help="scenario TOML file")
     g = _add(sub, "check-gains", "check Theorem 4's gain conditions (19) and (20)",
              "spacerobot check-gains --k1 10 --k2 5\nspacerobot check-gains --k1 10 --k2 50 --gamma 0.3 --q2-range 70 146")  # fmt: skip
@@ -68,8 +84,15 @@ def _parser() -> argparse.ArgumentParser:
         ("lambda1", 1.0, "lambda1"), ("lambda2", 1.0, "lambda2"),
         ("W-M1", 1.0, "bound W_M1 on tr(W1*^T W1*)"), ("W-M2", 1.0, "bound W_M2 on tr(W2*^T W2*)"),
     ):  # fmt: skip
-        g.add_argument(f"--{name}", type=float, default=default, help=f"{text} (default: {default})")
-    g.add_argument("--gamma", type=float, default=None, help="attenuation level gamma (default: report gamma_min)")
+        g.add_argument(
+            f"--{name}", type=float, default=default, help=f"{text} (default: {default})"
+        )
+    g.add_argument(
+        "--gamma",
+        type=float,
+        default=None,
+        help="attenuation level gamma (default: report gamma_min)",
+    )
     g.add_argument("--q2-range", type=float, nargs=2, metavar=("LO", "HI"), default=(70.0, 146.0),
                    help="region of q2 in degrees for the bounds (default: 70 146, the paper circle's)")  # fmt: skip
     g.add_argument("--json", action="store_true", help="print JSON")
@@ -77,7 +100,9 @@ def _parser() -> argparse.ArgumentParser:
               "spacerobot study examples/study_small.toml --out results/small\nspacerobot study examples/study_k1_k2_grid.toml --workers 2 --resume\nspacerobot study STUDY.toml --scheduler tcp://127.0.0.1:8786")  # fmt: skip
     st.add_argument("study", help="study TOML file")
     st.add_argument("--out", help="results folder (default: results/NAME)")
-    st.add_argument("--workers", type=int, default=None, help="local worker processes (default: all cores)")
+    st.add_argument(
+        "--workers", type=int, default=None, help="local worker processes (default: all cores)"
+    )
     st.add_argument("--scheduler", default=None, help="Dask scheduler address tcp://HOST:PORT")
     st.add_argument("--resume", action="store_true", help="carry on an interrupted study in --out")
     st.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -85,18 +110,35 @@ def _parser() -> argparse.ArgumentParser:
               "spacerobot tune examples/tune_k1_k2.toml --out results/tune")  # fmt: skip
     tu.add_argument("tune", help="tuning TOML file")
     tu.add_argument("--out", help="results folder (default: results/NAME)")
-    tu.add_argument("--workers", type=int, default=None, help="local worker processes (default: all cores)")
+    tu.add_argument(
+        "--workers", type=int, default=None, help="local worker processes (default: all cores)"
+    )
     tu.add_argument("--scheduler", default=None, help="Dask scheduler address tcp://HOST:PORT")
-    tu.add_argument("--resume", action="store_true", help="carry on an interrupted tuning run in --out")
+    tu.add_argument(
+        "--resume", action="store_true", help="carry on an interrupted tuning run in --out"
+    )
     tu.add_argument("--no-progress", action="store_true", help="no progress line")
-    _add(sub, "list", "list robots, controllers, references, disturbances and uncertainty presets", "spacerobot list")
-    _add(sub, "schema", "print the scenario file format with every field's unit, default and symbol", "spacerobot schema")
+    _add(
+        sub,
+        "list",
+        "list robots, controllers, references, disturbances and uncertainty presets",
+        "spacerobot list",
+    )
+    _add(
+        sub,
+        "schema",
+        "print the scenario file format with every field's unit, default and symbol",
+        "spacerobot schema",
+    )
     return p
 
 
 def _add(sub: Any, name: str, help_text: str, example: str) -> argparse.ArgumentParser:
     parser: argparse.ArgumentParser = sub.add_parser(
-        name, help=help_text, description=help_text, epilog=f"example:\n  {example.replace(chr(10), chr(10) + '  ')}",
+        name,
+        help=help_text,
+        description=help_text,
+        epilog=f"example:\n  {example.replace(chr(10), chr(10) + '  ')}",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     return parser
@@ -168,8 +210,12 @@ def _check_gains(args: argparse.Namespace) -> int:
 
     for name in ("k1", "k2", "eta1", "eta2", "rho1", "lambda1", "lambda2", "W_M1", "W_M2", "gamma"):
         v = getattr(args, name)
-        if v is not None and not (math.isfinite(v) and v >= 0 and (v > 0 or name not in ("k1", "k2", "gamma"))):
-            raise InputError(f"--{name.replace('_', '-')}: must be a finite {'positive' if name in ('k1', 'k2', 'gamma') else 'non-negative'} number, got {v}")
+        if v is not None and not (
+            math.isfinite(v) and v >= 0 and (v > 0 or name not in ("k1", "k2", "gamma"))
+        ):
+            raise InputError(
+                f"--{name.replace('_', '-')}: must be a finite {'positive' if name in ('k1', 'k2', 'gamma') else 'non-negative'} number, got {v}"
+            )
     lo, hi = args.q2_range
     if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
         raise InputError(f"--q2-range: needs LO < HI in degrees, got {lo} {hi}")
@@ -179,7 +225,11 @@ def _check_gains(args: argparse.Namespace) -> int:
         lambda2=args.lambda2, gamma=args.gamma, W_M1=args.W_M1, W_M2=args.W_M2, bounds=bounds,
     )  # fmt: skip
     if args.json:
-        print(json.dumps({"bounds": bounds.to_dict(), "theorem4": report.to_dict()}, indent=2, default=str))
+        print(
+            json.dumps(
+                {"bounds": bounds.to_dict(), "theorem4": report.to_dict()}, indent=2, default=str
+            )
+        )
     else:
         print(f"bounds over q2 in [{lo:g}, {hi:g}] deg: Delta_JG0 = {bounds.delta_J:.4f}, "
               f"sigma_J = {bounds.sigma_J:.4f}, Delta_M0inv = {bounds.delta_Minv:.4f}")  # fmt: skip
@@ -217,7 +267,9 @@ def _tune(args: argparse.Namespace) -> int:
     if not best["feasible"]:
         print(f"{spec.name}: no feasible gains found -> {out}/best.json")
         return EXIT_RUN_FAILED
-    print(f"{spec.name}: best {best['objective']} = {best['value']:.6g} at {best['params']} -> {out}/best.json")
+    print(
+        f"{spec.name}: best {best['objective']} = {best['value']:.6g} at {best['params']} -> {out}/best.json"
+    )
     return EXIT_OK
 
 
@@ -232,7 +284,13 @@ def _list(args: argparse.Namespace) -> int:
         "robots": ["paper2015"],
         "controllers": sorted(CONTROLLERS),
         "references": sorted(n for n in REFERENCES if n != "callable"),
-        "disturbances": sorted(["paper", "visible", *(n for n in DISTURBANCES if n not in ("callable", "sum", "zero", "paper"))]),
+        "disturbances": sorted(
+            [
+                "paper",
+                "visible",
+                *(n for n in DISTURBANCES if n not in ("callable", "sum", "zero", "paper")),
+            ]
+        ),
         "uncertainty presets": list(UNCERTAINTY_PRESETS),
         "paper cases": list(PAPER_CASES),
     }

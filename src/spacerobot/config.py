@@ -75,18 +75,32 @@ class RobotSpec(_Model):
     """The nominal robot the controller uses: a preset, or numbers (SI units)."""
 
     preset: Literal["paper2015"] | None = Field(
-        "paper2015", description="Named robot; 'paper2015' is Table 1 with b0 = 0.5 m. Ignored when numbers are given."
+        "paper2015",
+        description="Named robot; 'paper2015' is Table 1 with b0 = 0.5 m. Ignored when numbers are given.",
     )
     base_mass: PositiveFloat | None = Field(None, description="m0, base mass, kg (Table 1: 40).")
-    base_inertia: PositiveFloat | None = Field(None, description="I0, base inertia about its CoM, kg m^2 (Table 1: 6.667).")
+    base_inertia: PositiveFloat | None = Field(
+        None, description="I0, base inertia about its CoM, kg m^2 (Table 1: 6.667)."
+    )
     b0: Annotated[float, Field(ge=0, allow_inf_nan=False)] | None = Field(
         None, description="b0, base CoM to joint 1 along the base x-axis, m (spec decision: 0.5)."
     )
-    link_masses: list[PositiveFloat] | None = Field(None, description="m_i, link masses, kg (Table 1: [3, 4]).")
-    link_inertias: list[PositiveFloat] | None = Field(None, description="I_i, link inertias about their CoMs, kg m^2 (Table 1: [0.25, 0.333]).")
-    a: list[Annotated[float, Field(ge=0, allow_inf_nan=False)]] | None = Field(None, description="a_i, joint i to CoM of link i, m (Table 1: [0.5, 0.5]).")
-    b: list[Annotated[float, Field(ge=0, allow_inf_nan=False)]] | None = Field(None, description="b_i, CoM of link i to joint i+1 or the end-effector, m (Table 1: [0.5, 0.5]).")
-    mount_angle: FiniteFloat = Field(0.0, description="Joint-1 zero direction from the base x-axis, rad (default 0).")
+    link_masses: list[PositiveFloat] | None = Field(
+        None, description="m_i, link masses, kg (Table 1: [3, 4])."
+    )
+    link_inertias: list[PositiveFloat] | None = Field(
+        None, description="I_i, link inertias about their CoMs, kg m^2 (Table 1: [0.25, 0.333])."
+    )
+    a: list[Annotated[float, Field(ge=0, allow_inf_nan=False)]] | None = Field(
+        None, description="a_i, joint i to CoM of link i, m (Table 1: [0.5, 0.5])."
+    )
+    b: list[Annotated[float, Field(ge=0, allow_inf_nan=False)]] | None = Field(
+        None,
+        description="b_i, CoM of link i to joint i+1 or the end-effector, m (Table 1: [0.5, 0.5]).",
+    )
+    mount_angle: FiniteFloat = Field(
+        0.0, description="Joint-1 zero direction from the base x-axis, rad (default 0)."
+    )
 
     def build(self) -> PlanarRobot:
         numbers = ("base_mass", "base_inertia", "b0", "link_masses", "link_inertias", "a", "b")
@@ -99,7 +113,9 @@ class RobotSpec(_Model):
             )  # fmt: skip
         missing = [f for f in numbers if getattr(self, f) is None]
         if missing:
-            raise InputError(f"robot.{missing[0]}: missing; give all of {', '.join(numbers)} or only a preset")
+            raise InputError(
+                f"robot.{missing[0]}: missing; give all of {', '.join(numbers)} or only a preset"
+            )
         return planar_robot(
             self.base_mass, self.base_inertia, self.b0, self.link_masses, self.link_inertias,  # type: ignore[arg-type]
             self.a, self.b, mount_angle=self.mount_angle,  # type: ignore[arg-type]
@@ -109,12 +125,17 @@ class RobotSpec(_Model):
 class TrueRobotSpec(RobotSpec):
     """The simulated plant: an uncertainty preset applied to the nominal robot, or numbers."""
 
-    preset: Literal["paper2015"] | None = Field(None, description="Named robot (only with explicit numbers absent and uncertainty = 'none').")
+    preset: Literal["paper2015"] | None = Field(
+        None,
+        description="Named robot (only with explicit numbers absent and uncertainty = 'none').",
+    )
     uncertainty: Literal["paper", "pert30", "random", "ideal", "com_offset", "none"] = Field(
         "paper",
         description="Spec 2.7: 'paper' (m0,I0 x0.9; link 1 x1.1; link 2 x1.3), 'pert30', 'random' (x U(1-delta,1+delta)), 'ideal' (p_true = p_nom), 'com_offset' (a_i perturbed, L_i kept), 'none' (use the numbers or preset given here).",
     )
-    delta: Annotated[float, Field(ge=0, lt=1)] = Field(0.3, description="delta, relative half-width of 'random' and 'com_offset' (spec: 0.3).")
+    delta: Annotated[float, Field(ge=0, lt=1)] = Field(
+        0.3, description="delta, relative half-width of 'random' and 'com_offset' (spec: 0.3)."
+    )
     seed: Annotated[int, Field(ge=0)] = Field(0, description="Seed of the random presets.")
 
     def build_true(self, nominal: PlanarRobot) -> PlanarRobot:
@@ -126,28 +147,53 @@ class TrueRobotSpec(RobotSpec):
 class InputMapSpec(_Model):
     """The Chebyshev networks' input X (spec 2.3)."""
 
-    kind: Literal["velocity_free", "velocity"] = Field("velocity_free", description="'velocity_free' (default, 18 channels for n = 2) or 'velocity' (needs derivative = 'filter').")
+    kind: Literal["velocity_free", "velocity"] = Field(
+        "velocity_free",
+        description="'velocity_free' (default, 18 channels for n = 2) or 'velocity' (needs derivative = 'filter').",
+    )
     z1_scale: PositiveFloat = Field(0.1, description="Scale of tanh(z1 / s), m (spec: 0.1).")
-    qd_scale: PositiveFloat = Field(1.0, description="Joint-rate scale of the 'velocity' map, rad/s.")
-    z1d_scale: PositiveFloat = Field(0.5, description="Velocity-error scale of the 'velocity' map, m/s.")
-    centre: Point | None = Field(None, description="c, centre used to scale positions, m (default: the reference's).")
-    radius: PositiveFloat | None = Field(None, description="R, position scale, m (default: the reference's).")
-    speed: PositiveFloat | None = Field(None, description="R omega, velocity scale, m/s (default: the reference's).")
+    qd_scale: PositiveFloat = Field(
+        1.0, description="Joint-rate scale of the 'velocity' map, rad/s."
+    )
+    z1d_scale: PositiveFloat = Field(
+        0.5, description="Velocity-error scale of the 'velocity' map, m/s."
+    )
+    centre: Point | None = Field(
+        None, description="c, centre used to scale positions, m (default: the reference's)."
+    )
+    radius: PositiveFloat | None = Field(
+        None, description="R, position scale, m (default: the reference's)."
+    )
+    speed: PositiveFloat | None = Field(
+        None, description="R omega, velocity scale, m/s (default: the reference's)."
+    )
 
 
 class CNNSpec(_Model):
     """The paper's adaptive backstepping law with Chebyshev networks (eqs. 8-18)."""
 
-    type: Literal["cnn_l2", "backstepping"] = Field("cnn_l2", description="'cnn_l2', or 'backstepping' (the same law with W_hat = 0).")
+    type: Literal["cnn_l2", "backstepping"] = Field(
+        "cnn_l2", description="'cnn_l2', or 'backstepping' (the same law with W_hat = 0)."
+    )
     k1: PositiveFloat = Field(10.0, description="k1, eq. (11) (Table 1: 10).")
     k2: PositiveFloat = Field(5.0, description="k2, eq. (16) (Table 1: 5).")
-    eta1: Annotated[float, Field(ge=0)] = Field(0.5, description="eta1, leakage of eq. (17) (Table 1: 0.5).")
-    eta2: Annotated[float, Field(ge=0)] = Field(0.7, description="eta2, leakage of eq. (18) (Table 1: 0.7).")
+    eta1: Annotated[float, Field(ge=0)] = Field(
+        0.5, description="eta1, leakage of eq. (17) (Table 1: 0.5)."
+    )
+    eta2: Annotated[float, Field(ge=0)] = Field(
+        0.7, description="eta2, leakage of eq. (18) (Table 1: 0.7)."
+    )
     xi1: PositiveFloat = Field(0.3, description="xi1, adaptation of eq. (17) (Table 1: 0.3).")
     xi2: PositiveFloat = Field(0.5, description="xi2, adaptation of eq. (18) (Table 1: 0.5).")
-    rho1: Annotated[float, Field(ge=0)] = Field(2.2, description="varrho1 ('rho1' in Table 1), eq. (16) (Table 1: 2.2).")
-    order: Annotated[int, Field(ge=1, le=12)] = Field(3, description="N, Chebyshev order, eqs. (5)-(6) (paper: 3).")
-    derivative: Literal["analytic", "filter"] = Field("analytic", description="dq_bar/dt: 'analytic' (option A) or 'filter' (option B), spec 2.5.")
+    rho1: Annotated[float, Field(ge=0)] = Field(
+        2.2, description="varrho1 ('rho1' in Table 1), eq. (16) (Table 1: 2.2)."
+    )
+    order: Annotated[int, Field(ge=1, le=12)] = Field(
+        3, description="N, Chebyshev order, eqs. (5)-(6) (paper: 3)."
+    )
+    derivative: Literal["analytic", "filter"] = Field(
+        "analytic", description="dq_bar/dt: 'analytic' (option A) or 'filter' (option B), spec 2.5."
+    )
     filter_time: PositiveFloat = Field(0.01, description="tau_f of option B, s (spec: 0.01).")
     input_map: InputMapSpec = Field(default_factory=InputMapSpec, description="Network input X.")
 
@@ -188,14 +234,18 @@ class CircleSpec(_Model):
     type: Literal["circle"] = "circle"
     centre: Point | Literal["paper"] = Field("paper", description="c, m; 'paper' = r_G(q0; p_nom).")
     radius: PositiveFloat = Field(1.0, description="R, m (paper: 1).")
-    omega: FiniteFloat = Field(2 * math.pi / 10, description="omega, rad/s (spec: 2 pi / 10, counter-clockwise).")
-    phase: FiniteFloat | Literal["paper"] = Field("paper", description="phi0, rad; 'paper' = the direction of x(0) from c.")
+    omega: FiniteFloat = Field(
+        2 * math.pi / 10, description="omega, rad/s (spec: 2 pi / 10, counter-clockwise)."
+    )
+    phase: FiniteFloat | Literal["paper"] = Field(
+        "paper", description="phi0, rad; 'paper' = the direction of x(0) from c."
+    )
 
     def build(self, robot: PlanarRobot, q0: tuple[float, ...]) -> Reference:
         paper = Circle.paper(robot, q0)
         centre = paper.centre if self.centre == "paper" else self.centre
         phase = paper.phase if self.phase == "paper" else self.phase
-        return Circle(centre=centre, radius=self.radius, omega=self.omega, phase=phase)  # type: ignore[arg-type]
+        return Circle(centre=centre, radius=self.radius, omega=self.omega, phase=phase)
 
 
 class LineSpec(_Model):
@@ -220,7 +270,9 @@ class PointToPointSpec(_Model):
     dwell: Annotated[float, Field(ge=0)] = Field(0.0, description="Rest at each waypoint, s.")
 
     def build(self, robot: PlanarRobot, q0: tuple[float, ...]) -> Reference:
-        return PointToPoint(waypoints=tuple(self.waypoints), segment_time=self.segment_time, dwell=self.dwell)
+        return PointToPoint(
+            waypoints=tuple(self.waypoints), segment_time=self.segment_time, dwell=self.dwell
+        )
 
 
 class LissajousSpec(_Model):
@@ -233,16 +285,22 @@ class LissajousSpec(_Model):
     phase: tuple[FiniteFloat, FiniteFloat] = Field((math.pi / 2, 0.0), description="(px, py), rad.")
 
     def build(self, robot: PlanarRobot, q0: tuple[float, ...]) -> Reference:
-        return Lissajous(centre=self.centre, amplitude=self.amplitude, frequency=self.frequency, phase=self.phase)
+        return Lissajous(
+            centre=self.centre, amplitude=self.amplitude, frequency=self.frequency, phase=self.phase
+        )
 
 
 class PaperDisturbanceSpec(_Model):
     """The paper's tau_d = a [2 sin(nc t), cos(2 nc t), -4 sin(nc t)] (Table 1)."""
 
-    type: Literal["paper", "visible"] = Field(description="'paper' (a = 0.01, nc = 0.02) or 'visible' (a = 5, nc = 2, spec 5.2).")
+    type: Literal["paper", "visible"] = Field(
+        description="'paper' (a = 0.01, nc = 0.02) or 'visible' (a = 5, nc = 2, spec 5.2)."
+    )
     amplitude: PositiveFloat | None = Field(None, description="a, N m.")
     frequency: PositiveFloat | None = Field(None, description="n_c, rad/s.")
-    components: list[Annotated[int, Field(ge=-1, le=2)]] = Field([0, 1], description="Component of the paper's 3-vector driving each joint (-1: none).")
+    components: list[Annotated[int, Field(ge=-1, le=2)]] = Field(
+        [0, 1], description="Component of the paper's 3-vector driving each joint (-1: none)."
+    )
 
     def build(self) -> Disturbance:
         base = PaperDisturbance() if self.type == "paper" else PaperDisturbance.visible()
@@ -274,14 +332,18 @@ class SinusoidSpec(_Model):
     phase: FiniteFloat = Field(0.0, description="rad.")
 
     def build(self) -> Disturbance:
-        return Sinusoid(joint=self.joint, amplitude=self.amplitude, frequency=self.frequency, phase=self.phase)
+        return Sinusoid(
+            joint=self.joint, amplitude=self.amplitude, frequency=self.frequency, phase=self.phase
+        )
 
 
 class NoiseSpec(_Model):
     """Zero-order-held Gaussian torque noise, deterministic for a seed."""
 
     type: Literal["noise"]
-    std: Annotated[float, Field(ge=0)] | list[Annotated[float, Field(ge=0)]] = Field(description="Standard deviation, N m (one, or one per joint).")
+    std: Annotated[float, Field(ge=0)] | list[Annotated[float, Field(ge=0)]] = Field(
+        description="Standard deviation, N m (one, or one per joint)."
+    )
     sample_time: PositiveFloat = Field(0.01, description="Hold time, s.")
     seed: Annotated[int, Field(ge=0)] = Field(0, description="Seed.")
 
@@ -299,30 +361,49 @@ ReferenceSpec = Annotated[
 ]
 
 
+def _paper_disturbance() -> list[PaperDisturbanceSpec | StepSpec | SinusoidSpec | NoiseSpec]:
+    return [PaperDisturbanceSpec(type="paper")]
+
+
 class FaultSpec(_Model):
     """Actuator fault: from ``start`` the joint delivers effectiveness * tau + bias."""
 
     joint: Annotated[int, Field(ge=0)] = Field(description="Joint index, from 0.")
     start: Annotated[float, Field(ge=0)] = Field(description="Onset, s.")
-    effectiveness: Annotated[float, Field(ge=0, le=1)] = Field(1.0, description="Loss of effectiveness factor in [0, 1].")
+    effectiveness: Annotated[float, Field(ge=0, le=1)] = Field(
+        1.0, description="Loss of effectiveness factor in [0, 1]."
+    )
     bias: FiniteFloat = Field(0.0, description="Bias torque, N m.")
-    end: Annotated[float, Field(gt=0)] = Field(math.inf, description="End of the fault, s (default: never).")
+    end: Annotated[float, Field(gt=0)] = Field(
+        math.inf, description="End of the fault, s (default: never)."
+    )
 
 
 class InitialConditionSpec(_Model):
     """Initial configuration and joint rates (spec 5.3)."""
 
-    kind: Literal["matched", "rest", "explicit"] = Field("matched", description="'matched' (z2(0) = 0), 'rest' (qdot = 0) or 'explicit' (qd_m0).")
-    q0: list[FiniteFloat] = Field(list(PAPER_Q0), description="[x0, y0, theta0, q1..qn], m and rad (spec: [0, 0, 0, pi/4, 2 pi/3]).")
+    kind: Literal["matched", "rest", "explicit"] = Field(
+        "matched", description="'matched' (z2(0) = 0), 'rest' (qdot = 0) or 'explicit' (qd_m0)."
+    )
+    q0: list[FiniteFloat] = Field(
+        list(PAPER_Q0),
+        description="[x0, y0, theta0, q1..qn], m and rad (spec: [0, 0, 0, pi/4, 2 pi/3]).",
+    )
     qd_m0: list[FiniteFloat] | None = Field(None, description="Joint rates for 'explicit', rad/s.")
 
 
 class LimitsSpec(_Model):
     """Runtime guards."""
 
-    torque_limit: PositiveFloat | None = Field(None, description="|tau_i| limit, N m (default: none).")
-    torque_limit_mode: Literal["saturate", "abort"] = Field("saturate", description="Saturate the command, or stop with status 'torque_limit'.")
-    singularity_threshold: PositiveFloat = Field(1e-3, description="Stop when |det J_G0| falls below it (spec 7, item 24).")
+    torque_limit: PositiveFloat | None = Field(
+        None, description="|tau_i| limit, N m (default: none)."
+    )
+    torque_limit_mode: Literal["saturate", "abort"] = Field(
+        "saturate", description="Saturate the command, or stop with status 'torque_limit'."
+    )
+    singularity_threshold: PositiveFloat = Field(
+        1e-3, description="Stop when |det J_G0| falls below it (spec 7, item 24)."
+    )
     divergence_limit: PositiveFloat = Field(10.0, description="Stop when |z1| exceeds it, m.")
 
 
@@ -331,7 +412,9 @@ class OutputsSpec(_Model):
 
     log_theta: bool = Field(True, description="Log the basis Theta (needed for gamma*_LS).")
     log_weights: bool = Field(False, description="Log every weight entry (Fig. 4).")
-    formats: list[Literal["csv", "parquet"]] = Field(["csv", "parquet"], description="Time-series table formats.")
+    formats: list[Literal["csv", "parquet"]] = Field(
+        ["csv", "parquet"], description="Time-series table formats."
+    )
     plot: bool = Field(False, description="Write figures (also --plot).")
 
 
@@ -341,18 +424,31 @@ class ScenarioFile(_Model):
     name: str = Field("scenario", description="A label for reports.")
     t_final: PositiveFloat = Field(20.0, description="Duration, s (spec: 20).")
     dt: PositiveFloat = Field(1e-3, description="RK4 step, s (spec: 1e-3).")
-    integrator: Literal["rk4"] = Field("rk4", description="Fixed-step classic Runge-Kutta, the controller evaluated at every stage.")
-    log_every: Annotated[int, Field(ge=1)] = Field(10, description="Log every this many steps (spec: 10).")
-    robot: RobotSpec = Field(default_factory=RobotSpec, description="Nominal robot (the controller's model).")
-    true_robot: TrueRobotSpec = Field(default_factory=TrueRobotSpec, description="The simulated plant.")
+    integrator: Literal["rk4"] = Field(
+        "rk4",
+        description="Fixed-step classic Runge-Kutta, the controller evaluated at every stage.",
+    )
+    log_every: Annotated[int, Field(ge=1)] = Field(
+        10, description="Log every this many steps (spec: 10)."
+    )
+    robot: RobotSpec = Field(
+        default_factory=RobotSpec, description="Nominal robot (the controller's model)."
+    )
+    true_robot: TrueRobotSpec = Field(
+        default_factory=TrueRobotSpec, description="The simulated plant."
+    )
     controller: ControllerSpec = Field(default_factory=CNNSpec, description="Controller and gains.")
-    reference: ReferenceSpec = Field(default_factory=CircleSpec, description="Desired end-effector trajectory.")
+    reference: ReferenceSpec = Field(
+        default_factory=CircleSpec, description="Desired end-effector trajectory."
+    )
     disturbance: list[DisturbanceSpec] = Field(
-        default_factory=lambda: [PaperDisturbanceSpec(type="paper")],
+        default_factory=_paper_disturbance,
         description="Joint-space disturbance terms, summed ([] for none; default: the paper's).",
     )
     faults: list[FaultSpec] = Field(default_factory=list, description="Actuator faults.")
-    initial_condition: InitialConditionSpec = Field(default_factory=InitialConditionSpec, description="Start.")
+    initial_condition: InitialConditionSpec = Field(
+        default_factory=InitialConditionSpec, description="Start."
+    )
     limits: LimitsSpec = Field(default_factory=LimitsSpec, description="Runtime guards.")
     outputs: OutputsSpec = Field(default_factory=OutputsSpec, description="Outputs.")
 
@@ -415,7 +511,9 @@ def resolve(spec: ScenarioFile) -> Scenario:
         ic = spec.initial_condition
         q0 = tuple(ic.q0)
         if len(q0) != 3 + n:
-            raise InputError(f"initial_condition.q0: needs {3 + n} values [x0, y0, theta0, q1..q{n}], got {len(q0)}")
+            raise InputError(
+                f"initial_condition.q0: needs {3 + n} values [x0, y0, theta0, q1..q{n}], got {len(q0)}"
+            )
         reference = spec.reference.build(robot, q0)
         terms = tuple(_built(f"disturbance[{i}]", d.build) for i, d in enumerate(spec.disturbance))
         for i, term in enumerate(terms):
@@ -511,7 +609,11 @@ def _one_line(exc: pydantic.ValidationError) -> str:
     if kind == "missing":
         return f"{loc}: missing; add it"
     value = err.get("input")
-    shown = repr(value) if not isinstance(value, dict | list) or len(repr(value)) < 60 else type(value).__name__
+    shown = (
+        repr(value)
+        if not isinstance(value, dict | list) or len(repr(value)) < 60
+        else type(value).__name__
+    )
     return f"{loc}: {err['msg'].lower()} (got {shown})"
 
 
@@ -544,7 +646,9 @@ def _fields_at(model: Any, path: list[Any]) -> list[str]:
                 nxt.extend(_models_in(m.model_fields[part].annotation))
             elif isinstance(part, str):
                 nxt.extend(
-                    sub for sub in _models_in(m) if getattr(sub, "model_fields", {}).get("type") is not None
+                    sub
+                    for sub in _models_in(m)
+                    if getattr(sub, "model_fields", {}).get("type") is not None
                     and part in str(sub.model_fields["type"].annotation)
                 )
         models = nxt or models

@@ -53,7 +53,9 @@ def _jsonable(v: Any) -> Any:
     return v
 
 
-def write_run(folder: Path, result: SimulationResult, spec: ScenarioFile, *, plot: bool = False) -> None:
+def write_run(
+    folder: Path, result: SimulationResult, spec: ScenarioFile, *, plot: bool = False
+) -> None:
     """Write one run's results folder (see module docstring)."""
     import tomli_w
 
@@ -111,7 +113,10 @@ def schema_text() -> str:
     """The scenario file format, field by field, with unit, default and symbol."""
     from spacerobot.config import ScenarioFile
 
-    lines = ["# spacerobot scenario file (TOML). Every key is optional; defaults reproduce case C1.", ""]
+    lines = [
+        "# spacerobot scenario file (TOML). Every key is optional; defaults reproduce case C1.",
+        "",
+    ]
     _describe(ScenarioFile, "", lines)
     return "\n".join(lines)
 
@@ -128,15 +133,23 @@ def _describe(model: Any, prefix: str, lines: list[str]) -> None:
             is_list = "list" in str(field.annotation)
             nested.append((name, subs, is_list))
             continue
-        default = "required" if field.is_required() else repr(field.get_default(call_default_factory=True))
+        default = (
+            "required"
+            if field.is_required()
+            else repr(field.get_default(call_default_factory=True))
+        )
         lines.append(f"{prefix}{name} = {default:<14s} # {field.description or ''}")
     for name, subs, is_list in nested:
         key = f"{prefix}{name}"
         for sub in subs:
             tag = sub.model_fields.get("type")
-            label = f" (type = {tag.annotation.__args__})" if tag is not None and len(subs) > 1 else ""
+            label = (
+                f" (type = {tag.annotation.__args__})" if tag is not None and len(subs) > 1 else ""
+            )
             lines.append("")
-            lines.append(f"[{'[' if is_list else ''}{key}{']' if is_list else ''}]{label}   # {(sub.__doc__ or '').strip().splitlines()[0]}")
+            lines.append(
+                f"[{'[' if is_list else ''}{key}{']' if is_list else ''}]{label}   # {(sub.__doc__ or '').strip().splitlines()[0]}"
+            )
             _describe_fields(sub, lines)
 
 
@@ -151,8 +164,16 @@ def _describe_fields(model: Any, lines: list[str]) -> None:
             lines.append(f"{name}: a table, see [{name}] of {model.__name__}")
             for sub in subs:
                 for n2, f2 in sub.model_fields.items():
-                    default = "required" if f2.is_required() else repr(f2.get_default(call_default_factory=True))
+                    default = (
+                        "required"
+                        if f2.is_required()
+                        else repr(f2.get_default(call_default_factory=True))
+                    )
                     lines.append(f"  {name}.{n2} = {default:<12s} # {f2.description or ''}")
             continue
-        default = "required" if field.is_required() else repr(field.get_default(call_default_factory=True))
+        default = (
+            "required"
+            if field.is_required()
+            else repr(field.get_default(call_default_factory=True))
+        )
         lines.append(f"{name} = {default:<14s} # {field.description or ''}")

@@ -111,7 +111,9 @@ class PlanarRobot:
         packed: NDArray[np.float64] = self._packed  # type: ignore[attr-defined]
         return packed
 
-    def scaled(self, mass_factors: Sequence[float], inertia_factors: Sequence[float]) -> PlanarRobot:
+    def scaled(
+        self, mass_factors: Sequence[float], inertia_factors: Sequence[float]
+    ) -> PlanarRobot:
         """A copy with each body's mass and inertia multiplied by a factor (base first).
 
         Parameters
@@ -126,7 +128,9 @@ class PlanarRobot:
             self,
             base_mass=self.base_mass * mass_factors[0],
             base_inertia=self.base_inertia * inertia_factors[0],
-            link_masses=tuple(m * f for m, f in zip(self.link_masses, mass_factors[1:], strict=True)),
+            link_masses=tuple(
+                m * f for m, f in zip(self.link_masses, mass_factors[1:], strict=True)
+            ),
             link_inertias=tuple(
                 i * f for i, f in zip(self.link_inertias, inertia_factors[1:], strict=True)
             ),
@@ -190,7 +194,9 @@ def _validate(robot: PlanarRobot) -> None:
                 raise ValueError(f"{field}[{i}]: must be non-negative, got {v}")
     for i, (ai, bi) in enumerate(zip(robot.a, robot.b, strict=True)):
         if ai + bi <= 0:
-            raise ValueError(f"a[{i}] + b[{i}]: link {i + 1} has zero length; give a positive a or b")
+            raise ValueError(
+                f"a[{i}] + b[{i}]: link {i + 1} has zero length; give a positive a or b"
+            )
 
 
 def _pack(robot: PlanarRobot) -> NDArray[np.float64]:

@@ -16,8 +16,6 @@ Zhang et al. (2015), section 4 and Table 1; design specification sections 5.1 to
 
 from __future__ import annotations
 
-import dataclasses
-
 from spacerobot.control.controllers import CNNL2Controller
 from spacerobot.disturbances import PaperDisturbance
 from spacerobot.references import Circle
@@ -70,10 +68,12 @@ def paper_scenario(
         raise ValueError(f"case: unknown {case!r}; choose one of {', '.join(PAPER_CASES)}")
     spec = PAPER_CASES[case]
     nominal = paper2015()
-    plant = uncertainty if isinstance(uncertainty, PlanarRobot) else true_robot(nominal, uncertainty)
+    plant = (
+        uncertainty if isinstance(uncertainty, PlanarRobot) else true_robot(nominal, uncertainty)
+    )
     controller = CNNL2Controller(k1=float(spec["k1"]), k2=float(spec["k2"]), networks=networks)
     tau_d = PaperDisturbance() if (disturbance and spec["disturbance"]) else None
-    scenario = Scenario(
+    return Scenario(
         robot=nominal,
         true_robot=plant,
         controller=controller,
@@ -83,4 +83,3 @@ def paper_scenario(
         t_final=t_final,
         name=case,
     )
-    return dataclasses.replace(scenario)

@@ -64,7 +64,10 @@ def true_robot(
     if preset == "com_offset":
         lengths = nominal.link_lengths
         a = tuple(
-            min(ai * f, li) for ai, f, li in zip(nominal.a, rng.uniform(1 - delta, 1 + delta, n), lengths, strict=True)
+            min(ai * f, li)
+            for ai, f, li in zip(
+                nominal.a, rng.uniform(1 - delta, 1 + delta, n), lengths, strict=True
+            )
         )
         b = tuple(li - ai for ai, li in zip(a, lengths, strict=True))
         return dataclasses.replace(nominal, a=a, b=b)

@@ -138,7 +138,9 @@ class CNNL2Controller(Controller):
             if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
                 raise ValueError(f"controller.{field}: must be a non-negative number, got {v!r}")
         if not isinstance(self.order, int) or isinstance(self.order, bool) or self.order < 1:
-            raise ValueError(f"controller.order: the Chebyshev order must be an integer >= 1, got {self.order!r}")
+            raise ValueError(
+                f"controller.order: the Chebyshev order must be an integer >= 1, got {self.order!r}"
+            )
         if self.derivative not in ("analytic", "filter"):
             raise ValueError(
                 f"controller.derivative: unknown {self.derivative!r}; choose 'analytic' or 'filter'"
@@ -172,7 +174,9 @@ class CNNL2Controller(Controller):
 
     def to_dict(self) -> dict[str, Any]:
         d = super().to_dict()
-        d["input_map"] = {k: v for k, v in dataclasses.asdict(self.input_map).items() if v is not None}
+        d["input_map"] = {
+            k: v for k, v in dataclasses.asdict(self.input_map).items() if v is not None
+        }
         return d
 
 

@@ -155,7 +155,9 @@ def _validate_scenario(s: Scenario) -> None:
     if s.torque_limit is not None and not (s.torque_limit > 0):
         raise ValueError(f"torque_limit: must be positive (or none), got {s.torque_limit}")
     if s.torque_limit_mode not in ("saturate", "abort"):
-        raise ValueError(f"torque_limit_mode: choose 'saturate' or 'abort', got {s.torque_limit_mode!r}")
+        raise ValueError(
+            f"torque_limit_mode: choose 'saturate' or 'abort', got {s.torque_limit_mode!r}"
+        )
     if len(s.initial_condition.q0) != 3 + n:
         raise ValueError(
             f"initial_condition.q0: needs {3 + n} values [x0, y0, theta0, q1..q{n}], "
@@ -234,7 +236,9 @@ class SimulationResult:
         return self.status == "success"
 
 
-def _log_layout(n: int, L: int, log_theta: bool, log_weights: bool) -> tuple[Array, dict[str, tuple[int, int]], int]:
+def _log_layout(
+    n: int, L: int, log_theta: bool, log_weights: bool
+) -> tuple[NDArray[np.int64], dict[str, tuple[int, int]], int]:
     d = 3 + n
     widths = {
         "t": 1, "q": d, "qd": d, "x": 2, "xdot": 2, "xd": 2, "xd_dot": 2, "z1": 2, "z2": n,
@@ -299,7 +303,7 @@ class _Prepared:
     x0: Array
     L: int
     p_inputs: int
-    offsets: Array
+    offsets: NDArray[np.int64]
     spans: dict[str, tuple[int, int]]
     width: int
     n_rows: int
@@ -319,7 +323,9 @@ def prepare(s: Scenario) -> _Prepared:
     ctrl = s.controller
     L = ctrl.network_size(n)
     p_inputs = ctrl.input_map.n_inputs(n) if isinstance(ctrl, CNNL2Controller) else 0
-    ip = ctrl.input_map.pack(s.reference.scale) if isinstance(ctrl, CNNL2Controller) else np.zeros(9)
+    ip = (
+        ctrl.input_map.pack(s.reference.scale) if isinstance(ctrl, CNNL2Controller) else np.zeros(9)
+    )
     so = np.zeros(_cl.SO_SIZE)
     so[_cl.SO_DT] = s.dt
     so[_cl.SO_TAU_LIMIT] = np.inf if s.torque_limit is None else s.torque_limit
@@ -361,7 +367,9 @@ _MESSAGES = {
 }
 
 
-def _finish(s: Scenario, prep: _Prepared, code: int, n_log: int, k: int, x: Array, log: Array) -> SimulationResult:
+def _finish(
+    s: Scenario, prep: _Prepared, code: int, n_log: int, k: int, x: Array, log: Array
+) -> SimulationResult:
     from spacerobot.simulation.metrics import scenario_metrics
 
     status = _cl.STATUS[code]
@@ -398,7 +406,9 @@ def simulate(scenario: Scenario) -> SimulationResult:
 
 
 @njit(cache=True, parallel=True)
-def _run_batch(PT, PN, CP, IP, SO, REF, TAUD, EFF, BIAS, X0, n_steps, log_every, L, p_inputs, lo, LOG, OUT, XF):  # type: ignore[no-untyped-def]
+def _run_batch(  # type: ignore[no-untyped-def]
+    PT, PN, CP, IP, SO, REF, TAUD, EFF, BIAS, X0, n_steps, log_every, L, p_inputs, lo, LOG, OUT, XF
+):
     for b in prange(PT.shape[0]):
         code, n_log, k, x = _cl.run(
             PT[b], PN[b], CP[b], IP[b], SO[b], REF[b], TAUD[b], EFF[b], BIAS[b], X0[b],
@@ -431,7 +441,14 @@ def simulate_batch(scenarios: Iterable[Scenario], *, chunk: int = 16) -> list[Si
     results: list[SimulationResult | None] = [None] * len(items)
     groups: dict[tuple[Any, ...], list[int]] = {}
     for i, s in enumerate(items):
-        p_key = (s.robot.n_joints, s.controller.n_states(s.robot.n_joints), s.n_steps, s.log_every, s.log_theta, s.log_weights)
+        p_key = (
+            s.robot.n_joints,
+            s.controller.n_states(s.robot.n_joints),
+            s.n_steps,
+            s.log_every,
+            s.log_theta,
+            s.log_weights,
+        )
         groups.setdefault(p_key, []).append(i)
     for idx in groups.values():
         for start in range(0, len(idx), chunk):

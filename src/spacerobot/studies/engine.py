@@ -49,11 +49,27 @@ def run_chunk(base: dict[str, Any], runs: Sequence[dict[str, Any]]) -> list[dict
             continue
         result = simulate(scenario)
         resolved = scenario_to_dict(spec, scenario)
-        rows.append(_row(run, resolved, result.status, result.message, result.metrics, time.perf_counter() - t0))
+        rows.append(
+            _row(
+                run,
+                resolved,
+                result.status,
+                result.message,
+                result.metrics,
+                time.perf_counter() - t0,
+            )
+        )
     return rows
 
 
-def _row(run: RunSpec, scenario: dict[str, Any], status: str, message: str, metrics: dict[str, Any], elapsed: float) -> dict[str, Any]:
+def _row(
+    run: RunSpec,
+    scenario: dict[str, Any],
+    status: str,
+    message: str,
+    metrics: dict[str, Any],
+    elapsed: float,
+) -> dict[str, Any]:
     return {
         "run_id": run.run_id, "index": run.index, "seed": run.seed, "params": run.params,
         "scenario": scenario, "status": status, "message": message,
@@ -84,14 +100,20 @@ def _executor(workers: int, scheduler: str | None) -> tuple[cf.Executor, Callabl
         try:
             from distributed import Client
         except ImportError:
-            raise InputError("--scheduler: needs dask.distributed; install spacerobot[distributed]") from None
+            raise InputError(
+                "--scheduler: needs dask.distributed; install spacerobot[distributed]"
+            ) from None
         try:
             client = Client(scheduler, timeout=10)
         except (OSError, TimeoutError) as exc:
-            raise InputError(f"--scheduler: cannot reach {scheduler} ({type(exc).__name__}); is the scheduler running?") from None
+            raise InputError(
+                f"--scheduler: cannot reach {scheduler} ({type(exc).__name__}); is the scheduler running?"
+            ) from None
         return client.get_executor(), client.close
     method = "fork" if sys.platform.startswith("linux") else "spawn"
-    pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context(method))
+    pool = cf.ProcessPoolExecutor(
+        max_workers=workers, mp_context=multiprocessing.get_context(method)
+    )
     return pool, lambda: pool.shutdown(wait=True, cancel_futures=True)
 
 
@@ -133,7 +155,9 @@ def run_study(
     fingerprint = study_hash(spec, base)
     db = out / "store.sqlite"
     if db.exists() and not resume:
-        raise InputError(f"--out: {out} already holds a study; pass --resume to carry on, or choose another folder")
+        raise InputError(
+            f"--out: {out} already holds a study; pass --resume to carry on, or choose another folder"
+        )
     try:
         store = ResultStore(db, fingerprint)
     except ValueError as exc:
@@ -151,7 +175,15 @@ def run_study(
     return frame
 
 
-def _execute(store: ResultStore, base: dict[str, Any], runs: list[RunSpec], todo: list[RunSpec], workers: int, scheduler: str | None, progress: bool) -> None:
+def _execute(
+    store: ResultStore,
+    base: dict[str, Any],
+    runs: list[RunSpec],
+    todo: list[RunSpec],
+    workers: int,
+    scheduler: str | None,
+    progress: bool,
+) -> None:
     from tqdm import tqdm
 
     bar = tqdm(total=len(runs), initial=len(runs) - len(todo), unit="run", disable=not progress,
@@ -177,14 +209,26 @@ def _execute(store: ResultStore, base: dict[str, Any], runs: list[RunSpec], todo
         size = max(1, min(8, math.ceil(len(todo) / (workers * 8))))
         executor, close = _executor(workers, scheduler)
         try:
-            _pump(executor, base, list(_chunks(todo, size)), 2 * workers if scheduler is None else 64, commit)
+            _pump(
+                executor,
+                base,
+                list(_chunks(todo, size)),
+                2 * workers if scheduler is None else 64,
+                commit,
+            )
         finally:
             close()
     finally:
         bar.close()
 
 
-def _pump(executor: cf.Executor, base: dict[str, Any], chunks: list[list[dict[str, Any]]], window: int, commit: Callable[[list[dict[str, Any]]], None]) -> None:
+def _pump(
+    executor: cf.Executor,
+    base: dict[str, Any],
+    chunks: list[list[dict[str, Any]]],
+    window: int,
+    commit: Callable[[list[dict[str, Any]]], None],
+) -> None:
     """Keep ``window`` chunks in flight; commit each as it completes."""
     pending: set[cf.Future[list[dict[str, Any]]]] = set()
     it = iter(chunks)

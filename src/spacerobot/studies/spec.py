@@ -56,12 +56,19 @@ class Distribution(_Model):
     low: float | None = Field(None, description="Lower bound (uniform, loguniform).")
     high: float | None = Field(None, description="Upper bound (uniform, loguniform).")
     mean: float | None = Field(None, description="Mean (normal).")
-    std: Annotated[float, Field(gt=0)] | None = Field(None, description="Standard deviation (normal).")
+    std: Annotated[float, Field(gt=0)] | None = Field(
+        None, description="Standard deviation (normal)."
+    )
     values: list[Any] | None = Field(None, description="Values (choice).")
 
     @pydantic.model_validator(mode="after")
     def _complete(self) -> Distribution:
-        need = {"uniform": ("low", "high"), "loguniform": ("low", "high"), "normal": ("mean", "std"), "choice": ("values",)}
+        need = {
+            "uniform": ("low", "high"),
+            "loguniform": ("low", "high"),
+            "normal": ("mean", "std"),
+            "choice": ("values",),
+        }
         for key in need[self.dist]:
             if getattr(self, key) is None:
                 raise ValueError(f"dist = {self.dist!r} needs {key!r}")
@@ -88,7 +95,9 @@ class RandomSpec(_Model):
     """Random sampling: ``samples`` draws of every listed field."""
 
     model_config = ConfigDict(extra="allow", frozen=True)
-    samples: Annotated[int, Field(ge=0, le=10_000_000)] = Field(0, description="Number of samples (0: none).")
+    samples: Annotated[int, Field(ge=0, le=10_000_000)] = Field(
+        0, description="Number of samples (0: none)."
+    )
 
     def fields(self) -> dict[str, Distribution]:
         extra = self.model_extra or {}
@@ -105,13 +114,28 @@ class StudySpec(_Model):
     """A study: base scenario, fixed overrides, a grid, random samples and replicates."""
 
     name: str = Field("study", description="A label.")
-    base: str | dict[str, Any] = Field("C1", description="Scenario file path (relative to the study file), a paper case 'C1'..'C6', or an inline scenario table.")
-    seed: Annotated[int, Field(ge=0)] = Field(0, description="Root seed of SeedSequence(seed).spawn(n).")
-    replicates: Annotated[int, Field(ge=1, le=1_000_000)] = Field(1, description="Runs per grid point and sample.")
-    overrides: dict[str, Any] = Field(default_factory=dict, description="Fixed dotted-field changes to the base scenario.")
-    grid: dict[str, list[Any]] = Field(default_factory=dict, description="Cartesian product over dotted fields, each a list of values.")
+    base: str | dict[str, Any] = Field(
+        "C1",
+        description="Scenario file path (relative to the study file), a paper case 'C1'..'C6', or an inline scenario table.",
+    )
+    seed: Annotated[int, Field(ge=0)] = Field(
+        0, description="Root seed of SeedSequence(seed).spawn(n)."
+    )
+    replicates: Annotated[int, Field(ge=1, le=1_000_000)] = Field(
+        1, description="Runs per grid point and sample."
+    )
+    overrides: dict[str, Any] = Field(
+        default_factory=dict, description="Fixed dotted-field changes to the base scenario."
+    )
+    grid: dict[str, list[Any]] = Field(
+        default_factory=dict,
+        description="Cartesian product over dotted fields, each a list of values.",
+    )
     random: RandomSpec = Field(default_factory=RandomSpec, description="Random samples.")
-    zip: dict[str, list[Any]] = Field(default_factory=dict, description="Fields varied together (equal-length lists), crossed with the grid.")
+    zip: dict[str, list[Any]] = Field(
+        default_factory=dict,
+        description="Fields varied together (equal-length lists), crossed with the grid.",
+    )
 
 
 class RunSpec(BaseModel):
@@ -193,7 +217,9 @@ def _set(d: dict[str, Any], dotted: str, value: Any, where: str) -> None:
         nxt_is_index = parts[i + 1].isdigit()
         if isinstance(node, list):
             if not part.isdigit() or int(part) >= len(node):
-                raise InputError(f"{where}.{dotted}: {part!r} is not an index of a list of {len(node)}")
+                raise InputError(
+                    f"{where}.{dotted}: {part!r} is not an index of a list of {len(node)}"
+                )
             node = node[int(part)]
             continue
         if not isinstance(node, dict):
@@ -261,7 +287,9 @@ def expand(spec: StudySpec, base: dict[str, Any], *, check: bool = False) -> lis
     return runs
 
 
-def scenario_dict_of(base: dict[str, Any], run: RunSpec, *, validate: bool = False) -> dict[str, Any]:
+def scenario_dict_of(
+    base: dict[str, Any], run: RunSpec, *, validate: bool = False
+) -> dict[str, Any]:
     """The scenario dictionary of one run: base, then the run's fields, then its seeds."""
     d = copy.deepcopy(base)
     for key, value in run.params.items():
@@ -272,7 +300,11 @@ def scenario_dict_of(base: dict[str, Any], run: RunSpec, *, validate: bool = Fal
     elif tr is None:
         d["true_robot"] = {"seed": run.seed}
     for i, term in enumerate(d.get("disturbance", []) or []):
-        if isinstance(term, dict) and term.get("type") == "noise" and f"disturbance.{i}.seed" not in run.params:
+        if (
+            isinstance(term, dict)
+            and term.get("type") == "noise"
+            and f"disturbance.{i}.seed" not in run.params
+        ):
             term["seed"] = run.seed
     if validate:
         try:
@@ -284,5 +316,7 @@ def scenario_dict_of(base: dict[str, Any], run: RunSpec, *, validate: bool = Fal
 
 def study_hash(spec: StudySpec, base: dict[str, Any]) -> str:
     """A fingerprint of what the study runs (to refuse resuming a different study)."""
-    text = json.dumps({"spec": spec.model_dump(mode="json"), "base": base}, sort_keys=True, default=str)
+    text = json.dumps(
+        {"spec": spec.model_dump(mode="json"), "base": base}, sort_keys=True, default=str
+    )
     return hashlib.sha256(text.encode()).hexdigest()[:16]

@@ -91,9 +91,16 @@ class ResultStore:
                 "INSERT OR IGNORE INTO runs VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                 [
                     (
-                        r["run_id"], r["index"], r["seed"], json.dumps(_clean(r["params"]), sort_keys=True),
-                        json.dumps(_clean(r["scenario"]), sort_keys=True), r["status"], r["message"],
-                        json.dumps(_clean(r["metrics"]), sort_keys=True), float(r["elapsed"]), now,
+                        r["run_id"],
+                        r["index"],
+                        r["seed"],
+                        json.dumps(_clean(r["params"]), sort_keys=True),
+                        json.dumps(_clean(r["scenario"]), sort_keys=True),
+                        r["status"],
+                        r["message"],
+                        json.dumps(_clean(r["metrics"]), sort_keys=True),
+                        float(r["elapsed"]),
+                        now,
                     )  # fmt: skip
                     for r in rows
                 ],

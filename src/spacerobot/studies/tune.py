@@ -44,7 +44,7 @@ import pydantic
 from pydantic import BaseModel, ConfigDict, Field
 
 from spacerobot.config import InputError, _one_line
-from spacerobot.studies.spec import RunSpec, StudySpec, _base_dict, scenario_dict_of
+from spacerobot.studies.spec import RunSpec, StudySpec, _base_dict
 
 __all__ = ["TuneSpec", "load_tune", "run_tune"]
 
@@ -75,14 +75,24 @@ class Constraints(_Model):
     """Constraints: metric upper bounds and Theorem 4 feasibility of the gains."""
 
     model_config = ConfigDict(extra="allow", frozen=True)
-    theorem4: Literal["none", "printed", "corrected"] = Field("none", description="Require Theorem 4's (19) and (20) to be feasible.")
-    q2_range_deg: tuple[float, float] = Field((70.0, 146.0), description="Region of q2 for Theorem 4's bounds, degrees.")
+    theorem4: Literal["none", "printed", "corrected"] = Field(
+        "none", description="Require Theorem 4's (19) and (20) to be feasible."
+    )
+    q2_range_deg: tuple[float, float] = Field(
+        (70.0, 146.0), description="Region of q2 for Theorem 4's bounds, degrees."
+    )
 
     def metric_bounds(self) -> dict[str, float]:
         out = {}
         for key, value in (self.model_extra or {}).items():
-            if not isinstance(value, int | float) or isinstance(value, bool) or not math.isfinite(value):
-                raise InputError(f"constraints.{key}: needs a finite upper bound on that metric, got {value!r}")
+            if (
+                not isinstance(value, int | float)
+                or isinstance(value, bool)
+                or not math.isfinite(value)
+            ):
+                raise InputError(
+                    f"constraints.{key}: needs a finite upper bound on that metric, got {value!r}"
+                )
             out[key] = float(value)
         return out
 
@@ -91,12 +101,20 @@ class TuneSpec(_Model):
     """A gain-tuning problem."""
 
     name: str = Field("tune", description="A label.")
-    base: str | dict[str, Any] = Field("C1", description="Scenario file, paper case or inline table.")
+    base: str | dict[str, Any] = Field(
+        "C1", description="Scenario file, paper case or inline table."
+    )
     objective: str = Field("iae_z1", description="Metric to minimise.")
     seed: Annotated[int, Field(ge=0)] = Field(0, description="Seed of the optimiser.")
-    generations: Annotated[int, Field(ge=1, le=1000)] = Field(8, description="Differential-evolution generations.")
-    population: Annotated[int, Field(ge=2, le=100)] = Field(6, description="Candidates per parameter and generation.")
-    overrides: dict[str, Any] = Field(default_factory=dict, description="Fixed changes to the base scenario.")
+    generations: Annotated[int, Field(ge=1, le=1000)] = Field(
+        8, description="Differential-evolution generations."
+    )
+    population: Annotated[int, Field(ge=2, le=100)] = Field(
+        6, description="Candidates per parameter and generation."
+    )
+    overrides: dict[str, Any] = Field(
+        default_factory=dict, description="Fixed changes to the base scenario."
+    )
     parameters: dict[str, Parameter] = Field(description="Tuned fields and their bounds.")
     constraints: Constraints = Field(default_factory=Constraints, description="Constraints.")
 
@@ -134,7 +152,9 @@ def _run_of(params: dict[str, float], index: int, seed: int) -> RunSpec:
     return RunSpec(run_id=f"t{digest}", index=index, params=params, seed=seed)
 
 
-def _theorem4_ok(spec: TuneSpec, params: dict[str, float], base: dict[str, Any], bounds: Any) -> bool:
+def _theorem4_ok(
+    spec: TuneSpec, params: dict[str, float], base: dict[str, Any], bounds: Any
+) -> bool:
     from spacerobot.analysis import check_gains
 
     if spec.constraints.theorem4 == "none":
@@ -147,8 +167,8 @@ def _theorem4_ok(spec: TuneSpec, params: dict[str, float], base: dict[str, Any],
         float(ctrl.get("k1", 10.0)), float(ctrl.get("k2", 5.0)), eta1=float(ctrl.get("eta1", 0.5)),
         eta2=float(ctrl.get("eta2", 0.7)), rho1=float(ctrl.get("rho1", 2.2)), bounds=bounds,
     )  # fmt: skip
-    ok: bool = rep.feasible_corrected if spec.constraints.theorem4 == "corrected" else rep.feasible_printed
-    return ok
+    ok = rep.feasible_corrected if spec.constraints.theorem4 == "corrected" else rep.feasible_printed
+    return bool(ok)
 
 
 def _score(spec: TuneSpec, row: dict[str, Any]) -> float:
@@ -183,12 +203,20 @@ def run_tune(
 
     spec, base = load_tune(path)
     if spec.objective not in _METRICS:
-        raise InputError(f"objective: unknown metric {spec.objective!r}; choose one of {', '.join(_METRICS)}")
+        raise InputError(
+            f"objective: unknown metric {spec.objective!r}; choose one of {', '.join(_METRICS)}"
+        )
     out = Path(out)
     db = out / "store.sqlite"
     if db.exists() and not resume:
-        raise InputError(f"--out: {out} already holds a tuning run; pass --resume to carry on, or choose another folder")
-    fingerprint = hashlib.sha256(json.dumps({"tune": spec.model_dump(mode="json"), "base": base}, sort_keys=True, default=str).encode()).hexdigest()[:16]
+        raise InputError(
+            f"--out: {out} already holds a tuning run; pass --resume to carry on, or choose another folder"
+        )
+    fingerprint = hashlib.sha256(
+        json.dumps(
+            {"tune": spec.model_dump(mode="json"), "base": base}, sort_keys=True, default=str
+        ).encode()
+    ).hexdigest()[:16]
     try:
         store = ResultStore(db, fingerprint)
     except ValueError as exc:
@@ -206,7 +234,7 @@ def run_tune(
         cands = [_decode(spec, pop[:, j]) for j in range(pop.shape[1])]
         scores = np.full(len(cands), PENALTY)
         todo: list[RunSpec] = []
-        for j, params in enumerate(cands):
+        for params in cands:
             if not _theorem4_ok(spec, params, base, bounds_t4):
                 continue
             run = _run_of(params, counter[0] + len(todo), spec.seed)
@@ -237,10 +265,17 @@ def run_tune(
             if rid in cache:
                 scores[j] = _score(spec, cache[rid])
         if progress:
-            print(f"\r{spec.name}: {len(cache)} evaluations, best {min((_score(spec, r) for r in cache.values()), default=math.inf):.6g}", end="", file=sys.stderr)
+            print(
+                f"\r{spec.name}: {len(cache)} evaluations, best {min((_score(spec, r) for r in cache.values()), default=math.inf):.6g}",
+                end="",
+                file=sys.stderr,
+            )
         return scores
 
-    bounds = [(math.log(p.low), math.log(p.high)) if p.log else (p.low, p.high) for p in spec.parameters.values()]
+    bounds = [
+        (math.log(p.low), math.log(p.high)) if p.log else (p.low, p.high)
+        for p in spec.parameters.values()
+    ]
     try:
         differential_evolution(
             evaluate, bounds, seed=spec.seed, maxiter=spec.generations, popsize=spec.population,
@@ -256,7 +291,11 @@ def run_tune(
     _write_tables(out, frame)
     ok = frame[frame["objective"] < PENALTY]
     if ok.empty:
-        best: dict[str, Any] = {"feasible": False, "objective": spec.objective, "message": "no feasible evaluation"}
+        best: dict[str, Any] = {
+            "feasible": False,
+            "objective": spec.objective,
+            "message": "no feasible evaluation",
+        }
     else:
         row = ok.loc[ok["objective"].idxmin()]
         best = {
