@@ -22,6 +22,7 @@ import os
 import shutil
 import sys
 import tempfile
+import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -154,16 +155,24 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command is None:
         _parser().print_help()
         return EXIT_OK
+    import numpy as np
+
     from spacerobot.config import InputError
 
     try:
-        return commands[args.command](args)
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            # overflow in a pathological input is reported by the checks, not as warnings
+            warnings.simplefilter("ignore", RuntimeWarning)
+            return commands[args.command](args)
     except InputError as exc:
         print(f"spacerobot {args.command}: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("spacerobot: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # output piped into e.g. head: not an error
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_OK
 
 
 def _validate(args: argparse.Namespace) -> int:
@@ -187,10 +196,11 @@ def _simulate(args: argparse.Namespace) -> int:
     result = simulate(scenario)
     _atomic_dir(out, lambda tmp: write_run(tmp, result, spec, plot=args.plot or spec.outputs.plot))
     m = result.metrics
-    rms = m.get("rms_z1_5_10")
+    rms, tau = m.get("rms_z1_5_10"), m.get("max_abs_tau")
     rms_text = "n/a" if rms is None else f"{1e3 * rms:.3f} mm"
+    tau_text = "n/a" if tau is None else f"{tau:.3g} N m"
     print(f"{scenario.name}: {result.status}: {result.message}; rms|z1| 5-10 s = {rms_text}; "
-          f"max|tau| = {m.get('max_abs_tau', float('nan')):.3g} N m -> {out}")  # fmt: skip
+          f"max|tau| = {tau_text} -> {out}")  # fmt: skip
     return EXIT_OK if result.ok else EXIT_RUN_FAILED
 
 
@@ -216,6 +226,8 @@ def _check_gains(args: argparse.Namespace) -> int:
             raise InputError(
                 f"--{name.replace('_', '-')}: must be a finite {'positive' if name in ('k1', 'k2', 'gamma') else 'non-negative'} number, got {v}"
             )
+    if args.gamma is not None and args.gamma < 1e-100:
+        raise InputError(f"--gamma: {args.gamma} is too small to evaluate (use >= 1e-100)")
     lo, hi = args.q2_range
     if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
         raise InputError(f"--q2-range: needs LO < HI in degrees, got {lo} {hi}")
@@ -316,10 +328,11 @@ def _check_writable(out: Path) -> None:
 
     if out.exists() and not out.is_dir():
         raise InputError(f"--out: {out} exists and is not a folder; choose another path")
-    parent = out.resolve().parent
-    probe = parent
+    probe = out.resolve().parent
     while not probe.exists():
         probe = probe.parent
+    if not probe.is_dir():
+        raise InputError(f"--out: {probe} is a file, not a folder; choose another path")
     if not os.access(probe, os.W_OK):
         raise InputError(f"--out: cannot write under {probe}; choose a writable folder")
 

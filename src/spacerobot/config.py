@@ -65,9 +65,33 @@ class InputError(ValueError):
 class _Model(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False, strict=False)
 
+    @pydantic.model_validator(mode="before")
+    @classmethod
+    def _no_bool_numbers(cls, data: Any) -> Any:
+        """TOML's true/false is not a number (pydantic would read it as 1/0)."""
+        if not isinstance(data, dict):
+            return data
+        for name, value in data.items():
+            field = cls.model_fields.get(name)
+            if field is None or name == "type" or "bool" in str(field.annotation):
+                continue
+            items = value if isinstance(value, list) else [value]
+            if any(isinstance(v, bool) for v in items):
+                raise ValueError(f"{name}: expected a number or text, got a boolean")
+        return data
+        items = value if isinstance(value, list) else [value]
+        if any(isinstance(v, bool) for v in items):
+            raise ValueError("expected a number or text, got a boolean")
+        return value
+
 
 FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
 PositiveFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+# sanity bounds on physical sizes: beyond them the arithmetic overflows, not the physics
+Mass = Annotated[float, Field(gt=0, le=1e9, allow_inf_nan=False)]
+Length = Annotated[float, Field(ge=0, le=1e4, allow_inf_nan=False)]
+Rate = Annotated[float, Field(ge=-1e4, le=1e4, allow_inf_nan=False)]
+Size = Annotated[float, Field(gt=0, le=1e4, allow_inf_nan=False)]
 Point = tuple[FiniteFloat, FiniteFloat]
 
 
@@ -78,23 +102,23 @@ class RobotSpec(_Model):
         "paper2015",
         description="Named robot; 'paper2015' is Table 1 with b0 = 0.5 m. Ignored when numbers are given.",
     )
-    base_mass: PositiveFloat | None = Field(None, description="m0, base mass, kg (Table 1: 40).")
-    base_inertia: PositiveFloat | None = Field(
+    base_mass: Mass | None = Field(None, description="m0, base mass, kg (Table 1: 40).")
+    base_inertia: Mass | None = Field(
         None, description="I0, base inertia about its CoM, kg m^2 (Table 1: 6.667)."
     )
-    b0: Annotated[float, Field(ge=0, allow_inf_nan=False)] | None = Field(
+    b0: Length | None = Field(
         None, description="b0, base CoM to joint 1 along the base x-axis, m (spec decision: 0.5)."
     )
-    link_masses: list[PositiveFloat] | None = Field(
+    link_masses: list[Mass] | None = Field(
         None, description="m_i, link masses, kg (Table 1: [3, 4])."
     )
-    link_inertias: list[PositiveFloat] | None = Field(
+    link_inertias: list[Mass] | None = Field(
         None, description="I_i, link inertias about their CoMs, kg m^2 (Table 1: [0.25, 0.333])."
     )
-    a: list[Annotated[float, Field(ge=0, allow_inf_nan=False)]] | None = Field(
+    a: list[Length] | None = Field(
         None, description="a_i, joint i to CoM of link i, m (Table 1: [0.5, 0.5])."
     )
-    b: list[Annotated[float, Field(ge=0, allow_inf_nan=False)]] | None = Field(
+    b: list[Length] | None = Field(
         None,
         description="b_i, CoM of link i to joint i+1 or the end-effector, m (Table 1: [0.5, 0.5]).",
     )
@@ -209,7 +233,7 @@ class CNNSpec(_Model):
 class PDSpec(_Model):
     """Task-space PD through the generalized Jacobian: tau = J0^T (-kp z1 - kd z1dot)."""
 
-    type: Literal["pd"]
+    type: Literal["pd"] = Field(description="'pd': the task-space PD baseline.")
     kp: PositiveFloat = Field(200.0, description="Stiffness, N/m.")
     kd: PositiveFloat = Field(40.0, description="Damping, N s/m.")
 
@@ -220,7 +244,9 @@ class PDSpec(_Model):
 class CTSpec(_Model):
     """Nominal-model computed torque through J0 and M0."""
 
-    type: Literal["computed_torque"]
+    type: Literal["computed_torque"] = Field(
+        description="'computed_torque': the computed-torque baseline."
+    )
     kp: PositiveFloat = Field(100.0, description="1/s^2.")
     kd: PositiveFloat = Field(20.0, description="1/s.")
 
@@ -231,10 +257,10 @@ class CTSpec(_Model):
 class CircleSpec(_Model):
     """A circle; by default the paper's (spec 5.3): centred on the system CoM, R = 1 m, 10 s a lap."""
 
-    type: Literal["circle"] = "circle"
+    type: Literal["circle"] = Field("circle", description="'circle' (the default reference).")
     centre: Point | Literal["paper"] = Field("paper", description="c, m; 'paper' = r_G(q0; p_nom).")
-    radius: PositiveFloat = Field(1.0, description="R, m (paper: 1).")
-    omega: FiniteFloat = Field(
+    radius: Size = Field(1.0, description="R, m (paper: 1).")
+    omega: Rate = Field(
         2 * math.pi / 10, description="omega, rad/s (spec: 2 pi / 10, counter-clockwise)."
     )
     phase: FiniteFloat | Literal["paper"] = Field(
@@ -251,7 +277,7 @@ class CircleSpec(_Model):
 class LineSpec(_Model):
     """A straight line with a quintic rest-to-rest time law."""
 
-    type: Literal["line"]
+    type: Literal["line"] = Field(description="'line': a straight line.")
     start: Point = Field(description="Start point, m.")
     end: Point = Field(description="End point, m.")
     duration: PositiveFloat = Field(description="Travel time, s.")
@@ -264,7 +290,7 @@ class LineSpec(_Model):
 class PointToPointSpec(_Model):
     """Quintic rest-to-rest segments through waypoints."""
 
-    type: Literal["point_to_point"]
+    type: Literal["point_to_point"] = Field(description="'point_to_point': point-to-point moves.")
     waypoints: list[Point] = Field(min_length=2, description="Waypoints, m.")
     segment_time: PositiveFloat = Field(description="Time per segment, s.")
     dwell: Annotated[float, Field(ge=0)] = Field(0.0, description="Rest at each waypoint, s.")
@@ -278,10 +304,10 @@ class PointToPointSpec(_Model):
 class LissajousSpec(_Model):
     """x = cx + ax sin(wx t + px), y = cy + ay sin(wy t + py)."""
 
-    type: Literal["lissajous"]
+    type: Literal["lissajous"] = Field(description="'lissajous': a Lissajous figure.")
     centre: Point = Field(description="Centre, m.")
-    amplitude: tuple[PositiveFloat, PositiveFloat] = Field(description="(ax, ay), m.")
-    frequency: tuple[FiniteFloat, FiniteFloat] = Field(description="(wx, wy), rad/s.")
+    amplitude: tuple[Size, Size] = Field(description="(ax, ay), m.")
+    frequency: tuple[Rate, Rate] = Field(description="(wx, wy), rad/s.")
     phase: tuple[FiniteFloat, FiniteFloat] = Field((math.pi / 2, 0.0), description="(px, py), rad.")
 
     def build(self, robot: PlanarRobot, q0: tuple[float, ...]) -> Reference:
@@ -313,7 +339,7 @@ class PaperDisturbanceSpec(_Model):
 class StepSpec(_Model):
     """A torque step on one joint."""
 
-    type: Literal["step"]
+    type: Literal["step"] = Field(description="'step': a torque step.")
     joint: Annotated[int, Field(ge=0)] = Field(description="Joint index, from 0.")
     time: Annotated[float, Field(ge=0)] = Field(description="Step time, s.")
     magnitude: FiniteFloat = Field(description="Torque, N m.")
@@ -325,7 +351,7 @@ class StepSpec(_Model):
 class SinusoidSpec(_Model):
     """amplitude sin(frequency t + phase) on one joint."""
 
-    type: Literal["sinusoid"]
+    type: Literal["sinusoid"] = Field(description="'sinusoid': a sinusoidal torque.")
     joint: Annotated[int, Field(ge=0)] = Field(description="Joint index, from 0.")
     amplitude: FiniteFloat = Field(description="N m.")
     frequency: FiniteFloat = Field(description="rad/s.")
@@ -340,7 +366,7 @@ class SinusoidSpec(_Model):
 class NoiseSpec(_Model):
     """Zero-order-held Gaussian torque noise, deterministic for a seed."""
 
-    type: Literal["noise"]
+    type: Literal["noise"] = Field(description="'noise': held Gaussian noise.")
     std: Annotated[float, Field(ge=0)] | list[Annotated[float, Field(ge=0)]] = Field(
         description="Standard deviation, N m (one, or one per joint)."
     )
@@ -412,7 +438,7 @@ class OutputsSpec(_Model):
 
     log_theta: bool = Field(True, description="Log the basis Theta (needed for gamma*_LS).")
     log_weights: bool = Field(False, description="Log every weight entry (Fig. 4).")
-    formats: list[Literal["csv", "parquet"]] = Field(
+    formats: Annotated[list[Literal["csv", "parquet"]], Field(min_length=1)] = Field(
         ["csv", "parquet"], description="Time-series table formats."
     )
     plot: bool = Field(False, description="Write figures (also --plot).")
@@ -505,8 +531,8 @@ def scenario_from_dict(raw: dict[str, Any]) -> tuple[Scenario, ScenarioFile]:
 def resolve(spec: ScenarioFile) -> Scenario:
     """Build the Scenario of a validated file, with the physical checks of the inputs."""
     try:
-        robot = spec.robot.build()
-        plant = spec.true_robot.build_true(robot)
+        robot = _built("robot", spec.robot.build)
+        plant = _built("true_robot", lambda: spec.true_robot.build_true(robot))
         n = robot.n_joints
         ic = spec.initial_condition
         q0 = tuple(ic.q0)
@@ -545,15 +571,23 @@ def _built(where: str, make: Any) -> Any:
     """Call ``make()``, prefixing a ValueError's field with ``where``."""
     try:
         return make()
+    except InputError:
+        raise
     except ValueError as exc:
-        raise InputError(f"{where}.{_first_line(str(exc))}") from None
+        text = _first_line(str(exc))
+        raise InputError(text if text.startswith(f"{where}.") else f"{where}.{text}") from None
 
 
 def _check_physics(s: Scenario) -> None:
     """A start at a dynamic singularity, or a reference outside the reachable workspace."""
     q0 = np.array(s.initial_condition.q0)
-    J0 = dynamics.generalized_jacobian(s.robot, q0)
-    manip = math.sqrt(max(np.linalg.det(J0 @ J0.T), 0.0))
+    with np.errstate(all="ignore"):
+        J0 = dynamics.generalized_jacobian(s.robot, q0)
+        manip = (
+            math.sqrt(max(float(np.linalg.det(J0 @ J0.T)), 0.0))
+            if np.all(np.isfinite(J0))
+            else math.nan
+        )
     if not manip >= s.singularity_threshold:
         raise InputError(
             f"initial_condition.q0: the start is at a dynamic singularity (|det J*| = {manip:.2e} "
@@ -562,8 +596,14 @@ def _check_physics(s: Scenario) -> None:
     r_in, r_out = workspace_annulus(s.true_robot)
     rG = dynamics.center_of_mass(s.true_robot, q0)
     t = np.linspace(0.0, s.t_final, 2001)
-    xd = s.reference.evaluate(t)[:, 0]
-    dist = np.linalg.norm(xd - rG, axis=1)
+    with np.errstate(all="ignore"):
+        try:
+            ref = s.reference.evaluate(t)
+        except (OverflowError, FloatingPointError):
+            ref = np.full((t.size, 4, 2), np.inf)
+        if not np.all(np.isfinite(ref)):
+            raise InputError("reference: its position or derivatives overflow; use smaller values")
+        dist = np.linalg.norm(ref[:, 0] - rG, axis=1)
     k = int(np.argmax(np.maximum(dist - r_out, r_in - dist)))
     if dist[k] > r_out or dist[k] < r_in:
         raise InputError(
@@ -593,13 +633,16 @@ def _first_line(text: str) -> str:
     return text.strip().splitlines()[0] if text.strip() else "invalid input"
 
 
-def _one_line(exc: pydantic.ValidationError) -> str:
-    err = exc.errors(include_url=False)[0]
-    loc = ".".join(str(p) for p in err["loc"] if not _is_union_tag(p))
+def _one_line(exc: pydantic.ValidationError, root: Any = None) -> str:
+    """The first validation error as ``field: what is wrong`` (``root``: the model validated,
+    for "did you mean" suggestions; default ScenarioFile)."""
+    errors = exc.errors(include_url=False)
+    err = next((e for e in errors if e["type"] == "extra_forbidden"), errors[0])
+    loc = _loc_text(err["loc"])
     kind = err["type"]
     if kind == "extra_forbidden":
-        key = str(err["loc"][-1])
-        hint = _did_you_mean(key, err["loc"][:-1])
+        key = _printable(str(err["loc"][-1]))
+        hint = _did_you_mean(key, err["loc"][:-1], root or ScenarioFile)
         return f"{loc}: unknown key{hint}"
     if kind == "union_tag_invalid":
         ctx = err.get("ctx", {})
@@ -608,6 +651,12 @@ def _one_line(exc: pydantic.ValidationError) -> str:
         return f"{loc}: needs a 'type' key ({err.get('ctx', {}).get('discriminator', 'type')})"
     if kind == "missing":
         return f"{loc}: missing; add it"
+    if kind == "value_error":  # from our own validators: "field: what is wrong"
+        msg = str(err["msg"]).removeprefix("Value error, ")
+        head, _, rest = msg.partition(": ")
+        if rest and head.isidentifier():
+            return f"{loc + '.' if loc else ''}{head}: {rest}"
+        return f"{loc}: {msg}"
     value = err.get("input")
     shown = (
         repr(value)
@@ -615,6 +664,22 @@ def _one_line(exc: pydantic.ValidationError) -> str:
         else type(value).__name__
     )
     return f"{loc}: {err['msg'].lower()} (got {shown})"
+
+
+def _printable(text: str) -> str:
+    """Text on one line: control characters escaped."""
+    return text.encode("unicode_escape").decode("ascii") if not text.isprintable() else text
+
+
+def _loc_text(loc: tuple[Any, ...]) -> str:
+    """``controller.k1``, ``disturbance[0].amplitude``: the path of a validation error."""
+    out = ""
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        elif not _is_union_tag(part):
+            out += ("." if out else "") + _printable(str(part))
+    return out
 
 
 def _is_union_tag(part: Any) -> bool:
@@ -628,8 +693,8 @@ _TAGS = {
 }  # fmt: skip
 
 
-def _did_you_mean(key: str, loc: tuple[Any, ...]) -> str:
-    names = _fields_at(ScenarioFile, [p for p in loc if not isinstance(p, int)])
+def _did_you_mean(key: str, loc: tuple[Any, ...], root: Any) -> str:
+    names = _fields_at(root, [p for p in loc if not isinstance(p, int)])
     match = difflib.get_close_matches(key, names, n=1, cutoff=0.6)
     if match:
         return f" {key!r}; did you mean {match[0]!r}?"
@@ -659,16 +724,22 @@ def _fields_at(model: Any, path: list[Any]) -> list[str]:
 
 
 def _models_in(annotation: Any) -> list[Any]:
+    """The pydantic models inside a type annotation (unions, lists, Annotated), each once."""
+    found = _models_in_all(annotation)
+    return [m for i, m in enumerate(found) if m not in found[:i]]
+
+
+def _models_in_all(annotation: Any) -> list[Any]:
     if isinstance(annotation, type) and issubclass(annotation, BaseModel):
         return [annotation]
     out: list[Any] = []
     for arg in getattr(annotation, "__args__", ()) or ():
-        out.extend(_models_in(arg))
+        out.extend(_models_in_all(arg))
     for meta in getattr(annotation, "__metadata__", ()) or ():
-        out.extend(_models_in(meta))
+        out.extend(_models_in_all(meta))
     origin = getattr(annotation, "__origin__", None)
     if origin is not None and origin is not list:
-        out.extend(_models_in(origin))
+        out.extend(_models_in_all(origin))
     return out
 
 

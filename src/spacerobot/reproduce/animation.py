@@ -133,9 +133,14 @@ def write_gif(
     images = []
     for k in idx:
         img = _frame(
-            cv, pts[k], _base_corners(pts[k, 0], float(q[k, 2]), half), x[: k + 1],
-            xd, float(t[k]), _SUPER,
-        )  # fmt: skip
+            cv,
+            pts[k],
+            _base_corners(pts[k, 0], float(q[k, 2]), half),
+            x[: k + 1],
+            xd,
+            float(t[k]),
+            _SUPER,
+        )
         images.append(img.resize((size, size), Image.Resampling.LANCZOS))
     images[0].save(
         path, save_all=True, append_images=images[1:], duration=round(1000 / fps), loop=0

@@ -17,6 +17,7 @@ Design specification, sections 5.2 to 5.4 and 6.
 from __future__ import annotations
 
 import dataclasses
+
 from spacerobot.control.controllers import CNNL2Controller
 from spacerobot.disturbances import PaperDisturbance
 from spacerobot.scenarios import paper_scenario

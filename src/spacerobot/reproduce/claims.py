@@ -14,6 +14,7 @@ Zhang et al. (2015), section 4 and Theorem 4; design specification sections 5.2,
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
@@ -87,7 +88,7 @@ def _v(m: Metrics, case: str, key: str) -> float | None:
 def strictly_decreasing(values: Sequence[float | None]) -> bool:
     """Whether the values strictly decrease; None (never reached) counts as +infinity."""
     xs = [math.inf if v is None else float(v) for v in values]
-    return all(a > b for a, b in zip(xs, xs[1:], strict=False))
+    return all(a > b for a, b in itertools.pairwise(xs))
 
 
 def _rel(a: float | None, b: float | None) -> float | None:
@@ -128,7 +129,9 @@ def _claim(cid: str, text: str, verdict: str, rule: str, values: dict[str, Any],
 
 def tracking(m: Metrics) -> Claim:
     """Claim 1: the end-effector converges onto the circle with a mm-level error (C1)."""
-    rms, t10, ts = (_v(m, "C1", k) for k in ("rms_z1_5_10", "convergence_time_10pct", "settling_time_5mm"))
+    rms, t10, ts = (
+        _v(m, "C1", k) for k in ("rms_z1_5_10", "convergence_time_10pct", "settling_time_5mm")
+    )
     ok = rms is not None and rms < TRACKING_RMS_MAX and t10 is not None and ts is not None
     return _claim(
         "tracking",
@@ -137,11 +140,15 @@ def tracking(m: Metrics) -> Claim:
         HOLDS if ok else DOES_NOT_HOLD,
         f"holds if C1 has rms_z1_5_10 < {TRACKING_RMS_MAX * 1e3:g} mm, reaches 10 % of |z1(0)| "
         "and settles within 5 mm; otherwise does not hold",
-        {"C1.rms_z1_5_10": rms, "C1.convergence_time_10pct": t10, "C1.settling_time_5mm": ts,
-         "C1.overshoot": _v(m, "C1", "overshoot")},  # fmt: skip
+        {
+            "C1.rms_z1_5_10": rms,
+            "C1.convergence_time_10pct": t10,
+            "C1.settling_time_5mm": ts,
+            "C1.overshoot": _v(m, "C1", "overshoot"),
+        },
         f"C1: rms |z1| on [5, 10] s = {_mm(rms)}, 10 % of |z1(0)| at {_s(t10)}, "
         f"within 5 mm from {_s(ts)} on.",
-    )  # fmt: skip
+    )
 
 
 def cnn_compensation(m: Metrics) -> Claim:
@@ -175,7 +182,10 @@ def bounded_weights(m: Metrics, cnn_cases: Sequence[str], paper_cases: Sequence[
             failed.append(c)
     paper_failed = [c for c in failed if c in paper_cases]
     verdict = DOES_NOT_HOLD if paper_failed else (CONDITIONAL if failed else HOLDS)
-    worst = max((g for v in values.values() for g in (v["W1_growth"], v["W2_growth"]) if g is not None), default=None)
+    worst = max(
+        (g for v in values.values() for g in (v["W1_growth"], v["W2_growth"]) if g is not None),
+        default=None,
+    )
     return _claim(
         "bounded_weights",
         "The adaptive weight estimates W_e1, W_e2 stay bounded: they rise during the transient "
@@ -187,7 +197,7 @@ def bounded_weights(m: Metrics, cnn_cases: Sequence[str], paper_cases: Sequence[
         values | {"failed": failed},
         f"largest second-half / first-half ratio {'n/a' if worst is None else f'{worst:.2f}'}; "
         f"failing cases: {', '.join(failed) or 'none'}.",
-    )  # fmt: skip
+    )
 
 
 K1_CASES = (("C2", 1.0), ("C5", 3.0), ("C1", 10.0), ("C3", 15.0))
@@ -201,7 +211,7 @@ def k1_faster(m: Metrics) -> Claim:
     iae = [_v(m, c, "iae_z1_first10") for c in ids]
     a, b = strictly_decreasing(s10), strictly_decreasing(s_full)
     verdict = HOLDS if a and b else (CONDITIONAL if a or b else DOES_NOT_HOLD)
-    fmt = lambda xs: ", ".join(_s(x) for x in xs)  # noqa: E731
+    fmt = lambda xs: ", ".join(_s(x) for x in xs)
     return _claim(
         "k1_faster",
         "A larger k1 gives faster convergence of the tracking error (Figs 5-8).",
@@ -209,9 +219,14 @@ def k1_faster(m: Metrics) -> Claim:
         "settling_time_5mm strictly decreasing over k1 = 1, 3, 10, 15 (C2, C5, C1, C3; never "
         "settled = infinity), on the first 10 s and over the whole run: holds if both, holds "
         "only under a condition if one, does not hold if neither",
-        {"k1": [k for _, k in K1_CASES], "settling_time_5mm_first10": s10,
-         "settling_time_5mm": s_full, "iae_z1_first10": iae,
-         "decreasing_first10": a, "decreasing_full": b},  # fmt: skip
+        {
+            "k1": [k for _, k in K1_CASES],
+            "settling_time_5mm_first10": s10,
+            "settling_time_5mm": s_full,
+            "iae_z1_first10": iae,
+            "decreasing_first10": a,
+            "decreasing_full": b,
+        },
         f"settling (first 10 s): {fmt(s10)}; whole run: {fmt(s_full)}.",
     )
 
@@ -231,12 +246,12 @@ def k2_rate(m: Metrics) -> Claim:
     """Claim 5: a larger k2 does not change the response rate (matched start vs rest)."""
     matched, vm = _rate_change(m, "C1", "C4")
     rest, vr = _rate_change(m, "C1_rest", "C4_rest")
-    same = lambda r: r is not None and r <= RATE_CHANGE_MAX  # noqa: E731
+    same = lambda r: r is not None and r <= RATE_CHANGE_MAX
     if not same(matched):
         verdict = DOES_NOT_HOLD
     else:
         verdict = HOLDS if same(rest) else CONDITIONAL
-    pct = lambda r: "n/a" if r is None else f"{100 * r:.0f} %"  # noqa: E731
+    pct = lambda r: "n/a" if r is None else f"{100 * r:.0f} %"
     return _claim(
         "k2_rate",
         "At fixed k1 = 10, a larger k2 (5 -> 50) does not materially change the response rate "
@@ -269,9 +284,12 @@ def l2_attenuation(m: Metrics, theorem4: Sequence[Mapping[str, Any]]) -> Claim:
         "holds if also the corrected (19)-(20) with W_M = ||W*_LS||_F^2 and the bounds along the "
         "run are feasible for every gain case, holds only under a condition if some are not, "
         "does not hold if gamma* does not decrease",
-        {"gamma_star_ls": {c: v[0] for c, v in g.items()},
-         "gamma_star_ls_from5": {c: v[1] for c, v in g.items()},
-         "gamma_min_corrected_LS": gmin, "infeasible_cases": uncertified},  # fmt: skip
+        {
+            "gamma_star_ls": {c: v[0] for c, v in g.items()},
+            "gamma_star_ls_from5": {c: v[1] for c, v in g.items()},
+            "gamma_min_corrected_LS": gmin,
+            "infeasible_cases": uncertified,
+        },
         f"gamma*_LS {g['C1'][0]:.3g} (k2 = 5) -> {g['C4'][0]:.3g} (k2 = 50); Theorem 4 "
         f"(corrected, fitted W_M) is infeasible for {', '.join(uncertified) or 'no case'} "
         "(condition: k1 and k2 large enough; gamma_min >= 1 / (2 sqrt(k1 - lambda1^2 - "
@@ -294,9 +312,9 @@ def fewer_overshoots(m: Metrics) -> Claim:
     """Claim 7: without tau_d, fewer overshoots (C1 vs C6; visible variant vs C6)."""
     paper, vp = _effect(m, "C1", "C6")
     visible, vv = _effect(m, "C1_visible", "C6")
-    material = lambda e: e is not None and e >= EFFECT_MIN  # noqa: E731
+    material = lambda e: e is not None and e >= EFFECT_MIN
     verdict = HOLDS if material(paper) else (CONDITIONAL if material(visible) else DOES_NOT_HOLD)
-    pct = lambda r: "n/a" if r is None else f"{100 * r:+.1f} %"  # noqa: E731
+    pct = lambda r: "n/a" if r is None else f"{100 * r:+.1f} %"
     return _claim(
         "fewer_overshoots_without_disturbance",
         "Without the external disturbance the response shows fewer overshoots (Figs 9-10 vs "
@@ -322,7 +340,7 @@ def asymptotic(m: Metrics) -> Claim:
         ratios[c] = None if short else _ratio(late, early)
     conv = {c: r is not None and r <= DECAY_RATIO_MAX for c, r in ratios.items()}
     verdict = HOLDS if conv["C6_long"] else (CONDITIONAL if conv["C6_ideal"] else DOES_NOT_HOLD)
-    fmt = lambda r: "n/a" if r is None else f"{r:.2f}"  # noqa: E731
+    fmt = lambda r: "n/a" if r is None else f"{r:.2f}"
     return _claim(
         "asymptotic_without_disturbance",
         "Without the external disturbance the tracking error converges asymptotically to zero "
@@ -358,14 +376,18 @@ def vibration(m: Metrics) -> Claim:
         verdict,
         "rms of the velocity error z1dot above 1 Hz after 5 s: holds if C6 (no tau_d) keeps less "
         f"than {100 * RIPPLE_SHARE_MAX:.0f} % of C1's, does not hold otherwise",
-        {"C1.ripple_z1dot_rms": r1, "C6.ripple_z1dot_rms": r6, "share": share,
-         "C1.ripple_peak_hz": _v(m, "C1", "ripple_peak_hz"),
-         "C6.ripple_peak_hz": _v(m, "C6", "ripple_peak_hz"),
-         "disturbance_frequency_hz": 0.02 / (2 * math.pi)},  # fmt: skip
+        {
+            "C1.ripple_z1dot_rms": r1,
+            "C6.ripple_z1dot_rms": r6,
+            "share": share,
+            "C1.ripple_peak_hz": _v(m, "C1", "ripple_peak_hz"),
+            "C6.ripple_peak_hz": _v(m, "C6", "ripple_peak_hz"),
+            "disturbance_frequency_hz": 0.02 / (2 * math.pi),
+        },
         f"the ripple is the same without tau_d (share {'n/a' if share is None else f'{share:.2f}'}); "
         f"it peaks near {_v(m, 'C1', 'ripple_peak_hz') or float('nan'):.2f} Hz while tau_d varies "
         f"at {0.02 / (2 * math.pi):.4f} Hz: it comes from the adaptive loop.",
-    )  # fmt: skip
+    )
 
 
 def evaluate_claims(

@@ -165,9 +165,17 @@ def _gamma_from5(d: Mapping[str, Array]) -> dict[str, float | None]:
     if "theta" not in d or d["t"][-1] <= GAMMA_T_START:
         return dict.fromkeys(keys)
     rep = gamma_star(
-        d["t"], d["z1"], d["z2"], d["tau_d"], d["theta"], d["f1"], d["f2"],
-        d["f1_hat"], d["f2_hat"], t_start=GAMMA_T_START,
-    )  # fmt: skip
+        d["t"],
+        d["z1"],
+        d["z2"],
+        d["tau_d"],
+        d["theta"],
+        d["f1"],
+        d["f2"],
+        d["f1_hat"],
+        d["f2_hat"],
+        t_start=GAMMA_T_START,
+    )
     return dict(zip(keys, (rep.ls, rep.resid, rep.taud), strict=True))
 
 
@@ -185,7 +193,7 @@ def extra_metrics(result: SimulationResult) -> dict[str, float | None]:
     dict
         ``time_to_1e`` (s, |z1| first at |z1(0)|/e), ``settling_time_5mm_first10`` and
         ``iae_z1_first10`` (the run cut at 10 s, as the spec's k1 table), ``rms_z1_last10``
-        (m, the last 10 s), ``ripple_z1dot_rms`` (m/s), ``ripple_peak_hz`` (Hz),
+        (m, the last 10 s of a run of at least 20 s), ``ripple_z1dot_rms`` (m/s), ``ripple_peak_hz`` (Hz),
         ``W1_growth``, ``W2_growth`` and the gamma* over ``t >= 5 s`` (``*_from5``).
     """
     d = result.data
@@ -194,7 +202,7 @@ def extra_metrics(result: SimulationResult) -> dict[str, float | None]:
     rip, peak = ripple(t, d["xdot"] - d["xd_dot"])
     out: dict[str, float | None] = {
         "time_to_1e": first_crossing(t, e, e[0] / math.e),
-        "rms_z1_last10": window_rms(t, e, t[-1] - 10.0, t[-1]) if t[-1] >= 10.0 else None,
+        "rms_z1_last10": window_rms(t, e, t[-1] - 10.0, t[-1]) if t[-1] >= 20.0 - 1e-9 else None,
         "ripple_z1dot_rms": rip,
         "ripple_peak_hz": peak,
         "W1_growth": _growth(t, d["W1_fro"]),
@@ -250,26 +258,43 @@ def gamma_rows(metrics: Mapping[str, Mapping[str, float | None]]) -> list[dict[s
 
 
 def _row(
-    case: str, gains: Mapping[str, float], b: Bounds, bounds_name: str, wm: tuple[float, float],
-    wm_source: str, gamma_obs: float | None,
-) -> dict[str, Any]:  # fmt: skip
+    case: str,
+    gains: Mapping[str, float],
+    b: Bounds,
+    bounds_name: str,
+    wm: tuple[float, float],
+    wm_source: str,
+    gamma_obs: float | None,
+) -> dict[str, Any]:
     kw = {k: gains[k] for k in ("eta1", "eta2", "rho1")}
     rep = check_gains(gains["k1"], gains["k2"], W_M1=wm[0], W_M2=wm[1], bounds=b, **kw)
-    at = None if gamma_obs is None else check_gains(
-        gains["k1"], gains["k2"], W_M1=wm[0], W_M2=wm[1], bounds=b, gamma=gamma_obs, **kw
-    )  # fmt: skip
+    at = (
+        None
+        if gamma_obs is None
+        else check_gains(
+            gains["k1"], gains["k2"], W_M1=wm[0], W_M2=wm[1], bounds=b, gamma=gamma_obs, **kw
+        )
+    )
     return {
-        "case": case, "k1": gains["k1"], "k2": gains["k2"], "W_M_source": wm_source,
-        "W_M1": wm[0], "W_M2": wm[1], "bounds": bounds_name, "delta_J": b.delta_J,
-        "sigma_J": b.sigma_J, "delta_Minv": b.delta_Minv,
-        "gamma_min_printed": rep.gamma_min_printed, "gamma_min_corrected": rep.gamma_min_corrected,
+        "case": case,
+        "k1": gains["k1"],
+        "k2": gains["k2"],
+        "W_M_source": wm_source,
+        "W_M1": wm[0],
+        "W_M2": wm[1],
+        "bounds": bounds_name,
+        "delta_J": b.delta_J,
+        "sigma_J": b.sigma_J,
+        "delta_Minv": b.delta_Minv,
+        "gamma_min_printed": rep.gamma_min_printed,
+        "gamma_min_corrected": rep.gamma_min_corrected,
         "gamma_observed_ls": gamma_obs,
         "margin_19": None if at is None else at.margin_19,
         "margin_20_printed": None if at is None else at.margin_20_printed,
         "margin_20_corrected": None if at is None else at.margin_20_corrected,
         "certifies_observed_printed": None if at is None else at.feasible_printed,
         "certifies_observed_corrected": None if at is None else at.feasible_corrected,
-    }  # fmt: skip
+    }
 
 
 def theorem4_rows(
@@ -329,5 +354,8 @@ def run_bounds(robot: PlanarRobot, q_along: Array) -> list[tuple[str, Bounds]]:
     lo, hi = (math.radians(v) for v in Q2_BAND_DEG)
     return [
         ("along the C1 run", bounds_along(robot, q_along)),
-        (f"q2 in [{Q2_BAND_DEG[0]:g}, {Q2_BAND_DEG[1]:g}] deg", model_bounds(robot, q2_range=(lo, hi))),
+        (
+            f"q2 in [{Q2_BAND_DEG[0]:g}, {Q2_BAND_DEG[1]:g}] deg",
+            model_bounds(robot, q2_range=(lo, hi)),
+        ),
     ]

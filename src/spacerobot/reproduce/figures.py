@@ -2,7 +2,8 @@
 
 Every function takes logged time series (``SimulationResult.data`` dicts) and returns a
 matplotlib Figure, sized for a paper column (3.5 in wide); :func:`save` writes it as PNG and PDF.
-Only the Agg backend is used, via ``matplotlib.figure.Figure`` (no pyplot state).
+Every figure is a ``matplotlib.figure.Figure`` on an explicit Agg canvas: no pyplot, no global
+backend switch, nothing left open.
 
 Glossary
 --------
@@ -18,17 +19,16 @@ Zhang et al. (2015), Figs 1-12; design specification section 5.4 (caption number
 from __future__ import annotations
 
 import dataclasses
+import functools
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
-import matplotlib
-
-matplotlib.use("Agg")
-
-import numpy as np  # noqa: E402
-from matplotlib.axes import Axes  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-from numpy.typing import NDArray  # noqa: E402
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from numpy.typing import NDArray
 
 __all__ = [
     "STYLE",
@@ -41,7 +41,7 @@ Array = NDArray[np.float64]
 Data = Mapping[str, Array]
 
 #: rc settings for paper-column figures.
-STYLE = {
+STYLE: dict[Any, Any] = {
     "font.size": 8,
     "axes.titlesize": 8,
     "axes.labelsize": 8,
@@ -57,11 +57,13 @@ STYLE = {
 
 WIDTH = 3.5
 _COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
+#: Line styles of overlays, so that identical curves (C1 and C6) both stay visible.
+_STYLES = ("-", "--", "-.")
 
 
 #: Fixed margins in inches (left, right, top, bottom, gap between panels): a fixed layout is
 #: several times cheaper to save than the constrained or tight one.
-_MARGINS = (0.62, 0.12, 0.22, 0.42, 0.42)
+_MARGINS = (0.72, 0.12, 0.22, 0.42, 0.42)
 
 
 def _layout(fig: Figure, rows: int) -> None:
@@ -69,13 +71,17 @@ def _layout(fig: Figure, rows: int) -> None:
     left, right, top, bottom, gap = _MARGINS
     panel = (h - top - bottom - gap * (rows - 1)) / rows
     fig.subplots_adjust(
-        left=left / w, right=1 - right / w, top=1 - top / h, bottom=bottom / h,
+        left=left / w,
+        right=1 - right / w,
+        top=1 - top / h,
+        bottom=bottom / h,
         hspace=gap / panel if rows > 1 else 0.2,
-    )  # fmt: skip
+    )
 
 
 def _figure(rows: int = 1, height: float = 2.4, sharex: bool = True) -> tuple[Figure, list[Axes]]:
     fig = Figure(figsize=(WIDTH, height))
+    FigureCanvasAgg(fig)
     axes = fig.subplots(rows, 1, sharex=sharex, squeeze=False)[:, 0]
     _layout(fig, rows)
     return fig, list(axes)
@@ -134,14 +140,14 @@ def _components(
     t = d["t"]
     fig, (a0, a1) = _figure(2, 3.2)
     for j, lab in enumerate(("x", "y")):
-        a0.plot(t, signal[:, j], color=_COLORS[j], label=f"{what} {lab}")
+        a0.plot(t, signal[:, j], color=_COLORS[j], label=f"{lab} component")
     a0.set_ylabel(f"{what} ({unit})")
     a0.set_title(f"{case}: {what}")
     a0.legend(loc="upper right", ncols=2)
     m = t >= min(2.0, 0.5 * t[-1])
     name, scale = zoom_unit
-    for j, lab in enumerate(("x", "y")):
-        a1.plot(t[m], scale * signal[m, j], color=_COLORS[j], lw=0.7, label=f"{what} {lab}")
+    for j in range(2):
+        a1.plot(t[m], scale * signal[m, j], color=_COLORS[j], lw=0.7)
     a1.set_ylabel(f"zoom, t > {t[m][0]:.0f} s ({name})")
     a1.set_xlabel("t (s)")
     return fig
@@ -187,13 +193,28 @@ def weight_norms(d: Data, case: str) -> Figure:
 def _error_overlay(
     ax: Axes, runs: Sequence[tuple[str, Data]], t_max: float, *, band: bool = True
 ) -> None:
+    """|z1| of several runs on a log axis, with two empty decades below for the legend."""
+    low = np.inf
     for i, (label, d) in enumerate(runs):
         m = d["t"] <= t_max + 1e-9
-        ax.semilogy(d["t"][m], np.maximum(_norm(d["z1"][m]), 1e-9), color=_COLORS[i % 6], label=label)
+        e = np.maximum(_norm(d["z1"][m]), 1e-12)
+        low = min(low, float(e.min()))
+        ax.semilogy(d["t"][m], e, color=_COLORS[i % 6], ls=_STYLES[i % 3], label=label)
     if band:
         ax.axhline(5e-3, color="k", lw=0.6, ls=":", label="5 mm")
+    ax.set_ylim(bottom=low / 100)
     ax.set_ylabel("$|z_1|$ (m)")
-    ax.legend(loc="upper right", ncols=2)
+    ax.legend(loc="lower left", ncols=2)
+
+
+def _window_rms_steps(ax: Axes, d: Data, window: float, color: str) -> None:
+    """The rms of |z1| over consecutive windows, as thick horizontal segments."""
+    t, e = d["t"], _norm(d["z1"])
+    for k in range(int(t[-1] // window)):
+        m = (t >= k * window) & (t <= (k + 1) * window)
+        if k > 0 and np.count_nonzero(m) > 1:
+            rms = float(np.sqrt(np.mean(e[m] ** 2)))
+            ax.plot([k * window, (k + 1) * window], [rms, rms], color=color, lw=2.5, alpha=0.6)
 
 
 def k1_overlay(runs: Mapping[str, Data], t_max: float = 10.0) -> Figure:
@@ -256,11 +277,18 @@ def torques(runs: Mapping[str, Data]) -> Figure:
     return fig
 
 
-def error_comparison(runs: Mapping[str, Data], title: str, t_max: float | None = None) -> Figure:
-    """|z1|(t) of several runs on one log axis."""
+def error_comparison(
+    runs: Mapping[str, Data], title: str, t_max: float | None = None, window: float | None = None
+) -> Figure:
+    """|z1|(t) of several runs on one log axis; optionally the rms per ``window`` seconds."""
     fig, (ax,) = _figure(1, 2.6)
     t_end = t_max if t_max is not None else max(float(d["t"][-1]) for d in runs.values())
     _error_overlay(ax, list(runs.items()), t_end)
+    if window is not None:
+        for i, d in enumerate(runs.values()):
+            _window_rms_steps(ax, d, window, _COLORS[i % 6])
+        ax.plot([], [], color="gray", lw=2.5, alpha=0.6, label=f"rms per {window:g} s")
+        ax.legend(loc="lower left", ncols=2)
     ax.set_xlabel("t (s)")
     ax.set_title(title)
     return fig
@@ -268,76 +296,167 @@ def error_comparison(runs: Mapping[str, Data], title: str, t_max: float | None =
 
 @dataclasses.dataclass(frozen=True)
 class FigureJob:
-    """One figure to draw: its file stem and a builder of the Figure."""
+    """One figure to draw: its file stem, caption, builder and the cases it reads."""
 
     stem: str
     title: str
     build: Callable[[], Figure]
+    needs: tuple[str, ...]
+
+
+def _job(stem: str, title: str, build: Callable[[], Figure], *needs: str) -> FigureJob:
+    return FigureJob(stem, title, build, needs)
+
+
+def _draw_case(plot: Callable[[Data, str], Figure], data: Mapping[str, Data], case: str) -> Figure:
+    return plot(data[case], case)
+
+
+def _case_job(
+    stem: str, title: str, plot: Callable[[Data, str], Figure], data: Mapping[str, Data], case: str
+) -> FigureJob:
+    """A figure of one case, read from ``data`` when it is built."""
+    return FigureJob(stem, title, functools.partial(_draw_case, plot, data, case), (case,))
 
 
 def _paper_jobs(data: Mapping[str, Data]) -> list[FigureJob]:
-    c1, c6 = data["C1"], data["C6"]
-    jobs = [
-        FigureJob("fig01_C1_trajectory", "Fig 1: C1 trajectory", lambda: trajectory(c1, "C1")),
-        FigureJob("fig02_C1_position_error", "Fig 2: C1 position error", lambda: position_error(c1, "C1")),
-        FigureJob("fig03_C1_velocity_error", "Fig 3: C1 velocity error", lambda: velocity_error(c1, "C1")),
-        FigureJob("fig04_C1_weights", "Fig 4: C1 weight estimates", lambda: weights(c1, "C1")),
-        FigureJob("fig04_C1_weight_norms", "Fig 4 (companion): C1 weight norms", lambda: weight_norms(c1, "C1")),
-    ]  # fmt: skip
-    for num, case in ((5, "C2"), (6, "C3"), (7, "C4"), (8, "C5")):
-        d = data[case]
-        jobs.append(
-            FigureJob(
-                f"fig{num:02d}_{case}_position_error",
-                f"Fig {num}: {case} position error",
-                lambda d=d, case=case: position_error(d, case),  # type: ignore[misc]
-            )
-        )
-    jobs += [
-        FigureJob("fig09_C6_trajectory", "Fig 9: C6 trajectory", lambda: trajectory(c6, "C6")),
-        FigureJob("fig10_C6_position_error", "Fig 10: C6 position error", lambda: position_error(c6, "C6")),
-        FigureJob("fig11_C6_velocity_error", "Fig 11: C6 velocity error", lambda: velocity_error(c6, "C6")),
-        FigureJob("fig12_C6_weights", "Fig 12: C6 weight estimates", lambda: weights(c6, "C6")),
-        FigureJob("fig12_C6_weight_norms", "Fig 12 (companion): C6 weight norms", lambda: weight_norms(c6, "C6")),
-    ]  # fmt: skip
+    """Figs 1-12 (caption numbering, spec section 5.4)."""
+    jobs = []
+    for case, n in (("C1", 1), ("C6", 9)):
+        jobs += [
+            _case_job(
+                f"fig{n:02d}_{case}_trajectory",
+                f"Fig {n}: {case} end-effector trajectory",
+                trajectory,
+                data,
+                case,
+            ),
+            _case_job(
+                f"fig{n + 1:02d}_{case}_position_error",
+                f"Fig {n + 1}: {case} position error",
+                position_error,
+                data,
+                case,
+            ),
+            _case_job(
+                f"fig{n + 2:02d}_{case}_velocity_error",
+                f"Fig {n + 2}: {case} velocity error",
+                velocity_error,
+                data,
+                case,
+            ),
+            _case_job(
+                f"fig{n + 3:02d}_{case}_weights",
+                f"Fig {n + 3}: {case} weight estimates",
+                weights,
+                data,
+                case,
+            ),
+            _case_job(
+                f"fig{n + 3:02d}_{case}_weight_norms",
+                f"Fig {n + 3} (companion): {case} weight norms",
+                weight_norms,
+                data,
+                case,
+            ),
+        ]
+        if case == "C1":
+            jobs += [
+                _case_job(
+                    f"fig{k:02d}_{c}_position_error",
+                    f"Fig {k}: {c} position error",
+                    position_error,
+                    data,
+                    c,
+                )
+                for k, c in ((5, "C2"), (6, "C3"), (7, "C4"), (8, "C5"))
+            ]
     return jobs
 
 
 def figure_jobs(
-    data: Mapping[str, Data], invariants_c1: tuple[Array, Array, Array]
+    data: Mapping[str, Data], invariants_c1: Callable[[], tuple[Array, Array, Array]]
 ) -> list[FigureJob]:
     """All figures of the reproduction, in report order.
+
+    Nothing is read until a job is built, so ``figure_jobs({}, f)`` lists the figures.
 
     Parameters
     ----------
     data : mapping of case id to logged data
         Needs every case of :mod:`spacerobot.reproduce.cases`.
-    invariants_c1 : (P, L, r_G) of C1
+    invariants_c1 : callable returning (P, L, r_G) of C1
         Linear momentum (T, 2), angular momentum (T,) and CoM (T, 2) of the C1 run.
 
     Returns
     -------
     list of FigureJob
     """
-    t_k1 = min(10.0, float(data["C1"]["t"][-1]))
-    P, L, com = invariants_c1
+
+    def pick(*ids: str) -> dict[str, Data]:
+        return {k: data[k] for k in ids}
+
+    def inv() -> Figure:
+        P, L, com = invariants_c1()
+        return invariants(data["C1"]["t"], P, L, com, "C1")
+
     extra = [
-        FigureJob("fig13_k1_overlay", "|z1| over k1", lambda: k1_overlay(data, t_k1)),
-        FigureJob("fig14_k2_overlay", "|z1| over k2 (matched and rest start)", lambda: k2_overlay(data)),
-        FigureJob("fig15_C1_theta0", "Base attitude theta0(t)",
-                  lambda: base_attitude({"C1": data["C1"], "C1_rest": data["C1_rest"]})),
-        FigureJob("fig16_C1_invariants", "Momentum and CoM invariants (C1)",
-                  lambda: invariants(data["C1"]["t"], P, L, com, "C1")),
-        FigureJob("fig17_torques", "Control torques (C1, C1_rest)",
-                  lambda: torques({"C1": data["C1"], "C1_rest": data["C1_rest"]})),
-        FigureJob("fig18_disturbance", "|z1| with and without tau_d",
-                  lambda: error_comparison({k: data[k] for k in ("C1", "C6", "C1_visible")},
-                                           "Effect of the disturbance")),
-        FigureJob("fig19_asymptotic", "|z1| without tau_d: model uncertainty vs ideal",
-                  lambda: error_comparison({k: data[k] for k in ("C6_long", "C6_ideal")},
-                                           "No disturbance: uncertain vs ideal model")),
-        FigureJob("fig20_cnn", "|z1| with and without the networks (from rest)",
-                  lambda: error_comparison({k: data[k] for k in ("C1_rest", "C1_nocnn_rest")},
-                                           "With and without the CNN")),
-    ]  # fmt: skip
+        _job(
+            "fig13_k1_overlay",
+            "|z1| for k1 = 1, 3, 10, 15 (first 10 s)",
+            lambda: k1_overlay(data, min(10.0, float(data["C1"]["t"][-1]))),
+            "C1",
+            "C2",
+            "C3",
+            "C5",
+        ),
+        _job(
+            "fig14_k2_overlay",
+            "|z1| for k2 = 5, 50: matched start and from rest",
+            lambda: k2_overlay(data),
+            "C1",
+            "C4",
+            "C1_rest",
+            "C4_rest",
+        ),
+        _job(
+            "fig15_C1_theta0",
+            "Base attitude theta0(t)",
+            lambda: base_attitude(pick("C1", "C1_rest")),
+            "C1",
+            "C1_rest",
+        ),
+        _job("fig16_C1_invariants", "Momentum and CoM invariants (C1)", inv, "C1"),
+        _job(
+            "fig17_torques",
+            "Control torques (C1, C1_rest)",
+            lambda: torques(pick("C1", "C1_rest")),
+            "C1",
+            "C1_rest",
+        ),
+        _job(
+            "fig18_disturbance",
+            "|z1| with and without tau_d (C1, C6, C1_visible)",
+            lambda: error_comparison(pick("C1", "C6", "C1_visible"), "Effect of the disturbance"),
+            "C1",
+            "C6",
+            "C1_visible",
+        ),
+        _job(
+            "fig19_asymptotic",
+            "|z1| without tau_d: model uncertainty vs ideal model",
+            lambda: error_comparison(
+                pick("C6_long", "C6_ideal"), "No disturbance: uncertain vs ideal", window=10.0
+            ),
+            "C6_long",
+            "C6_ideal",
+        ),
+        _job(
+            "fig20_cnn",
+            "|z1| with and without the networks (from rest)",
+            lambda: error_comparison(pick("C1_rest", "C1_nocnn_rest"), "With and without the CNN"),
+            "C1_rest",
+            "C1_nocnn_rest",
+        ),
+    ]
     return _paper_jobs(data) + extra

@@ -28,7 +28,9 @@ def _plant_rows(s: Scenario) -> list[dict[str, Any]]:
         _row("m0", r.base_mass, "kg", PAPER, "base mass"),
         _row("I0", r.base_inertia, "kg m^2", PAPER, "base inertia about its CoM"),
     ]
-    for i, (m, inertia, a, b) in enumerate(zip(r.link_masses, r.link_inertias, r.a, r.b, strict=True), 1):
+    for i, (m, inertia, a, b) in enumerate(
+        zip(r.link_masses, r.link_inertias, r.a, r.b, strict=True), 1
+    ):
         rows += [
             _row(f"m{i}", m, "kg", PAPER, f"link {i} mass"),
             _row(f"I{i}", inertia, "kg m^2", PAPER, f"link {i} inertia"),
@@ -39,10 +41,17 @@ def _plant_rows(s: Scenario) -> list[dict[str, Any]]:
         round(mt / m, 6) for mt, m in zip(rt.link_masses, r.link_masses, strict=True)
     ]
     rows += [
-        _row("b0", r.b0, "m", "spec decision, section 1.1 (1 m square base)", "base CoM to joint 1"),
-        _row("p_true", "masses and inertias x " + ", ".join(f"{f:g}" for f in factors), "-",
-             "spec decision, section 2.7", "true plant (base, link 1, link 2)"),
-    ]  # fmt: skip
+        _row(
+            "b0", r.b0, "m", "spec decision, section 1.1 (1 m square base)", "base CoM to joint 1"
+        ),
+        _row(
+            "p_true",
+            "masses and inertias x " + ", ".join(f"{f:g}" for f in factors),
+            "-",
+            "spec decision, section 2.7",
+            "true plant (base, link 1, link 2)",
+        ),
+    ]
     return rows
 
 
@@ -51,17 +60,38 @@ def _controller_rows(c: CNNL2Controller) -> list[dict[str, Any]]:
         _row("k1, k2", f"{c.k1:g}, {c.k2:g} (C1; other cases per spec 5.4)", "-", PAPER, "gains"),
         _row("eta1, eta2", f"{c.eta1:g}, {c.eta2:g}", "-", PAPER, "leakage gains, eqs. (17)-(18)"),
         _row("xi1, xi2", f"{c.xi1:g}, {c.xi2:g}", "-", PAPER, "adaptation gains, eqs. (17)-(18)"),
-        _row("rho1", c.rho1, "-", PAPER + " (as rho1; varrho1 in the text, spec 7 item 18)", "eq. (16)"),
+        _row(
+            "rho1",
+            c.rho1,
+            "-",
+            PAPER + " (as rho1; varrho1 in the text, spec 7 item 18)",
+            "eq. (16)",
+        ),
         _row("N", c.order, "-", "paper, section 3 / Table 1", "Chebyshev order"),
         _row("W_hat(0)", "0", "-", PAPER + " (the estimate, spec 7 item 14)", "initial weights"),
-        _row("X", f"{c.input_map.kind}, {c.input_map.n_inputs(2)} channels, L = {c.network_size(2)}", "-",
-             "spec decision, section 2.3 (55 = 1 + 3 x 18 from Table 1)", "network input"),
-        _row("dq_bar/dt", c.derivative + " (option A)", "-", "spec decision, section 2.5",
-             "virtual-command derivative"),
-        _row("lambda1, lambda2", "1, 1", "-", "spec decision, section 3 and 7 item 18",
-             "output weights of gamma*"),
+        _row(
+            "X",
+            f"{c.input_map.kind}, {c.input_map.n_inputs(2)} channels, L = {c.network_size(2)}",
+            "-",
+            "spec decision, section 2.3 (55 = 1 + 3 x 18 from Table 1)",
+            "network input",
+        ),
+        _row(
+            "dq_bar/dt",
+            c.derivative + " (option A)",
+            "-",
+            "spec decision, section 2.5",
+            "virtual-command derivative",
+        ),
+        _row(
+            "lambda1, lambda2",
+            "1, 1",
+            "-",
+            "spec decision, section 3 and 7 item 18",
+            "output weights of gamma*",
+        ),
         _row("mu", 1e-3, "-", "spec decision, section 3", "ridge weight of W*_LS"),
-    ]  # fmt: skip
+    ]
 
 
 def _task_rows(s: Scenario, t_final: float) -> list[dict[str, Any]]:
@@ -70,32 +100,72 @@ def _task_rows(s: Scenario, t_final: float) -> list[dict[str, Any]]:
     if isinstance(ref, Circle):
         rows += [
             _row("R", ref.radius, "m", "paper, section 4", "circle radius"),
-            _row("c", f"({ref.centre[0]:.7f}, {ref.centre[1]:.7f})", "m",
-                 "spec decision, section 5.3 (nominal system CoM)", "circle centre"),
-            _row("omega", round(ref.omega, 7), "rad/s", "spec decision, section 5.3 (T_lap = 10 s)",
-                 "angular rate"),
+            _row(
+                "c",
+                f"({ref.centre[0]:.7f}, {ref.centre[1]:.7f})",
+                "m",
+                "spec decision, section 5.3 (nominal system CoM)",
+                "circle centre",
+            ),
+            _row(
+                "omega",
+                round(ref.omega, 7),
+                "rad/s",
+                "spec decision, section 5.3 (T_lap = 10 s)",
+                "angular rate",
+            ),
             _row("phi0", round(ref.phase, 7), "rad", "spec decision, section 5.3", "start phase"),
-        ]  # fmt: skip
+        ]
     q0 = s.initial_condition.q0
     rows += [
-        _row("q(0)", "[" + ", ".join(f"{v:.4f}" for v in q0) + "]", "m, rad",
-             "spec decision, section 5.3 ([0, 0, 0, pi/4, 2 pi/3])", "initial configuration"),
-        _row("IC", "matched (rest for the *_rest variants)", "-", "spec decision, section 5.3",
-             "initial joint rates"),
-        _row("dt, T", f"{s.dt:g} s RK4, T = {t_final:g} s, log every {s.log_every}", "s",
-             "spec decision, sections 2.8 and 5.3", "integration"),
-    ]  # fmt: skip
+        _row(
+            "q(0)",
+            "[" + ", ".join(f"{v:.4f}" for v in q0) + "]",
+            "m, rad",
+            "spec decision, section 5.3 ([0, 0, 0, pi/4, 2 pi/3])",
+            "initial configuration",
+        ),
+        _row(
+            "IC",
+            "matched (rest for the *_rest variants)",
+            "-",
+            "spec decision, section 5.3",
+            "initial joint rates",
+        ),
+        _row(
+            "dt, T",
+            f"{s.dt:g} s RK4, T = {t_final:g} s, log every {s.log_every}",
+            "s",
+            "spec decision, sections 2.8 and 5.3",
+            "integration",
+        ),
+    ]
     d = s.disturbance
     if isinstance(d, PaperDisturbance):
         v = PaperDisturbance.visible()
         rows += [
-            _row("a, n_c", f"{d.amplitude:g} N m, {d.frequency:g} rad/s", "-", PAPER,
-                 "tau_d = a [2 sin(n_c t), cos(2 n_c t), -4 sin(n_c t)]"),
-            _row("tau_d map", str(tuple(d.components)), "-", "spec decision, section 5.2",
-                 "components applied to joints 1, 2"),
-            _row("visible tau_d", f"{v.amplitude:g} N m, {v.frequency:g} rad/s", "-",
-                 "spec decision, section 5.2 (not in the paper)", "C1_visible"),
-        ]  # fmt: skip
+            _row(
+                "a, n_c",
+                f"{d.amplitude:g} N m, {d.frequency:g} rad/s",
+                "-",
+                PAPER,
+                "tau_d = a [2 sin(n_c t), cos(2 n_c t), -4 sin(n_c t)]",
+            ),
+            _row(
+                "tau_d map",
+                str(tuple(d.components)),
+                "-",
+                "spec decision, section 5.2",
+                "components applied to joints 1, 2",
+            ),
+            _row(
+                "visible tau_d",
+                f"{v.amplitude:g} N m, {v.frequency:g} rad/s",
+                "-",
+                "spec decision, section 5.2 (not in the paper)",
+                "C1_visible",
+            ),
+        ]
     return rows
 
 

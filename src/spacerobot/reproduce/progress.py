@@ -42,7 +42,9 @@ class Progress:
     def step(self, task: str) -> None:
         """Announce the next step (counts it as started)."""
         self.done = min(self.done + 1, self.total)
-        self._write(f"[{self.done:>{len(str(self.total))}}/{self.total}] {task} ({self.elapsed:.1f} s)")
+        self._write(
+            f"[{self.done:>{len(str(self.total))}}/{self.total}] {task} ({self.elapsed:.1f} s)"
+        )
 
     def finish(self, message: str) -> None:
         """Print a final line."""

@@ -35,6 +35,8 @@ __all__ = ["InitialCondition", "Scenario", "SimulationResult", "simulate", "simu
 Array = NDArray[np.float64]
 
 PAPER_Q0 = (0.0, 0.0, 0.0, math.pi / 4, 2 * math.pi / 3)
+#: Most RK4 steps of one run (the stage tables take about 250 bytes a step).
+MAX_STEPS = 4_000_000
 
 
 @dataclasses.dataclass(frozen=True)
@@ -148,10 +150,19 @@ def _validate_scenario(s: Scenario) -> None:
             raise ValueError(f"{field}: must be a positive finite number, got {v}")
     if s.dt > s.t_final:
         raise ValueError(f"dt: the step {s.dt} s is longer than t_final = {s.t_final} s")
-    if abs(s.t_final / s.dt - round(s.t_final / s.dt)) > 1e-9 * s.t_final / s.dt:
+    ratio = s.t_final / s.dt
+    if not ratio <= MAX_STEPS:
+        raise ValueError(
+            f"dt: t_final / dt = {ratio:.3g} steps, more than {MAX_STEPS:,}; "
+            "take a larger step or a shorter run"
+        )
+    steps = round(ratio)
+    if abs(ratio - steps) > 1e-9 * ratio:
         raise ValueError(f"dt: t_final = {s.t_final} s is not a whole number of {s.dt} s steps")
-    if not isinstance(s.log_every, int) or s.log_every < 1:
-        raise ValueError(f"log_every: must be a positive integer, got {s.log_every!r}")
+    if not isinstance(s.log_every, int) or not 1 <= s.log_every <= max(steps, 1):
+        raise ValueError(
+            f"log_every: must be an integer from 1 to the number of steps ({steps}), got {s.log_every!r}"
+        )
     if s.torque_limit is not None and not (s.torque_limit > 0):
         raise ValueError(f"torque_limit: must be positive (or none), got {s.torque_limit}")
     if s.torque_limit_mode not in ("saturate", "abort"):

@@ -154,6 +154,8 @@ def run_study(
     runs = expand(spec, base)
     fingerprint = study_hash(spec, base)
     db = out / "store.sqlite"
+    if scheduler is not None:  # reach the cluster before anything is written
+        _executor(1, scheduler)[1]()
     if db.exists() and not resume:
         raise InputError(
             f"--out: {out} already holds a study; pass --resume to carry on, or choose another folder"

@@ -106,7 +106,7 @@ class RandomSpec(_Model):
             try:
                 out[key] = Distribution.model_validate(value)
             except pydantic.ValidationError as exc:
-                raise InputError(f"random.{key}: {_one_line(exc)}") from None
+                raise InputError(f"random.{key}: {_one_line(exc, Distribution)}") from None
         return out
 
 
@@ -183,7 +183,7 @@ def load_study(path: str | Path) -> tuple[StudySpec, dict[str, Any]]:
         base = _base_dict(spec, p.parent)
         expand(spec, base, check=True)
     except pydantic.ValidationError as exc:
-        raise InputError(f"{p}: {_one_line(exc)}") from None
+        raise InputError(f"{p}: {_one_line(exc, StudySpec)}") from None
     except InputError as exc:
         raise InputError(f"{p}: {exc}") from None
     return spec, base
@@ -206,6 +206,8 @@ def _base_dict(spec: StudySpec, folder: Path) -> dict[str, Any]:
             raise InputError(f"base: {file}: malformed TOML: {exc}") from None
     for key, value in spec.overrides.items():
         _set(base, key, value, "overrides")
+    if "disturbance" not in base:  # make the default explicit, so dotted paths can reach it
+        base["disturbance"] = [{"type": "paper"}]
     return base
 
 
@@ -281,8 +283,8 @@ def expand(spec: StudySpec, base: dict[str, Any], *, check: bool = False) -> lis
                     seed = int(child.generate_state(1, dtype=np.uint32)[0])
                     runs.append(RunSpec(run_id=f"r{idx:07d}", index=idx, params=params, seed=seed))
                     idx += 1
-    if check:
-        for run in runs[:: max(1, n_zip * n_samples * spec.replicates)][:1000]:
+    if check:  # the first draw of every grid point and zip entry (at most 1,000)
+        for run in runs[:: max(1, n_samples * spec.replicates)][:1000]:
             scenario_dict_of(base, run, validate=True)
     return runs
 
@@ -290,21 +292,19 @@ def expand(spec: StudySpec, base: dict[str, Any], *, check: bool = False) -> lis
 def scenario_dict_of(
     base: dict[str, Any], run: RunSpec, *, validate: bool = False
 ) -> dict[str, Any]:
-    """The scenario dictionary of one run: base, then the run's fields, then its seeds."""
+    """The scenario dictionary of one run: base, then the run's fields, then its seeds.
+
+    The run's seed goes into ``true_robot.seed`` and each noise term's ``seed`` unless the base
+    scenario, the study's overrides or the run's fields set them.
+    """
     d = copy.deepcopy(base)
     for key, value in run.params.items():
         _set(d, key, value, "grid")
-    tr = d.get("true_robot")
-    if isinstance(tr, dict) and "true_robot.seed" not in run.params:
+    tr = d.setdefault("true_robot", {})
+    if isinstance(tr, dict) and "seed" not in tr:
         tr["seed"] = run.seed
-    elif tr is None:
-        d["true_robot"] = {"seed": run.seed}
-    for i, term in enumerate(d.get("disturbance", []) or []):
-        if (
-            isinstance(term, dict)
-            and term.get("type") == "noise"
-            and f"disturbance.{i}.seed" not in run.params
-        ):
+    for term in d.get("disturbance", []) or []:
+        if isinstance(term, dict) and term.get("type") == "noise" and "seed" not in term:
             term["seed"] = run.seed
     if validate:
         try:

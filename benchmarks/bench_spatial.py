@@ -1,0 +1,208 @@
+"""Spatial forward-dynamics throughput: spacerobot's compiled ABA against Pinocchio's ABA.
+
+Run ``python benchmarks/bench_spatial.py`` (options: ``--help``). Loads the shipped
+``satellite_7dof`` URDF twice, with :func:`spacerobot.spatial.load_urdf` and with
+``pinocchio.buildModelFromUrdf(path, JointModelFreeFlyer())`` (zero gravity; the two share the
+q and v layout for this chain), checks once that both give the same accelerations to 1e-10
+(relative), then reports evaluations per second (median over interleaved repeats, after a
+warm-up that includes numba compilation) for
+
+* spacerobot, one state per call of the public ``forward_dynamics`` from a Python loop;
+* spacerobot, one call of ``forward_dynamics`` on N states, q of shape (N, 14), one thread;
+* ``pinocchio.aba``, one state per call from a Python loop (the same states);
+* ``pinocchio.abaInParallel`` on the same N states with one thread (Pinocchio's own batched
+  C++ loop, the like-for-like comparison for the batched path);
+* for context, a whole 10-s ``simulate_spatial`` run under constant torque (compiled RK4,
+  4 evaluations per step, invariants included), per evaluation.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import statistics
+import time
+from collections.abc import Callable
+
+import numba
+import numpy as np
+import pinocchio as pin
+
+import spacerobot.spatial as sp
+
+Array = np.ndarray
+
+
+def cpu_model() -> str:
+    """The CPU model name from /proc/cpuinfo (or the platform's processor string)."""
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown CPU"
+
+
+def machine() -> str:
+    """One line naming the machine, the software versions and the current load."""
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    return (
+        f"{platform.platform()}; {cpu_model()}; {os.cpu_count()} cores (load {load:.1f}); "
+        f"Python {platform.python_version()}, numpy {np.__version__}, "
+        f"numba {numba.__version__}, pinocchio {pin.__version__}"
+    )
+
+
+def models(name: str) -> tuple[sp.SpatialRobot, pin.Model, pin.Data]:
+    """Our robot and Pinocchio's model of the same URDF; the layouts must coincide."""
+    path = sp.model_path(name)
+    robot = sp.load_urdf(path)
+    model = pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer())
+    model.gravity = pin.Motion.Zero()
+    if (model.nq, model.nv) != (robot.nq, robot.nv) or list(model.names)[2:] != list(
+        robot.joint_names
+    ):
+        raise RuntimeError(f"{name}: Pinocchio's q/v layout differs; this script needs a chain")
+    return robot, model, model.createData()
+
+
+def random_states(robot: sp.SpatialRobot, count: int, seed: int) -> tuple[Array, Array, Array]:
+    """Seeded states: q (count, 7+n) with unit quaternions, v (count, 6+n), tau (count, n)."""
+    rng = np.random.default_rng(seed)
+    quat = rng.normal(size=(count, 4))
+    quat /= np.linalg.norm(quat, axis=1, keepdims=True)
+    joints = rng.uniform(-np.pi, np.pi, size=(count, robot.n_joints))
+    q = np.hstack([rng.normal(size=(count, 3)), quat, joints])
+    return q, rng.normal(size=(count, robot.nv)), rng.normal(size=(count, robot.n_joints))
+
+
+def full_torque(tau: Array) -> Array:
+    """Generalized forces [0 (6), tau] for Pinocchio."""
+    return np.hstack([np.zeros((tau.shape[0], 6)), tau])
+
+
+def check_against_pinocchio(robot: sp.SpatialRobot, model: pin.Model, data: pin.Data) -> float:
+    """Max relative |a_ours - a_aba| over 1000 random states; raises if above 1e-10."""
+    q, v, tau = random_states(robot, 1000, seed=1)
+    ours = sp.forward_dynamics(robot, q, v, tau)
+    theirs = np.array([pin.aba(model, data, *s) for s in zip(q, v, full_torque(tau), strict=True)])
+    scale = np.maximum(1.0, np.abs(theirs).max(axis=1, keepdims=True))
+    err = float((np.abs(ours - theirs) / scale).max())
+    if not err <= 1e-10:
+        raise RuntimeError(f"Pinocchio's ABA differs from forward_dynamics by {err:.3g}")
+    return err
+
+
+def median_rates(
+    runs: dict[str, tuple[Callable[[], object], int]], repeats: int
+) -> dict[str, float]:
+    """Evaluations per second of each ``run()`` (count evaluations), median over repeats.
+
+    Every run is called once to warm up; the timed repeats interleave the runs, so a change of
+    machine load affects all of them alike.
+    """
+    for run, _ in runs.values():
+        run()
+    times: dict[str, list[float]] = {name: [] for name in runs}
+    for _ in range(repeats):
+        for name, (run, _) in runs.items():
+            start = time.perf_counter()
+            run()
+            times[name].append(time.perf_counter() - start)
+    return {name: runs[name][1] / statistics.median(times[name]) for name in runs}
+
+
+def single_run(robot: sp.SpatialRobot, count: int) -> Callable[[], None]:
+    """count calls of ``forward_dynamics``, one state each, from a Python loop."""
+    states = list(zip(*random_states(robot, count, seed=2), strict=True))
+    fd = sp.forward_dynamics
+
+    def run() -> None:
+        for q, v, tau in states:
+            fd(robot, q, v, tau)
+
+    return run
+
+
+def batch_run(robot: sp.SpatialRobot, count: int) -> Callable[[], object]:
+    """One call of ``forward_dynamics`` on count states."""
+    q, v, tau = random_states(robot, count, seed=3)
+    return lambda: sp.forward_dynamics(robot, q, v, tau)
+
+
+def pinocchio_run(
+    robot: sp.SpatialRobot, model: pin.Model, data: pin.Data, count: int
+) -> Callable[[], None]:
+    """count calls of ``pinocchio.aba`` (the same states as single_run) from a Python loop."""
+    q, v, tau = random_states(robot, count, seed=2)
+    states = list(zip(q, v, full_torque(tau), strict=True))
+    aba = pin.aba
+
+    def run() -> None:
+        for qi, vi, ti in states:
+            aba(model, data, qi, vi, ti)
+
+    return run
+
+
+def pinocchio_batch_run(
+    robot: sp.SpatialRobot, model: pin.Model, count: int, threads: int
+) -> Callable[[], None]:
+    """One ``pinocchio.abaInParallel`` call on the batched states (columns), ``threads``."""
+    q, v, tau = random_states(robot, count, seed=3)
+    Q, V, T = (np.asfortranarray(x.T) for x in (q, v, full_torque(tau)))
+    A = np.asfortranarray(np.zeros_like(V))
+    pool = pin.ModelPool(model, threads)
+    return lambda: pin.abaInParallel(threads, pool, Q, V, T, A)
+
+
+def simulation_run(robot: sp.SpatialRobot) -> Callable[[], object]:
+    """A 10-s simulate_spatial run under constant torque: 10,000 RK4 steps, 40,000 ABA calls."""
+    q0 = robot.neutral_configuration()
+    q0[7:] = np.linspace(-0.5, 0.5, robot.n_joints)
+    tau = np.full(robot.n_joints, 0.1)
+    return lambda: sp.simulate_spatial(
+        robot, tau, q0=q0, v_m0=np.full(robot.n_joints, 0.2), t_final=10.0
+    )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--single", type=int, default=10_000, help="states per single loop")
+    parser.add_argument("--batch", type=int, default=10_000, help="states per batched call")
+    parser.add_argument("--repeats", type=int, default=9, help="timed repeats (median)")
+    args = parser.parse_args()
+    robot, model, data = models("satellite_7dof")
+    print("machine:", machine())
+    err = check_against_pinocchio(robot, model, data)
+    print(f"check: max relative |a - pinocchio.aba| over 1000 random states = {err:.2e} (<= 1e-10)")
+    rates = median_rates(
+        {
+            "single": (single_run(robot, args.single), args.single),
+            "batch": (batch_run(robot, args.batch), args.batch),
+            "pinocchio": (pinocchio_run(robot, model, data, args.single), args.single),
+            "pinocchio_batch": (pinocchio_batch_run(robot, model, args.batch, 1), args.batch),
+            "simulation": (simulation_run(robot), 40_000),
+        },
+        args.repeats,
+    )
+    pinoc = rates["pinocchio"]
+    rows = [
+        ("spacerobot forward_dynamics, single-state (Python loop)", "single"),
+        (f"spacerobot forward_dynamics, batched N = {args.batch}", "batch"),
+        ("pinocchio.aba, single-state (Python loop)", "pinocchio"),
+        (f"pinocchio.abaInParallel, 1 thread, N = {args.batch}", "pinocchio_batch"),
+        ("simulate_spatial, 10 s RK4 + invariants (per evaluation)", "simulation"),
+    ]
+    print(f"median of {args.repeats} interleaved repeats (satellite_7dof, n = 7, nv = 13)")
+    print(f"  {'path':58s} {'evals/s':>12s} {'per state':>11s} {'vs pin.aba':>10s}")
+    for label, key in rows:
+        rate = rates[key]
+        print(f"  {label:58s} {rate:12,.0f} {1e6 / rate:8.3f} us {rate / pinoc:10.2f}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,329 @@
+"""Study throughput: a Monte Carlo of the paper's case C1 on the local process pool.
+
+Run ``python benchmarks/bench_study.py`` (options: ``--help``; ``--runs 64`` for a quick look).
+Prints the machine, then, in this one process:
+
+* the single-run rate: the median of 3 warm ``simulate(paper_scenario("C1"))`` runs of 20 s
+  (the controller benchmark's run: compiled RK4 at dt = 1e-3 plus every metric and gamma*);
+* a ``--runs``-run Monte Carlo of C1 (20 s each, ``true_robot.uncertainty = "random"`` with
+  delta = 0.3, ``replicates = --runs``; metrics only, no time series kept) through
+  ``spacerobot.studies.run_study(..., workers=--workers)`` into a temporary folder: its wall
+  time, runs per second and their ratio to the single-run rate, and the peak memory of this
+  process and its workers;
+* where the time goes: the stages of ``run_study`` (timed by wrapping its helpers, nothing in
+  ``src`` changed) and the mean in-worker time of one run (the table's ``elapsed_s``).
+
+Targets (issue): 1,000 runs in at most 120 s, peak memory under 1 GiB, and runs per second at
+least 1.6 times the single-run rate (two cores).
+
+Memory: ``ru_maxrss`` of RUSAGE_CHILDREN is the largest single child, not a sum, so both
+rusage numbers are printed, together with the peak of the summed RSS of the whole process tree
+sampled every 50 ms (psutil when installed, else ``/proc``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import os
+import platform
+import resource
+import statistics
+import sys
+import tempfile
+import threading
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numba
+import numpy as np
+import pandas as pd
+
+import spacerobot
+from spacerobot.scenarios import paper_scenario
+from spacerobot.simulation.closed_loop import simulate
+from spacerobot.studies import engine, report, run_study
+
+MiB = 1024 * 1024
+TARGET_SECONDS, TARGET_MEMORY, TARGET_RATIO = 120.0, 1024 * MiB, 1.6
+
+
+def cpu_model() -> str:
+    """The CPU model name from /proc/cpuinfo (or the platform's processor string)."""
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown CPU"
+
+
+def machine() -> str:
+    """One line naming the machine and the software versions."""
+    try:
+        import distributed
+
+        dask_text = f", distributed {distributed.__version__}"
+    except ImportError:
+        dask_text = ""
+    return (
+        f"{platform.platform()}; {cpu_model()}; {os.cpu_count()} cores; "
+        f"Python {platform.python_version()}, numpy {np.__version__}, numba {numba.__version__}, "
+        f"pandas {pd.__version__}{dask_text}, spacerobot {spacerobot.__version__}"
+    )
+
+
+def load_average() -> str:
+    """The 1-minute load average (the machine is shared), or 'n/a'."""
+    try:
+        return f"{os.getloadavg()[0]:.2f}"
+    except OSError:
+        return "n/a"
+
+
+def single_run_rate(repeats: int = 3) -> tuple[float, list[float]]:
+    """Runs per second of one warm 20-s C1 run (median of ``repeats``), and the times."""
+    scenario = paper_scenario("C1")
+    simulate(scenario)  # warm-up: loads or compiles the kernels
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        result = simulate(scenario)
+        times.append(time.perf_counter() - t0)
+        assert result.status == "success", result.message
+    return 1.0 / statistics.median(times), times
+
+
+def study_text(runs: int, seed: int) -> str:
+    """The Monte Carlo study file: C1, 20 s, random plant uncertainty delta = 0.3."""
+    return (
+        f'name = "bench_c1_monte_carlo"\nbase = "C1"\nseed = {seed}\nreplicates = {runs}\n\n'
+        '[overrides]\nt_final = 20.0\n"true_robot.uncertainty" = "random"\n"true_robot.delta" = 0.3\n'
+    )
+
+
+def _tree_memory_psutil() -> Callable[[], tuple[int, int]]:
+    import psutil
+
+    me = psutil.Process()
+
+    def sample() -> tuple[int, int]:
+        rss = pss = 0
+        for proc in [me, *me.children(recursive=True)]:
+            try:
+                info = proc.memory_full_info()
+            except psutil.Error:
+                continue
+            rss += info.rss
+            pss += getattr(info, "pss", info.rss)
+        return rss, pss
+
+    return sample
+
+
+def _tree_memory_proc() -> tuple[int, int]:
+    """Summed VmRSS and PSS of this process and its descendants, from /proc."""
+    rss = pss = 0
+    todo = [os.getpid()]
+    while todo:
+        pid = todo.pop()
+        try:
+            rss += _kib(Path(f"/proc/{pid}/status"), "VmRSS:")
+            pss += _kib(Path(f"/proc/{pid}/smaps_rollup"), "Pss:")
+            for task in Path(f"/proc/{pid}/task").iterdir():
+                todo += [int(c) for c in (task / "children").read_text(encoding="utf-8").split()]
+        except (OSError, StopIteration, ValueError):
+            continue
+    return rss, pss
+
+
+def _kib(path: Path, key: str) -> int:
+    line = next(l for l in path.read_text(encoding="utf-8").splitlines() if l.startswith(key))
+    return 1024 * int(line.split()[1])
+
+
+class TreeMemory(threading.Thread):
+    """Samples the summed RSS and PSS of this process tree every ``interval`` s (bytes).
+
+    RSS counts the pages the forked workers share with the parent once per process; PSS
+    (proportional set size) splits each shared page between its processes, so the summed PSS
+    is the tree's real footprint and the summed RSS an upper bound.
+    """
+
+    def __init__(self, interval: float = 0.05) -> None:
+        super().__init__(daemon=True)
+        try:
+            self.sample, self.source = _tree_memory_psutil(), "psutil"
+        except ImportError:
+            self.sample, self.source = _tree_memory_proc, "/proc"
+        self.interval, self.peak_rss, self.peak_pss, self.samples = interval, 0, 0, 0
+        self._stop_event = threading.Event()
+
+    def run(self) -> None:
+        while not self._stop_event.is_set():
+            rss, pss = self.sample()
+            self.peak_rss, self.peak_pss = max(self.peak_rss, rss), max(self.peak_pss, pss)
+            self.samples += 1
+            self._stop_event.wait(self.interval)
+
+    def stop(self) -> None:
+        self._stop_event.set()
+        self.join()
+
+
+class Stages:
+    """Wall time of run_study's stages, by wrapping the helpers it calls (src unchanged)."""
+
+    def __init__(self) -> None:
+        self.seconds: dict[str, float] = {}
+        self._saved: list[tuple[Any, str, Any]] = []
+
+    def wrap(self, module: Any, name: str, label: str) -> None:
+        original = getattr(module, name)
+
+        @functools.wraps(original)
+        def timed(*args: Any, **kwargs: Any) -> Any:
+            t0 = time.perf_counter()
+            try:
+                return original(*args, **kwargs)
+            finally:
+                self.seconds[label] = self.seconds.get(label, 0.0) + time.perf_counter() - t0
+
+        self._saved.append((module, name, original))
+        setattr(module, name, timed)
+
+    def restore(self) -> None:
+        for module, name, original in reversed(self._saved):
+            setattr(module, name, original)
+
+
+def run_monte_carlo(runs: int, workers: int, seed: int) -> dict[str, Any]:
+    """Run the study once in a temporary folder; returns timings, memory and the table."""
+    stages = Stages()
+    for module, name, label in ((engine, "load_study", "load and check the study"),
+                                (engine, "_warm_up", "warm-up in the parent"),
+                                (engine, "_execute", "execute (pool start, runs, commits)"),
+                                (engine, "results_frame", "results table from the store"),
+                                (engine, "_write_tables", "results.parquet and .csv"),
+                                (report, "write_study_outputs", "figures and report.html")):  # fmt: skip
+        stages.wrap(module, name, label)
+    memory = TreeMemory()
+    with tempfile.TemporaryDirectory(prefix="bench_study_") as tmp:
+        path = Path(tmp) / "study.toml"
+        path.write_text(study_text(runs, seed), encoding="utf-8")
+        memory.start()
+        t0 = time.perf_counter()
+        try:
+            frame = run_study(path, Path(tmp) / "out", workers=workers, progress=False)
+        finally:
+            wall = time.perf_counter() - t0
+            memory.stop()
+            stages.restore()
+    return {"frame": frame, "wall": wall, "stages": stages.seconds, "memory": memory}
+
+
+def single_run_stages() -> dict[str, float]:
+    """One more warm 20-s C1 run, split into tabulating, the compiled loop and the metrics."""
+    from spacerobot.simulation import closed_loop, metrics
+
+    stages = Stages()
+    stages.wrap(closed_loop, "prepare", "tabulate the scenario (prepare)")
+    stages.wrap(closed_loop, "_finish", "metrics, all (_finish)")
+    stages.wrap(metrics, "_gamma", "  of which gamma* (ridge fit)")
+    t0 = time.perf_counter()
+    try:
+        closed_loop.simulate(paper_scenario("C1"))
+    finally:
+        total = time.perf_counter() - t0
+        stages.restore()
+    sec = stages.seconds
+    prep, finish = sec["tabulate the scenario (prepare)"], sec["metrics, all (_finish)"]
+    return {
+        "scenario build + simulate": total,
+        "tabulate the scenario (prepare)": prep,
+        "compiled RK4 loop (the rest)": total - prep - finish,
+        "metrics, all (_finish)": finish,
+        "  of which gamma* (ridge fit)": sec["  of which gamma* (ridge fit)"],
+    }
+
+
+def _mark(ok: bool) -> str:
+    return "met" if ok else "**missed**"
+
+
+def _print_targets(n: int, wall: float, rate1: float, workers: int, mem: TreeMemory) -> None:
+    rate = n / wall
+    ratio = rate / rate1
+    self_rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    child_rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss * 1024
+    total = (
+        f"target <= {TARGET_SECONDS:.0f} s: {_mark(wall <= TARGET_SECONDS)}"
+        if n == 1000
+        else "(the target is for 1000 runs)"
+    )
+    print(f"  runs/s          {rate:9.3f}      next to the single-run rate {rate1:.3f} runs/s")
+    print(
+        f"  ratio           {ratio:9.2f}      target >= {TARGET_RATIO}: {_mark(ratio >= TARGET_RATIO)}"
+    )
+    print(f"  total time      {wall:9.1f} s    {total}")
+    print(
+        f"  peak tree RSS   {mem.peak_rss / MiB:9.0f} MiB  target < 1024 MiB: {_mark(mem.peak_rss < TARGET_MEMORY)} "
+        f"(summed RSS, {mem.samples} samples via {mem.source})"
+    )
+    print(
+        f"  peak tree PSS   {mem.peak_pss / MiB:9.0f} MiB  (shared pages split between processes)"
+    )
+    print(f"  ru_maxrss       self {self_rss / MiB:.0f} MiB, largest child {child_rss / MiB:.0f} MiB; "
+          f"self + {workers} x largest child = {(self_rss + workers * child_rss) / MiB:.0f} MiB")  # fmt: skip
+
+
+def _print_where(
+    frame: pd.DataFrame, wall: float, rate1: float, workers: int, stages: dict[str, float]
+) -> None:
+    per_run = frame["elapsed_s"]
+    busy = per_run.sum() / workers
+    print("where the time goes:")
+    print(f"  one run in a worker: mean {1e3 * per_run.mean():.0f} ms, median {1e3 * per_run.median():.0f} ms "
+          f"= {per_run.mean() * rate1:.2f} x the single run; sum / {workers} workers = {busy:.1f} s "
+          f"= {100 * busy / wall:.0f} % of the wall time")  # fmt: skip
+    for label, seconds in stages.items():
+        print(f"  run_study: {label:38s} {seconds:9.3f} s")
+    for label, seconds in single_run_stages().items():
+        print(f"  single run: {label:37s} {seconds:9.3f} s")
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the benchmark and print its report."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument(
+        "--runs", type=int, default=1000, help="runs of the Monte Carlo (default: %(default)s)"
+    )
+    parser.add_argument(
+        "--workers", type=int, default=2, help="local worker processes (default: %(default)s)"
+    )
+    parser.add_argument(
+        "--seed", type=int, default=2015, help="root seed of the study (default: %(default)s)"
+    )
+    args = parser.parse_args(argv)
+
+    print(f"machine: {machine()}")
+    print(f"load average before: {load_average()}")
+    rate1, times = single_run_rate()
+    print(f"single run (simulate(paper_scenario('C1')), 20 s): median {1e3 / rate1:.0f} ms "
+          f"of {', '.join(f'{1e3 * t:.0f}' for t in times)} ms -> {rate1:.3f} runs/s")  # fmt: skip
+    res = run_monte_carlo(args.runs, args.workers, args.seed)
+    frame, wall = res["frame"], res["wall"]
+    statuses = ", ".join(f"{k} {v}" for k, v in frame["status"].value_counts().items())
+    print(f"load average after: {load_average()}")
+    print(f"study: {len(frame)} runs of 20 s on {args.workers} workers ({statuses})")
+    _print_targets(len(frame), wall, rate1, args.workers, res["memory"])
+    _print_where(frame, wall, rate1, args.workers, res["stages"])
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,28 @@
+"""Reproduction of the paper's numerical example: ``spacerobot reproduce [--out DIR] [--quick]``.
+
+:func:`run` simulates the cases of spec section 5.4 (C1 to C6) and the variants the claims need,
+and writes into one folder:
+
+* ``figures/``: Figs 1 to 12 of the paper by case (``fig01_C1_trajectory.png`` ...), the k1 and
+  k2 overlays, theta0(t), the invariants, the torques, comparison plots (PNG and PDF) and an
+  animation ``anim_C1.gif``;
+* ``data/``: one time-series table per case (Parquet and CSV);
+* ``summary.json``: gains, initial conditions, metrics, gamma*, Theorem 4 and the claims with
+  their verdicts, computed from the simulated data;
+* ``report.md`` and a self-contained ``report.html``.
+
+The modules: :mod:`~spacerobot.reproduce.cases` (what is simulated),
+:mod:`~spacerobot.reproduce.evaluation` (metrics, gamma* and Theorem 4 tables),
+:mod:`~spacerobot.reproduce.claims` (verdict rules), :mod:`~spacerobot.reproduce.figures`,
+:mod:`~spacerobot.reproduce.animation`, :mod:`~spacerobot.reproduce.tables`,
+:mod:`~spacerobot.reproduce.report`, :mod:`~spacerobot.reproduce.parameters` and the
+orchestration in :mod:`spacerobot.reproduce.run`.
+
+References
+----------
+Zhang, Wang, Wei & Xiao (2015), section 4; design specification sections 5.4 and 6.
+"""
+
+from spacerobot.reproduce.run import run
+
+__all__ = ["run"]

@@ -1,0 +1,427 @@
+"""``spacerobot reproduce``: simulate the paper's cases and write figures, data and a report.
+
+The job runs in stages, each a small function: simulate the cases, evaluate them (metrics,
+gamma*, Theorem 4, claims), write the tables, draw the figures and the animation, write
+``summary.json`` and the report. Everything is written into a temporary folder next to the
+target and moved into place only when complete, so an interrupted run never leaves a
+half-written folder under the target name.
+
+Output layout::
+
+    OUT/summary.json  OUT/report.md  OUT/report.html
+    OUT/figures/figNN_<case>_<what>.png and .pdf, OUT/figures/anim_C1.gif
+    OUT/data/<case>.parquet and .csv
+
+References
+----------
+Design specification, sections 5.4 (cases and figures) and 6 (claims).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import datetime
+import functools
+import json
+import math
+import platform
+import shutil
+import tempfile
+import time
+from collections.abc import Callable, Iterator, Mapping
+from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from spacerobot import __version__, dynamics
+from spacerobot.reproduce import evaluation
+from spacerobot.reproduce.cases import PAPER_CASE_IDS, CaseSpec, case_specs, gains_of
+from spacerobot.reproduce.claims import evaluate_claims
+from spacerobot.reproduce.figures import FigureJob
+from spacerobot.reproduce.parameters import parameter_rows
+from spacerobot.reproduce.progress import Progress
+from spacerobot.simulation.closed_loop import SimulationResult, simulate
+
+__all__ = ["FULL", "QUICK", "SIM_THREADS", "Settings", "move_into_place", "run"]
+
+Array = NDArray[np.float64]
+
+#: Worker threads for the runs after the first (the machine this was sized for has 2 cores).
+SIM_THREADS = 2
+
+
+@dataclasses.dataclass(frozen=True)
+class Settings:
+    """How much the job computes and draws.
+
+    Attributes
+    ----------
+    mode : str
+        "full" or "quick".
+    t_final : float
+        Length of the paper cases and short variants, s.
+    t_long : float
+        Length of C6_long and C6_ideal, s.
+    dpi : int
+        PNG resolution.
+    pdf : bool
+        Also write the PDF of each figure.
+    gif_frames, gif_size : int
+        Animation frames and pixel size.
+    """
+
+    mode: str
+    t_final: float
+    t_long: float
+    dpi: int
+    pdf: bool
+    gif_frames: int
+    gif_size: int
+
+
+FULL = Settings("full", 20.0, 60.0, 150, True, 100, 320)
+QUICK = Settings("quick", 10.0, 60.0, 100, True, 24, 200)
+
+
+@dataclasses.dataclass(frozen=True)
+class _Run:
+    spec: CaseSpec
+    result: SimulationResult
+    seconds: float
+
+
+def _timed(spec: CaseSpec) -> _Run:
+    t0 = time.perf_counter()
+    result = simulate(spec.scenario)
+    return _Run(spec, result, time.perf_counter() - t0)
+
+
+@dataclasses.dataclass(frozen=True)
+class _Task:
+    """Work for the main thread once the runs it needs are in: a table, a figure, the GIF."""
+
+    label: str
+    needs: tuple[str, ...]
+    action: Callable[[], object]
+
+
+def _sim_order(specs: list[CaseSpec]) -> list[CaseSpec]:
+    """C1 first (it compiles), then the longest runs, so the two workers finish together."""
+    return [specs[0], *sorted(specs[1:], key=lambda s: -s.scenario.t_final)]
+
+
+def _execute(
+    specs: list[CaseSpec], tasks: list[_Task], runs: dict[str, _Run], bar: Progress
+) -> None:
+    """Simulate every case into ``runs`` and run each task once the runs it needs are in.
+
+    The first case runs alone (its first call compiles the kernels); the others run on
+    ``SIM_THREADS`` worker threads (the compiled loop releases the GIL) while the main thread
+    writes tables and draws figures of the finished ones.
+    """
+    order = _sim_order(specs)
+    bar.step(
+        f"simulating {order[0].id} ({order[0].scenario.t_final:g} s) - the first run "
+        "compiles the kernels"
+    )
+    runs[order[0].id] = _timed(order[0])
+    todo = list(tasks)
+    with ThreadPoolExecutor(max_workers=SIM_THREADS) as pool:
+        pending = {pool.submit(_timed, s): s for s in order[1:]}
+        while todo or pending:
+            ready = next((t for t in todo if all(n in runs for n in t.needs)), None)
+            if ready is not None:
+                todo.remove(ready)
+                bar.step(ready.label)
+                ready.action()
+                continue
+            done, _ = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in done:
+                spec = pending.pop(fut)
+                runs[spec.id] = fut.result()
+                bar.step(
+                    f"simulated {spec.id} ({spec.scenario.t_final:g} s) in "
+                    f"{runs[spec.id].seconds:.1f} s"
+                )
+
+
+def _jsonable(x: Any) -> Any:
+    """Plain JSON values: numpy scalars to Python, non-finite floats to None."""
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _jsonable(x.tolist())
+    if isinstance(x, bool | np.bool_):
+        return bool(x)
+    if isinstance(x, int | np.integer):
+        return int(x)
+    if isinstance(x, float | np.floating):
+        v = float(x)
+        return v if math.isfinite(v) else None
+    return x
+
+
+def _case_entry(r: _Run, metrics: Mapping[str, float | None]) -> dict[str, Any]:
+    s = r.spec.scenario
+    return {
+        "description": r.spec.description,
+        "gains": gains_of(s),
+        "disturbance": s.disturbance is not None,
+        "disturbance_params": None if s.disturbance is None else s.disturbance.to_dict(),
+        "initial_condition": s.initial_condition.kind,
+        "uncertainty": r.spec.uncertainty,
+        "networks": bool(getattr(s.controller, "networks", False)),
+        "t_final": s.t_final,
+        "status": r.result.status,
+        "message": r.result.message,
+        "sim_time_s": r.seconds,
+        "metrics": dict(metrics),
+    }
+
+
+def _evaluate(
+    runs: Mapping[str, _Run], metrics: Mapping[str, Mapping[str, float | None]], settings: Settings
+) -> dict[str, Any]:
+    """gamma*, Theorem 4 and the claims from the case metrics: the summary without run info."""
+    c1 = runs["C1"].spec.scenario
+    bounds = evaluation.run_bounds(c1.robot, runs["C1"].result.data["q"])
+    gains = {cid: gains_of(runs[cid].spec.scenario) for cid in PAPER_CASE_IDS}
+    theorem4 = evaluation.theorem4_rows(gains, metrics, bounds)
+    cnn = [cid for cid, r in runs.items() if getattr(r.spec.scenario.controller, "networks", False)]
+    claims = evaluate_claims(metrics, theorem4, cnn_cases=cnn)
+    return {
+        "parameters": parameter_rows(c1, settings.t_final),
+        "cases": {cid: _case_entry(r, metrics[cid]) for cid, r in runs.items()},
+        "gamma_star": evaluation.gamma_rows(metrics),
+        "bounds": [{"name": n} | dataclasses.asdict(b) for n, b in bounds],
+        "theorem4": theorem4,
+        "claims": [c.to_dict() for c in claims],
+    }
+
+
+def _invariants(run: _Run) -> tuple[Array, Array, Array]:
+    s, d = run.spec.scenario, run.result.data
+    P, L = dynamics.momentum(s.true_robot, d["q"], d["qd"])
+    return P, L, dynamics.center_of_mass(s.true_robot, d["q"])
+
+
+class _Outputs:
+    """The files of one job, written into the temporary folder; ``tasks`` lists the work."""
+
+    def __init__(self, tmp: Path, settings: Settings, specs: list[CaseSpec]) -> None:
+        self.tmp, self.settings, self.specs = tmp, settings, specs
+        self.runs: dict[str, _Run] = {}
+        self.figures: list[dict[str, str]] = []
+        self.metrics: dict[str, dict[str, float | None]] = {}
+        (tmp / "data").mkdir()
+        (tmp / "figures").mkdir()
+
+    def _data(self) -> Mapping[str, Mapping[str, Array]]:
+        return _LazyData(self.runs)
+
+    def tasks(self, runs: dict[str, _Run]) -> list[_Task]:
+        """Metrics and tables per case, the figures (in report order) and the animation."""
+        from spacerobot.reproduce.figures import figure_jobs
+
+        self.runs = runs
+        out = [
+            _Task(f"evaluating {s.id}", (s.id,), functools.partial(self._metrics, s.id))
+            for s in self.specs
+        ]
+        out += [
+            _Task(
+                f"writing the tables of {s.id} (Parquet, CSV)",
+                (s.id,),
+                functools.partial(self._table, s.id),
+            )
+            for s in self.specs
+        ]
+        for job in figure_jobs(self._data(), lambda: _invariants(runs["C1"])):
+            out.append(
+                _Task(f"drawing {job.stem}", job.needs, functools.partial(self._figure, job))
+            )
+        out.append(_Task("writing the animation anim_C1.gif", ("C1",), self._animate))
+        return out
+
+    def _metrics(self, cid: str) -> None:
+        self.metrics[cid] = evaluation.case_metrics(self.runs[cid].result)
+
+    def _table(self, cid: str) -> None:
+        from spacerobot.reproduce.tables import write_tables
+
+        write_tables(self.tmp / "data", cid, self.runs[cid].result.data)
+
+    def _figure(self, job: FigureJob) -> None:
+        import matplotlib as mpl
+
+        from spacerobot.reproduce import figures
+
+        with mpl.rc_context(figures.STYLE):
+            paths = figures.save(
+                job.build(),
+                self.tmp / "figures",
+                job.stem,
+                dpi=self.settings.dpi,
+                pdf=self.settings.pdf,
+            )
+        self.figures.append(
+            {"stem": job.stem, "title": job.title, "png": f"figures/{paths[0].name}"}
+        )
+
+    def _animate(self) -> None:
+        from spacerobot.reproduce.animation import write_gif
+
+        run = self.runs["C1"]
+        path = write_gif(
+            self.tmp / "figures" / "anim_C1.gif",
+            run.spec.scenario.true_robot,
+            run.result.data,
+            frames=self.settings.gif_frames,
+            size=self.settings.gif_size,
+        )
+        self.figures.append(
+            {
+                "stem": "anim_C1",
+                "title": "Animation: C1 tracking the circle",
+                "png": f"figures/{path.name}",
+            }
+        )
+
+    def file_lists(self) -> dict[str, list[str]]:
+        """The files written so far, by folder."""
+        return {
+            "figures": sorted(p.name for p in (self.tmp / "figures").iterdir()),
+            "data": sorted(p.name for p in (self.tmp / "data").iterdir()),
+            "report": ["report.html", "report.md", "summary.json"],
+        }
+
+
+class _LazyData(Mapping[str, Mapping[str, Array]]):
+    """Case id -> logged data, looked up in the runs dict when asked (runs arrive over time)."""
+
+    def __init__(self, runs: Mapping[str, _Run]) -> None:
+        self._runs = runs
+
+    def __getitem__(self, key: str) -> Mapping[str, Array]:
+        return self._runs[key].result.data
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._runs)
+
+    def __len__(self) -> int:
+        return len(self._runs)
+
+
+def _n_steps(n_cases: int) -> int:
+    """Steps of the progress display: runs, metrics, tables, figures, GIF, claims, report."""
+    from spacerobot.reproduce.figures import figure_jobs
+
+    n_figures = len(figure_jobs({}, lambda: (np.zeros(0), np.zeros(0), np.zeros(0))))
+    return 3 * n_cases + n_figures + 1 + 1 + 1
+
+
+def _run_info(settings: Settings, runs: Mapping[str, _Run], progress: Progress) -> dict[str, Any]:
+    import numba
+
+    return {
+        "mode": settings.mode,
+        "t_final": settings.t_final,
+        "t_long": settings.t_long,
+        "version": __version__,
+        "python": platform.python_version(),
+        "numba": numba.__version__,
+        "created": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
+        "simulation_time_s": sum(r.seconds for r in runs.values()),
+        "wall_time_s": progress.elapsed,
+    }
+
+
+def _write_outputs(
+    tmp: Path, summary: dict[str, Any], figs: list[dict[str, str]], progress: Progress
+) -> None:
+    from spacerobot.reproduce.report import build_blocks, render_html, render_markdown
+
+    progress.step("writing summary.json, report.md and report.html")
+    summary["run"]["wall_time_s"] = progress.elapsed
+    summary = _jsonable(summary)
+    (tmp / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n")
+    blocks = build_blocks(summary, figs)
+    (tmp / "report.md").write_text(render_markdown(blocks))
+    (tmp / "report.html").write_text(render_html(blocks, tmp))
+
+
+def move_into_place(tmp: Path, out: Path) -> None:
+    """Replace ``out`` by the finished folder ``tmp`` (an old ``out`` is removed afterwards).
+
+    Parameters
+    ----------
+    tmp : Path
+        The complete output, a folder next to ``out``.
+    out : Path
+        The target; an existing file or folder there is replaced.
+    """
+    old = None
+    if out.exists():
+        old = out.with_name(f".{out.name}.old-{tmp.name.rsplit('-', 1)[-1]}")
+        out.rename(old)
+    tmp.rename(out)
+    if old is not None and old.is_dir():
+        shutil.rmtree(old)
+    elif old is not None:
+        old.unlink()
+
+
+def run(
+    out: str | Path = "reproduce-paper2015", *, quick: bool = False, progress: bool = True
+) -> dict[str, Any]:
+    """Reproduce the paper: simulate its cases and write figures, data, summary and report.
+
+    Parameters
+    ----------
+    out : str or Path
+        Target folder (replaced if it exists). Default ``./reproduce-paper2015``.
+    quick : bool
+        Shorter runs (10 s paper cases), lower-resolution figures and a small animation.
+    progress : bool
+        Print a progress line (step i/N and the current task) on stderr.
+
+    Returns
+    -------
+    dict
+        The content of ``summary.json``: ``run``, ``parameters``, ``cases`` (id -> gains,
+        disturbance, initial_condition, metrics, ...), ``gamma_star``, ``bounds``,
+        ``theorem4``, ``claims`` and ``files``.
+
+    References
+    ----------
+    Zhang et al. (2015), section 4; design specification sections 5.4 and 6.
+    """
+    settings = QUICK if quick else FULL
+    target = Path(out).resolve()
+    target.parent.mkdir(parents=True, exist_ok=True)
+    specs = case_specs(settings.t_final, settings.t_long)
+    bar = Progress(_n_steps(len(specs)), enabled=progress)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.partial-", dir=target.parent))
+    tmp.chmod(0o755)  # mkdtemp makes it private
+    try:
+        outputs = _Outputs(tmp, settings, specs)
+        finished: dict[str, _Run] = {}
+        _execute(specs, outputs.tasks(finished), finished, bar)
+        runs = {s.id: finished[s.id] for s in specs}
+        bar.step("evaluating gamma*, Theorem 4 and the claims")
+        metrics = {cid: outputs.metrics[cid] for cid in runs}
+        summary = {"run": _run_info(settings, runs, bar)} | _evaluate(runs, metrics, settings)
+        summary["files"] = outputs.file_lists()
+        figs = sorted(outputs.figures, key=lambda f: f["stem"])
+        _write_outputs(tmp, summary, figs, bar)
+        move_into_place(tmp, target)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    bar.finish(f"wrote {target}")
+    return json.loads((target / "summary.json").read_text())

@@ -1,0 +1,388 @@
+"""Public spatial free-floating dynamics: kinematics, inertia, bias terms, reduced model.
+
+Every function takes a :class:`~spacerobot.spatial.SpatialRobot` and states of one robot
+(``q`` of shape ``(7+n,)``) or of a batch (``q`` of shape ``(N, 7+n)``, other arguments
+broadcast to it); outputs gain the same leading dimension. Names and batching follow the
+planar functions of :mod:`spacerobot.dynamics`; the work is done by the compiled kernels of
+:mod:`spacerobot.spatial._kernels`.
+
+Conventions (Pinocchio's free-flyer, see :mod:`spacerobot.spatial.model`): ``q = [p0, quat0
+(x, y, z, w), q_m]`` (the quaternion is renormalised wherever it is used), ``v = [v0, w0,
+qd_m]`` with the base velocity in the BASE frame. Generalized forces are conjugate to ``v``:
+the base rows of H and c are the base-frame wrench about the base origin.
+
+Glossary
+--------
+H    : (6+n, 6+n) generalized inertia, blocks H_b (6x6), H_bm (6xn), H_m (nxn).
+c    : Coriolis, centrifugal and gyroscopic terms (no gravity in orbit).
+J    : frame Jacobian ``[J_b | J_m]`` (6, 6+n), rows ``[linear; angular]`` velocity.
+J*   : generalized Jacobian ``J_m - J_b H_b^-1 H_bm`` (6, n);  H*, c*: reduced model.
+P, L : linear momentum and angular momentum about the world origin, world frame.
+
+References
+----------
+Featherstone (2008), chs. 5 to 7; Umetani & Yoshida (1989) for J*; design specification
+sections 1.2 to 1.8 (planar special case).
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from spacerobot.spatial import _kernels as _k
+from spacerobot.spatial.model import SpatialRobot
+
+__all__ = [
+    "center_of_mass",
+    "configuration_derivative",
+    "end_effector",
+    "end_effector_jacobian",
+    "end_effector_pose",
+    "forward_dynamics",
+    "generalized_jacobian",
+    "kinetic_energy",
+    "mass_matrix",
+    "momentum",
+    "nonlinear_terms",
+    "reduced_inertia",
+    "reduced_nonlinear_terms",
+    "zero_momentum_base_velocity",
+]
+
+Array = NDArray[np.float64]
+_ND = np.ndarray
+Reference = Literal["local_world_aligned", "local", "world"]
+_REFERENCES = {
+    "local_world_aligned": _k.LOCAL_WORLD_ALIGNED,
+    "local": _k.LOCAL,
+    "world": _k.WORLD,
+}
+
+
+def _states(robot: SpatialRobot, q: ArrayLike) -> tuple[Array, bool]:
+    """q as a C-contiguous (N, 7+n) array, and whether the caller gave a single state."""
+    arr = np.ascontiguousarray(q, dtype=np.float64)
+    d = robot.nq
+    if arr.shape[-1:] != (d,) or arr.ndim not in (1, 2):
+        raise ValueError(f"q: expected shape ({d},) or (N, {d}) for this robot, got {arr.shape}")
+    single = arr.ndim == 1
+    return (arr.reshape(1, d) if single else arr), single
+
+
+def _rows(name: str, x: ArrayLike, n_rows: int, width: int) -> Array:
+    """x broadcast to a C-contiguous (n_rows, width) array (from (width,), (1, width), or a
+    scalar when width is 1)."""
+    arr = np.ascontiguousarray(x, dtype=np.float64)
+    if arr.shape == (n_rows, width):
+        return arr
+    if arr.shape in ((width,), (1, width)) or (arr.ndim == 0 and width == 1):
+        return np.ascontiguousarray(np.broadcast_to(arr.reshape(-1), (n_rows, width)))
+    raise ValueError(f"{name}: expected shape ({width},) or ({n_rows}, {width}), got {arr.shape}")
+
+
+def _out(arr: Array, single: bool) -> Array:
+    return arr[0] if single else arr
+
+
+def mass_matrix(robot: SpatialRobot, q: ArrayLike) -> Array:
+    """Generalized inertia H(q) (composite-rigid-body algorithm), symmetric positive definite.
+
+    Parameters
+    ----------
+    robot : SpatialRobot
+    q : array_like, shape (7+n,) or (N, 7+n)
+
+    Returns
+    -------
+    ndarray, shape (6+n, 6+n) or (N, 6+n, 6+n)
+
+    References
+    ----------
+    Featherstone (2008), table 6.2.
+    """
+    Q, single = _states(robot, q)
+    tree, geom, _ = robot.packed
+    H = np.empty((Q.shape[0], robot.nv, robot.nv))
+    _k.batch_crba(tree, geom, Q, H)
+    return _out(H, single)
+
+
+def nonlinear_terms(robot: SpatialRobot, q: ArrayLike, v: ArrayLike) -> Array:
+    """Coriolis, centrifugal and gyroscopic terms c(q, v) (RNEA at zero acceleration).
+
+    Parameters
+    ----------
+    v : array_like, shape (6+n,) or (N, 6+n)
+
+    Returns
+    -------
+    ndarray, shape (6+n,) or (N, 6+n)
+
+    References
+    ----------
+    Featherstone (2008), table 5.1.
+    """
+    Q, single = _states(robot, q)
+    tree, geom, _ = robot.packed
+    V = _rows("v", v, Q.shape[0], robot.nv)
+    C = np.empty((Q.shape[0], robot.nv))
+    _k.batch_bias(tree, geom, Q, V, C)
+    return _out(C, single)
+
+
+def forward_dynamics(robot: SpatialRobot, q: ArrayLike, v: ArrayLike, tau: ArrayLike) -> Array:
+    """Accelerations dv/dt of the free-floating robot under joint forces, base unactuated.
+
+    Solves ``H(q) dv/dt + c(q, v) = [0 (6), tau]`` with the articulated-body algorithm, O(n).
+
+    Parameters
+    ----------
+    q : array_like, shape (7+n,) or (N, 7+n)
+    v : array_like, shape (6+n,) or (N, 6+n)
+    tau : array_like, shape (n,) or (N, n)
+        Joint torques (N m) or forces (N, prismatic joints).
+
+    Returns
+    -------
+    ndarray, shape (6+n,) or (N, 6+n)
+        ``[dv0/dt, dw0/dt (base frame), qdd_m]``.
+
+    References
+    ----------
+    Featherstone (2008), table 7.1; Zhang et al. (2015), eq. (1) in 3-D.
+    """
+    if type(q) is _ND and type(v) is _ND and type(tau) is _ND and q.ndim == v.ndim == tau.ndim == 1:
+        out = np.empty(v.shape[0])  # single-state fast path: one compiled call, which
+        if _k.aba_one(robot._tree, robot._geom, q, v, tau, out):  # type: ignore[attr-defined]
+            return out  # checks the lengths (else the general path raises)
+    tree, geom, _ = robot.packed
+    Q, single = _states(robot, q)
+    V = _rows("v", v, Q.shape[0], robot.nv)
+    TAU = _rows("tau", tau, Q.shape[0], robot.n_joints)
+    OUT = np.empty((Q.shape[0], robot.nv))
+    _k.batch_aba(tree, geom, Q, V, TAU, OUT)
+    return _out(OUT, single)
+
+
+def end_effector_pose(robot: SpatialRobot, q: ArrayLike, *, frame: str | None = None) -> Array:
+    """World placement of a frame as a homogeneous transform.
+
+    Parameters
+    ----------
+    frame : str, optional
+        A body or frame name; default the first end-effector.
+
+    Returns
+    -------
+    ndarray, shape (4, 4) or (N, 4, 4)
+    """
+    Q, single = _states(robot, q)
+    tree, geom, frames = robot.packed
+    T = np.empty((Q.shape[0], 4, 4))
+    f = robot.frame_id(frame)
+    _k.batch_frame(tree, geom, frames, f, 0, Q, T, np.empty((1, 6, 1)), False)
+    return _out(T, single)
+
+
+def end_effector(robot: SpatialRobot, q: ArrayLike, *, frame: str | None = None) -> Array:
+    """End-effector position r_e in the world frame.
+
+    Returns
+    -------
+    ndarray, shape (3,) or (N, 3)
+    """
+    return end_effector_pose(robot, q, frame=frame)[..., :3, 3].copy()
+
+
+def end_effector_jacobian(
+    robot: SpatialRobot,
+    q: ArrayLike,
+    *,
+    frame: str | None = None,
+    reference: Reference = "local_world_aligned",
+) -> Array:
+    """Frame Jacobian ``[J_b | J_m]`` with respect to v: ``[v_e; w_e] = J v``.
+
+    Parameters
+    ----------
+    frame : str, optional
+        A body or frame name; default the first end-effector.
+    reference : {"local_world_aligned", "local", "world"}, optional
+        Pinocchio's reference frames: the velocity of the frame origin and the angular
+        velocity in world axes (default); the same in the frame's axes; or the spatial
+        velocity at the world origin.
+
+    Returns
+    -------
+    ndarray, shape (6, 6+n) or (N, 6, 6+n)
+        Rows ``[linear (3); angular (3)]``.
+    """
+    if reference not in _REFERENCES:
+        raise ValueError(f"reference: expected one of {tuple(_REFERENCES)}, got {reference!r}")
+    Q, single = _states(robot, q)
+    tree, geom, frames = robot.packed
+    J = np.empty((Q.shape[0], 6, robot.nv))
+    T = np.empty((Q.shape[0], 4, 4))
+    f = robot.frame_id(frame)
+    _k.batch_frame(tree, geom, frames, f, _REFERENCES[reference], Q, T, J, True)
+    return _out(J, single)
+
+
+def _reduced(
+    robot: SpatialRobot, q: ArrayLike, v_m: ArrayLike | None, frame: str | None, want_c: bool
+) -> tuple[Array, ...]:
+    Q, single = _states(robot, q)
+    tree, geom, frames = robot.packed
+    n, N = robot.n_joints, Q.shape[0]
+    VM = np.zeros((N, n)) if v_m is None else _rows("v_m", v_m, N, n)
+    JS, HS, CS, VB = np.empty((N, 6, n)), np.empty((N, n, n)), np.empty((N, n)), np.empty((N, 6))
+    _k.batch_reduced(tree, geom, frames, robot.frame_id(frame), Q, VM, JS, HS, CS, VB, want_c)
+    return tuple(_out(a, single) for a in (JS, HS, CS, VB))
+
+
+def generalized_jacobian(
+    robot: SpatialRobot, q: ArrayLike, *, frame: str | None = None, position_only: bool = False
+) -> Array:
+    """Generalized Jacobian ``J* = J_m - J_b H_b^-1 H_bm``: at zero momentum ``[v_e; w_e] =
+    J* qd_m``.
+
+    J* (like H*) does not depend on the coordinates chosen for the base velocity, so it equals
+    the planar one for a planar robot. Rows as :func:`end_effector_jacobian` with
+    ``reference="local_world_aligned"``.
+
+    Parameters
+    ----------
+    frame : str, optional
+        A body or frame name; default the first end-effector.
+    position_only : bool, optional
+        Return the 3 linear rows only.
+
+    Returns
+    -------
+    ndarray, shape (6, n) or (N, 6, n); (3, n) or (N, 3, n) with ``position_only``
+
+    References
+    ----------
+    Umetani & Yoshida (1989); spec section 1.7; the paper's J_G, eq. (3).
+    """
+    J = _reduced(robot, q, None, frame, False)[0]
+    return J[..., :3, :].copy() if position_only else J
+
+
+def reduced_inertia(robot: SpatialRobot, q: ArrayLike) -> Array:
+    """Reduced (zero-momentum) inertia ``H* = H_m - H_bm^T H_b^-1 H_bm``.
+
+    Returns
+    -------
+    ndarray, shape (n, n) or (N, n, n)
+
+    References
+    ----------
+    Spec section 1.8; the paper's M, eq. (4).
+    """
+    return _reduced(robot, q, None, None, False)[1]
+
+
+def reduced_nonlinear_terms(robot: SpatialRobot, q: ArrayLike, v_m: ArrayLike) -> Array:
+    """Reduced bias ``c* = c_m - H_bm^T H_b^-1 c_b``, c at the zero-momentum base velocity.
+
+    Parameters
+    ----------
+    v_m : array_like, shape (n,) or (N, n)
+        Joint rates.
+
+    Returns
+    -------
+    ndarray, shape (n,) or (N, n)
+
+    References
+    ----------
+    Spec section 1.8; the paper's C q_m-dot, eq. (4).
+    """
+    return _reduced(robot, q, v_m, None, True)[2]
+
+
+def zero_momentum_base_velocity(robot: SpatialRobot, q: ArrayLike, v_m: ArrayLike) -> Array:
+    """Base velocity ``v_b = -H_b^-1 H_bm v_m`` that makes the total momentum zero.
+
+    Returns
+    -------
+    ndarray, shape (6,) or (N, 6)
+        ``[v0, w0]`` in the base frame.
+
+    References
+    ----------
+    Spec section 1.6.
+    """
+    return _reduced(robot, q, v_m, None, False)[3]
+
+
+def _invariants(robot: SpatialRobot, q: ArrayLike, v: ArrayLike | None) -> tuple[Array, bool]:
+    Q, single = _states(robot, q)
+    tree, geom, _ = robot.packed
+    V = np.zeros((Q.shape[0], robot.nv)) if v is None else _rows("v", v, Q.shape[0], robot.nv)
+    OUT = np.empty((Q.shape[0], 10))
+    _k.batch_invariants(tree, geom, Q, V, OUT)
+    return OUT, single
+
+
+def momentum(robot: SpatialRobot, q: ArrayLike, v: ArrayLike) -> tuple[Array, Array]:
+    """Linear momentum and angular momentum about the world origin, world frame.
+
+    Returns
+    -------
+    linear : ndarray, shape (3,) or (N, 3)
+        P in kg m/s.
+    angular : ndarray, shape (3,) or (N, 3)
+        L_O = L_G + r_G x P in kg m^2/s.
+
+    References
+    ----------
+    Spec section 1.6 (planar form).
+    """
+    OUT, single = _invariants(robot, q, v)
+    res = _out(OUT, single)
+    return res[..., 0:3].copy(), res[..., 3:6].copy()
+
+
+def center_of_mass(robot: SpatialRobot, q: ArrayLike) -> Array:
+    """System centre of mass r_G in the world frame.
+
+    Returns
+    -------
+    ndarray, shape (3,) or (N, 3)
+    """
+    OUT, single = _invariants(robot, q, None)
+    return _out(OUT, single)[..., 6:9].copy()
+
+
+def kinetic_energy(robot: SpatialRobot, q: ArrayLike, v: ArrayLike) -> Array:
+    """Kinetic energy ``T = 1/2 v^T H v`` in J.
+
+    Returns
+    -------
+    float ndarray, shape () or (N,)
+    """
+    OUT, single = _invariants(robot, q, v)
+    return _out(OUT, single)[..., 9].copy()
+
+
+def configuration_derivative(robot: SpatialRobot, q: ArrayLike, v: ArrayLike) -> Array:
+    """dq/dt for the velocity v: ``p0' = R0 v0``, ``quat0' = quat0 (x) [w0, 0] / 2``,
+    ``q_m' = qd_m``.
+
+    The quaternion rate uses ``q`` as given, so ``|quat0|`` is constant along exact
+    solutions (``R0`` uses the renormalised quaternion).
+
+    Returns
+    -------
+    ndarray, shape (7+n,) or (N, 7+n)
+    """
+    Q, single = _states(robot, q)
+    V = _rows("v", v, Q.shape[0], robot.nv)
+    OUT = np.empty_like(Q)
+    _k.batch_configuration_rate(Q, V, OUT)
+    return _out(OUT, single)
