@@ -101,7 +101,7 @@ class ResultStore:
                         json.dumps(_clean(r["metrics"]), sort_keys=True),
                         float(r["elapsed"]),
                         now,
-                    )  # fmt: skip
+                    )
                     for r in rows
                 ],
             )
