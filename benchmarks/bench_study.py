@@ -16,6 +16,10 @@ Prints the machine, then, in this one process:
 Targets (issue): 1,000 runs in at most 120 s, peak memory under 1 GiB, and runs per second at
 least 1.6 times the single-run rate (two cores).
 
+BLAS threads: numpy's OpenBLAS uses every core by default, in the parent and in each forked
+worker; ``OPENBLAS_NUM_THREADS=1 python benchmarks/bench_study.py`` shows what the gamma*
+ridge fit (the one BLAS-heavy step of a run) costs without that oversubscription.
+
 Memory: ``ru_maxrss`` of RUSAGE_CHILDREN is the largest single child, not a sum, so both
 rusage numbers are printed, together with the peak of the summed RSS of the whole process tree
 sampled every 50 ms (psutil when installed, else ``/proc``).
@@ -73,7 +77,8 @@ def machine() -> str:
     return (
         f"{platform.platform()}; {cpu_model()}; {os.cpu_count()} cores; "
         f"Python {platform.python_version()}, numpy {np.__version__}, numba {numba.__version__}, "
-        f"pandas {pd.__version__}{dask_text}, spacerobot {spacerobot.__version__}"
+        f"pandas {pd.__version__}{dask_text}, spacerobot {spacerobot.__version__}; "
+        f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', 'unset')}"
     )
 
 
@@ -212,6 +217,7 @@ def run_monte_carlo(runs: int, workers: int, seed: int) -> dict[str, Any]:
                                 (report, "write_study_outputs", "figures and report.html")):  # fmt: skip
         stages.wrap(module, name, label)
     memory = TreeMemory()
+    cpu0 = _cpu_seconds()
     with tempfile.TemporaryDirectory(prefix="bench_study_") as tmp:
         path = Path(tmp) / "study.toml"
         path.write_text(study_text(runs, seed), encoding="utf-8")
@@ -223,7 +229,19 @@ def run_monte_carlo(runs: int, workers: int, seed: int) -> dict[str, Any]:
             wall = time.perf_counter() - t0
             memory.stop()
             stages.restore()
-    return {"frame": frame, "wall": wall, "stages": stages.seconds, "memory": memory}
+    cpu = _cpu_seconds() - cpu0
+    return {"frame": frame, "wall": wall, "cpu": cpu, "stages": stages.seconds, "memory": memory}
+
+
+def _cpu_seconds() -> float:
+    """User + system CPU time of this process and its waited-for children, s."""
+    return sum(
+        u.ru_utime + u.ru_stime
+        for u in (
+            resource.getrusage(resource.RUSAGE_SELF),
+            resource.getrusage(resource.RUSAGE_CHILDREN),
+        )
+    )
 
 
 def single_run_stages() -> dict[str, float]:
@@ -282,7 +300,12 @@ def _print_targets(n: int, wall: float, rate1: float, workers: int, mem: TreeMem
 
 
 def _print_where(
-    frame: pd.DataFrame, wall: float, rate1: float, workers: int, stages: dict[str, float]
+    frame: pd.DataFrame,
+    wall: float,
+    rate1: float,
+    workers: int,
+    stages: dict[str, float],
+    cpu: float,
 ) -> None:
     per_run = frame["elapsed_s"]
     busy = per_run.sum() / workers
@@ -290,6 +313,8 @@ def _print_where(
     print(f"  one run in a worker: mean {1e3 * per_run.mean():.0f} ms, median {1e3 * per_run.median():.0f} ms "
           f"= {per_run.mean() * rate1:.2f} x the single run; sum / {workers} workers = {busy:.1f} s "
           f"= {100 * busy / wall:.0f} % of the wall time")  # fmt: skip
+    print(f"  CPU time of the study (parent + workers): {cpu:.1f} s = {1e3 * cpu / len(frame):.0f} ms a run; "
+          f"it used {cpu / wall:.2f} of the {os.cpu_count()} cores on average (the rest went to other jobs or idled)")  # fmt: skip
     for label, seconds in stages.items():
         print(f"  run_study: {label:38s} {seconds:9.3f} s")
     for label, seconds in single_run_stages().items():
@@ -321,7 +346,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"load average after: {load_average()}")
     print(f"study: {len(frame)} runs of 20 s on {args.workers} workers ({statuses})")
     _print_targets(len(frame), wall, rate1, args.workers, res["memory"])
-    _print_where(frame, wall, rate1, args.workers, res["stages"])
+    _print_where(frame, wall, rate1, args.workers, res["stages"], res["cpu"])
     return 0
 
 

@@ -656,14 +656,15 @@ def _one_line(exc: pydantic.ValidationError, root: Any = None) -> str:
         head, _, rest = msg.partition(": ")
         if rest and head.isidentifier():
             return f"{loc + '.' if loc else ''}{head}: {rest}"
-        return f"{loc}: {msg}"
+        return f"{loc}: {msg}" if loc else msg
     value = err.get("input")
     shown = (
         repr(value)
         if not isinstance(value, dict | list) or len(repr(value)) < 60
         else type(value).__name__
     )
-    return f"{loc}: {err['msg'].lower()} (got {shown})"
+    text = f"{err['msg'].lower()} (got {shown})"
+    return f"{loc}: {text}" if loc else text
 
 
 def _printable(text: str) -> str:

@@ -119,10 +119,6 @@ def test_an_unreachable_scheduler_is_bad_input(quick_timeout, tmp_path):
     assert str(info.value).startswith("--scheduler: ") and "\n" not in str(info.value)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="bug: run_study creates store.sqlite before connecting, so a retry needs --resume",
-)
 def test_an_unreachable_scheduler_writes_nothing(quick_timeout, tmp_path):
     """The CLI's rule: bad input writes nothing, so the corrected command can run as it is."""
     from spacerobot.cli import main

@@ -9,11 +9,13 @@ below 0.4 at t = 4.37 s), and the C1 torques reach several N m in the first step
 
 from __future__ import annotations
 
+import tomllib
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
+import tomli_w
 
 from spacerobot.cli import main
 from spacerobot.config import InputError
@@ -147,10 +149,9 @@ def test_seed_set_in_overrides_is_kept(write_study):
 
 
 def test_seeds_set_by_the_base_or_a_grid_are_kept(write_study, scenario_file):
-    scenario = scenario_file.read_text(encoding="utf-8")
-    scenario_file.write_text(
-        scenario.replace('type = "noise"', 'type = "noise"\nseed = 9'), encoding="utf-8"
-    )
+    scenario = tomllib.loads(scenario_file.read_text(encoding="utf-8"))
+    scenario["disturbance"][1]["seed"] = 9
+    scenario_file.write_text(tomli_w.dumps(scenario), encoding="utf-8")
     table = {"base": scenario_file.name, "replicates": 2, "grid": {"true_robot.seed": [1, 2]}}
     spec, base = load_study(write_study(table))
     dicts = [scenario_dict_of(base, r, validate=True) for r in expand(spec, base)]
@@ -216,8 +217,6 @@ def test_results_do_not_depend_on_the_number_of_workers(write_study, assert_same
 def test_inline_base_table_equals_the_scenario_file(
     write_study, scenario_file, assert_same_results, tmp_path
 ):
-    import tomllib
-
     inline = tomllib.loads(scenario_file.read_text(encoding="utf-8"))
     by_file = run_study(
         write_study({"base": scenario_file.name, "replicates": 2}, "a.toml"),
@@ -290,10 +289,6 @@ def test_invalid_zip_value_fails_before_running(write_study):
         load_study(write_study({"base": "C1", "zip": {"controller.k1": [10.0, -1.0]}}))
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="bug: a bad distribution's message has an empty field, 'random.controller.k1: : ...'",
-)
 def test_bad_distribution_message_has_no_empty_field(write_study):
     table = {
         "base": "C1",
@@ -338,10 +333,6 @@ def test_an_existing_store_needs_resume(write_study, stored_rows, assert_same_re
     assert_same_results(again, first)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="bug: run_study calls store.done() once per run (quadratic when resuming a large study)",
-)
 def test_resume_reads_the_stored_ids_once(write_study, tmp_path, monkeypatch):
     """A cost budget, not a timing: resuming 6 stored runs reads the set of stored ids once."""
     from spacerobot.studies.store import ResultStore

@@ -8,6 +8,20 @@ of revolute, continuous and prismatic joints. Conventions are Pinocchio's free-f
 The public API of this subpackage is exactly what this module re-exports.
 """
 
+from spacerobot.spatial.closed_loop import (
+    SpatialCircle,
+    SpatialClosedLoopResult,
+    SpatialInitialCondition,
+    SpatialScenario,
+    circle_scenario,
+    simulate_closed_loop,
+    spatial_true_robot,
+)
+from spacerobot.spatial.control import (
+    SpatialCNNL2Controller,
+    SpatialComputedTorque,
+    SpatialTaskSpacePD,
+)
 from spacerobot.spatial.dynamics import (
     center_of_mass,
     configuration_derivative,
@@ -36,10 +50,18 @@ from spacerobot.spatial.urdf import load_urdf, model_path, satellite_7dof, satel
 
 __all__ = [
     "JOINT_TYPES",
+    "SpatialCNNL2Controller",
+    "SpatialCircle",
+    "SpatialClosedLoopResult",
+    "SpatialComputedTorque",
+    "SpatialInitialCondition",
     "SpatialResult",
     "SpatialRobot",
+    "SpatialScenario",
+    "SpatialTaskSpacePD",
     "SpatialTorqueFunction",
     "center_of_mass",
+    "circle_scenario",
     "configuration_derivative",
     "end_effector",
     "end_effector_jacobian",
@@ -58,7 +80,9 @@ __all__ = [
     "reduced_nonlinear_terms",
     "satellite_7dof",
     "satellite_two_arms",
+    "simulate_closed_loop",
     "simulate_spatial",
     "spatial_robot",
+    "spatial_true_robot",
     "zero_momentum_base_velocity",
 ]

@@ -29,36 +29,47 @@ from spacerobot.studies.store import ResultStore
 __all__ = ["results_frame", "run_chunk", "run_study"]
 
 
+def simulate_dict(d: dict[str, Any]) -> tuple[str, str, dict[str, Any], dict[str, Any]]:
+    """Validate, run and describe one scenario mapping, planar or ``kind = "spatial"``.
+
+    Returns
+    -------
+    (status, message, metrics, resolved scenario mapping)
+
+    Raises
+    ------
+    InputError
+        For an invalid mapping.
+    """
+    if d.get("kind") == "spatial":
+        from spacerobot.spatial.closed_loop import simulate_spatial_dict
+
+        sresult, resolved = simulate_spatial_dict(d)
+        return sresult.status, sresult.message, dict(sresult.metrics), resolved
+    from spacerobot.simulation.closed_loop import simulate
+
+    scenario, spec = scenario_from_dict(d)
+    result = simulate(scenario)
+    return result.status, result.message, result.metrics, scenario_to_dict(spec, scenario)
+
+
 def run_chunk(base: dict[str, Any], runs: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     """Simulate a chunk of runs (executed in a worker); returns one row per run.
 
     A run that fails (singularity, NaN, divergence, torque limit) is a row with its status; an
     invalid run is a row with status "invalid": nothing here raises for one bad run.
     """
-    from spacerobot.simulation.closed_loop import simulate
-
     rows = []
     for raw in runs:
         run = RunSpec.model_validate(raw)
         t0 = time.perf_counter()
         d = scenario_dict_of(base, run)
         try:
-            scenario, spec = scenario_from_dict(d)
+            status, message, metrics, resolved = simulate_dict(d)
         except InputError as exc:
             rows.append(_row(run, d, "invalid", str(exc), {}, time.perf_counter() - t0))
             continue
-        result = simulate(scenario)
-        resolved = scenario_to_dict(spec, scenario)
-        rows.append(
-            _row(
-                run,
-                resolved,
-                result.status,
-                result.message,
-                result.metrics,
-                time.perf_counter() - t0,
-            )
-        )
+        rows.append(_row(run, resolved, status, message, metrics, time.perf_counter() - t0))
     return rows
 
 
@@ -86,13 +97,12 @@ def _warm_up(base: dict[str, Any], run: RunSpec) -> None:
     """Compile (or load) the kernels once in the parent, so forked workers inherit them."""
     d = scenario_dict_of(base, run)
     d["t_final"] = 2 * float(d.get("dt", 1e-3))
+    if d.get("log_every", 1) > 1:
+        d["log_every"] = 1
     try:
-        scenario, _ = scenario_from_dict(d)
+        simulate_dict(d)
     except InputError:
         return
-    from spacerobot.simulation.closed_loop import simulate
-
-    simulate(scenario)
 
 
 def _executor(workers: int, scheduler: str | None) -> tuple[cf.Executor, Callable[[], None]]:
@@ -165,7 +175,8 @@ def run_study(
     except ValueError as exc:
         raise InputError(f"--out: {exc}") from None
     try:
-        todo = [r for r in runs if r.run_id not in store.done()]
+        done = store.done()
+        todo = [r for r in runs if r.run_id not in done]
         _execute(store, base, runs, todo, workers or os.cpu_count() or 1, scheduler, progress)
         frame = results_frame(store)
     finally:

@@ -308,7 +308,12 @@ def scenario_dict_of(
             term["seed"] = run.seed
     if validate:
         try:
-            scenario_from_dict(d)
+            if d.get("kind") == "spatial":
+                from spacerobot.spatial.closed_loop import spatial_scenario_from_dict
+
+                spatial_scenario_from_dict(d)
+            else:
+                scenario_from_dict(d)
         except InputError as exc:
             raise InputError(f"run {run.run_id} {run.params}: {exc}") from None
     return d

@@ -167,7 +167,9 @@ def _theorem4_ok(
         float(ctrl.get("k1", 10.0)), float(ctrl.get("k2", 5.0)), eta1=float(ctrl.get("eta1", 0.5)),
         eta2=float(ctrl.get("eta2", 0.7)), rho1=float(ctrl.get("rho1", 2.2)), bounds=bounds,
     )  # fmt: skip
-    ok = rep.feasible_corrected if spec.constraints.theorem4 == "corrected" else rep.feasible_printed
+    ok = (
+        rep.feasible_corrected if spec.constraints.theorem4 == "corrected" else rep.feasible_printed
+    )
     return bool(ok)
 
 
