@@ -59,18 +59,23 @@ def run_chunk(base: dict[str, Any], runs: Sequence[dict[str, Any]]) -> list[dict
     A run that fails (singularity, NaN, divergence, torque limit) is a row with its status; an
     invalid run is a row with status "invalid": nothing here raises for one bad run.
     """
-    rows = []
-    for raw in runs:
-        run = RunSpec.model_validate(raw)
-        t0 = time.perf_counter()
-        d = scenario_dict_of(base, run)
-        try:
-            status, message, metrics, resolved = simulate_dict(d)
-        except InputError as exc:
-            rows.append(_row(run, d, "invalid", str(exc), {}, time.perf_counter() - t0))
-            continue
-        rows.append(_row(run, resolved, status, message, metrics, time.perf_counter() - t0))
-    return rows
+    from threadpoolctl import threadpool_limits
+
+    # one BLAS thread per worker: the workers already fill the cores, and small solves (the
+    # gamma* ridge fit) slow down by 100x when BLAS threads compete for them
+    with threadpool_limits(limits=1, user_api="blas"):
+        return [_run_one(base, raw) for raw in runs]
+
+
+def _run_one(base: dict[str, Any], raw: dict[str, Any]) -> dict[str, Any]:
+    run = RunSpec.model_validate(raw)
+    t0 = time.perf_counter()
+    d = scenario_dict_of(base, run)
+    try:
+        status, message, metrics, resolved = simulate_dict(d)
+    except InputError as exc:
+        return _row(run, d, "invalid", str(exc), {}, time.perf_counter() - t0)
+    return _row(run, resolved, status, message, metrics, time.perf_counter() - t0)
 
 
 def _row(
