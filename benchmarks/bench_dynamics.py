@@ -17,41 +17,16 @@ Targets (design): single-state >= Pinocchio's rate; batched >= 10x Pinocchio's p
 from __future__ import annotations
 
 import argparse
-import os
-import platform
-import statistics
-import time
 from collections.abc import Callable
 
-import numba
 import numpy as np
 import pinocchio as pin
 
 import spacerobot as sr
+from _common import machine, median_rates
 from spacerobot.robot import PlanarRobot
 
 Array = np.ndarray
-
-
-def cpu_model() -> str:
-    """The CPU model name from /proc/cpuinfo (or the platform's processor string)."""
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown CPU"
-
-
-def machine() -> str:
-    """One line naming the machine and the software versions."""
-    return (
-        f"{platform.platform()}; {cpu_model()}; {os.cpu_count()} cores; "
-        f"Python {platform.python_version()}, numpy {np.__version__}, "
-        f"numba {numba.__version__}, pinocchio {pin.__version__}"
-    )
 
 
 def pinocchio_model(robot: PlanarRobot) -> tuple[pin.Model, pin.Data]:
@@ -105,25 +80,6 @@ def check_against_pinocchio(robot: PlanarRobot, model: pin.Model, data: pin.Data
     return err
 
 
-def median_rates(
-    runs: dict[str, tuple[Callable[[], object], int]], repeats: int
-) -> dict[str, float]:
-    """Evaluations per second of each ``run()`` (count evaluations), median over repeats.
-
-    Every run is called once to warm up (numba compilation, caches); the timed repeats then
-    interleave the runs, so a change of machine load affects all of them alike.
-    """
-    for run, _ in runs.values():
-        run()
-    times: dict[str, list[float]] = {name: [] for name in runs}
-    for _ in range(repeats):
-        for name, (run, _) in runs.items():
-            start = time.perf_counter()
-            run()
-            times[name].append(time.perf_counter() - start)
-    return {name: runs[name][1] / statistics.median(times[name]) for name in runs}
-
-
 def single_run(robot: PlanarRobot, count: int) -> Callable[[], None]:
     """count calls of ``forward_dynamics``, one state each, from a Python loop."""
     states = list(zip(*random_states(robot, count, seed=2), strict=True))
@@ -173,7 +129,7 @@ def main() -> None:
     args = parser.parse_args()
     robot = sr.paper2015()
     model, data = pinocchio_model(robot)
-    print("machine:", machine())
+    print("machine:", machine(("pinocchio", pin.__version__)))
     err = check_against_pinocchio(robot, model, data)
     print(f"check: max |qdd - pinocchio.aba| over 1000 random states = {err:.2e} (<= 1e-10)")
     rates = median_rates(

@@ -19,41 +19,15 @@ warm-up that includes numba compilation) for
 from __future__ import annotations
 
 import argparse
-import os
-import platform
-import statistics
-import time
 from collections.abc import Callable
 
-import numba
 import numpy as np
 import pinocchio as pin
 
 import spacerobot.spatial as sp
+from _common import machine, median_rates
 
 Array = np.ndarray
-
-
-def cpu_model() -> str:
-    """The CPU model name from /proc/cpuinfo (or the platform's processor string)."""
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown CPU"
-
-
-def machine() -> str:
-    """One line naming the machine, the software versions and the current load."""
-    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    return (
-        f"{platform.platform()}; {cpu_model()}; {os.cpu_count()} cores (load {load:.1f}); "
-        f"Python {platform.python_version()}, numpy {np.__version__}, "
-        f"numba {numba.__version__}, pinocchio {pin.__version__}"
-    )
 
 
 def models(name: str) -> tuple[sp.SpatialRobot, pin.Model, pin.Data]:
@@ -94,25 +68,6 @@ def check_against_pinocchio(robot: sp.SpatialRobot, model: pin.Model, data: pin.
     if not err <= 1e-10:
         raise RuntimeError(f"Pinocchio's ABA differs from forward_dynamics by {err:.3g}")
     return err
-
-
-def median_rates(
-    runs: dict[str, tuple[Callable[[], object], int]], repeats: int
-) -> dict[str, float]:
-    """Evaluations per second of each ``run()`` (count evaluations), median over repeats.
-
-    Every run is called once to warm up; the timed repeats interleave the runs, so a change of
-    machine load affects all of them alike.
-    """
-    for run, _ in runs.values():
-        run()
-    times: dict[str, list[float]] = {name: [] for name in runs}
-    for _ in range(repeats):
-        for name, (run, _) in runs.items():
-            start = time.perf_counter()
-            run()
-            times[name].append(time.perf_counter() - start)
-    return {name: runs[name][1] / statistics.median(times[name]) for name in runs}
 
 
 def single_run(robot: sp.SpatialRobot, count: int) -> Callable[[], None]:
@@ -176,7 +131,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=9, help="timed repeats (median)")
     args = parser.parse_args()
     robot, model, data = models("satellite_7dof")
-    print("machine:", machine())
+    print("machine:", machine(("pinocchio", pin.__version__), load=True))
     err = check_against_pinocchio(robot, model, data)
     print(f"check: max relative |a - pinocchio.aba| over 1000 random states = {err:.2e} (<= 1e-10)")
     rates = median_rates(

@@ -30,7 +30,6 @@ from __future__ import annotations
 import argparse
 import functools
 import os
-import platform
 import resource
 import statistics
 import sys
@@ -41,10 +40,9 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-import numba
-import numpy as np
 import pandas as pd
 
+import _common as common
 import spacerobot
 from spacerobot.scenarios import paper_scenario
 from spacerobot.simulation.closed_loop import simulate
@@ -54,32 +52,18 @@ MiB = 1024 * 1024
 TARGET_SECONDS, TARGET_MEMORY, TARGET_RATIO = 120.0, 1024 * MiB, 1.6
 
 
-def cpu_model() -> str:
-    """The CPU model name from /proc/cpuinfo (or the platform's processor string)."""
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown CPU"
-
-
 def machine() -> str:
     """One line naming the machine and the software versions."""
     try:
         import distributed
 
-        dask_text = f", distributed {distributed.__version__}"
+        dask = [("distributed", distributed.__version__)]
     except ImportError:
-        dask_text = ""
-    return (
-        f"{platform.platform()}; {cpu_model()}; {os.cpu_count()} cores; "
-        f"Python {platform.python_version()}, numpy {np.__version__}, numba {numba.__version__}, "
-        f"pandas {pd.__version__}{dask_text}, spacerobot {spacerobot.__version__}; "
-        f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', 'unset')}"
+        dask = []
+    versions = common.machine(
+        ("pandas", pd.__version__), *dask, ("spacerobot", spacerobot.__version__)
     )
+    return f"{versions}; OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', 'unset')}"
 
 
 def load_average() -> str:

@@ -250,14 +250,11 @@ def _check_gains(args: argparse.Namespace) -> int:
 
 
 def _study(args: argparse.Namespace) -> int:
-    from spacerobot.config import InputError
     from spacerobot.studies import load_study, run_study
 
-    if args.workers is not None and args.workers < 1:
-        raise InputError(f"--workers: must be at least 1, got {args.workers}")
+    _check_workers(args.workers)
     spec, _ = load_study(args.study)
-    out = Path(args.out) if args.out else Path("results") / _safe_name(spec.name)
-    _check_writable(out)
+    out = _study_folder(args.out, spec.name)
     frame = run_study(args.study, out, workers=args.workers, scheduler=args.scheduler,
                       resume=args.resume, progress=not args.no_progress)  # fmt: skip
     failed = int((frame["status"] != "success").sum()) if len(frame) else 0
@@ -266,14 +263,11 @@ def _study(args: argparse.Namespace) -> int:
 
 
 def _tune(args: argparse.Namespace) -> int:
-    from spacerobot.config import InputError
     from spacerobot.studies.tune import load_tune, run_tune
 
-    if args.workers is not None and args.workers < 1:
-        raise InputError(f"--workers: must be at least 1, got {args.workers}")
+    _check_workers(args.workers)
     spec, _ = load_tune(args.tune)
-    out = Path(args.out) if args.out else Path("results") / _safe_name(spec.name)
-    _check_writable(out)
+    out = _study_folder(args.out, spec.name)
     best = run_tune(args.tune, out, workers=args.workers, scheduler=args.scheduler,
                     resume=args.resume, progress=not args.no_progress)  # fmt: skip
     if not best["feasible"]:
@@ -321,6 +315,20 @@ def _schema(args: argparse.Namespace) -> int:
 def _safe_name(name: str) -> str:
     keep = "".join(c if c.isalnum() or c in "-_." else "_" for c in name).strip("._")
     return keep or "scenario"
+
+
+def _check_workers(workers: int | None) -> None:
+    from spacerobot.config import InputError
+
+    if workers is not None and workers < 1:
+        raise InputError(f"--workers: must be at least 1, got {workers}")
+
+
+def _study_folder(out: str | None, name: str) -> Path:
+    """``--out``, or ``results/<name>`` without it; checked to be a writable folder."""
+    folder = Path(out) if out else Path("results") / _safe_name(name)
+    _check_writable(folder)
+    return folder
 
 
 def _check_writable(out: Path) -> None:

@@ -513,6 +513,14 @@ def load_scenario(path: str | Path) -> tuple[Scenario, ScenarioFile]:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{p}: malformed TOML: {exc}") from None
+    study_keys = sorted(
+        {"base", "grid", "replicates", "random", "parameters", "objective"} & set(raw)
+    )
+    if study_keys:
+        raise InputError(
+            f"{p}: {study_keys[0]}: this is a study or tuning file, not a scenario; "
+            "run it with 'spacerobot study' or 'spacerobot tune'"
+        )
     try:
         return scenario_from_dict(raw)
     except InputError as exc:

@@ -27,6 +27,8 @@ from typing import Any, ClassVar, final
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from spacerobot._validate import called, finite, number, plain, positive, result, set_field, times
+
 __all__ = [
     "DISTURBANCES",
     "ActuatorFault",
@@ -111,9 +113,9 @@ class PaperDisturbance(Disturbance):
     name: ClassVar[str] = "paper"
 
     def __post_init__(self) -> None:
-        _set(self, "amplitude", _finite("amplitude", self.amplitude))
-        _set(self, "frequency", _finite("frequency", self.frequency))
-        _set(self, "components", _components(self.components))
+        set_field(self, "amplitude", _finite("amplitude", self.amplitude))
+        set_field(self, "frequency", _finite("frequency", self.frequency))
+        set_field(self, "components", _components(self.components))
 
     @classmethod
     def visible(cls, components: Sequence[int] = (0, 1)) -> PaperDisturbance:
@@ -135,7 +137,7 @@ class PaperDisturbance(Disturbance):
         return cls(amplitude=5.0, frequency=2.0, components=tuple(components))
 
     def evaluate(self, t: ArrayLike, n_joints: int) -> Array:
-        ts, scalar = _times(t)
+        ts, scalar = times(t)
         n = _n_joints(n_joints)
         if len(self.components) != n:
             raise ValueError(
@@ -145,11 +147,11 @@ class PaperDisturbance(Disturbance):
         basis = self.amplitude * np.stack(
             [2.0 * np.sin(wt), np.cos(2.0 * wt), -4.0 * np.sin(wt), np.zeros_like(wt)], axis=-1
         )
-        return _result(basis[:, list(self.components)], scalar)  # -1 picks the zero column
+        return result(basis[:, list(self.components)], scalar)  # -1 picks the zero column
 
     def to_dict(self) -> dict[str, Any]:
         """``{'type': 'paper', 'amplitude', 'frequency', 'components': [...]}``."""
-        return _plain(self)
+        return plain(self)
 
 
 @final
@@ -179,19 +181,18 @@ class Step(Disturbance):
     name: ClassVar[str] = "step"
 
     def __post_init__(self) -> None:
-        _set(self, "joint", _index("joint", self.joint))
-        _set(self, "time", _finite("time", self.time))
-        _set(self, "magnitude", _finite("magnitude", self.magnitude))
+        set_field(self, "joint", _index("joint", self.joint))
+        set_field(self, "time", _finite("time", self.time))
+        set_field(self, "magnitude", _finite("magnitude", self.magnitude))
 
     def evaluate(self, t: ArrayLike, n_joints: int) -> Array:
-        ts, scalar = _times(t)
-        out = _zeros(ts, n_joints, self.joint)
-        out[:, self.joint] = np.where(ts >= self.time, self.magnitude, 0.0)
-        return _result(out, scalar)
+        return _one_joint(
+            t, n_joints, self.joint, lambda ts: np.where(ts >= self.time, self.magnitude, 0.0)
+        )
 
     def to_dict(self) -> dict[str, Any]:
         """``{'type': 'step', 'joint', 'time', 'magnitude'}``."""
-        return _plain(self)
+        return plain(self)
 
 
 @final
@@ -224,19 +225,21 @@ class Sinusoid(Disturbance):
     name: ClassVar[str] = "sinusoid"
 
     def __post_init__(self) -> None:
-        _set(self, "joint", _index("joint", self.joint))
+        set_field(self, "joint", _index("joint", self.joint))
         for field in ("amplitude", "frequency", "phase"):
-            _set(self, field, _finite(field, getattr(self, field)))
+            set_field(self, field, _finite(field, getattr(self, field)))
 
     def evaluate(self, t: ArrayLike, n_joints: int) -> Array:
-        ts, scalar = _times(t)
-        out = _zeros(ts, n_joints, self.joint)
-        out[:, self.joint] = self.amplitude * np.sin(self.frequency * ts + self.phase)
-        return _result(out, scalar)
+        return _one_joint(
+            t,
+            n_joints,
+            self.joint,
+            lambda ts: self.amplitude * np.sin(self.frequency * ts + self.phase),
+        )
 
     def to_dict(self) -> dict[str, Any]:
         """``{'type': 'sinusoid', 'joint', 'amplitude', 'frequency', 'phase'}``."""
-        return _plain(self)
+        return plain(self)
 
 
 @final
@@ -272,19 +275,19 @@ class Noise(Disturbance):
     name: ClassVar[str] = "noise"
 
     def __post_init__(self) -> None:
-        _set(self, "std", _std(self.std))
-        _set(self, "sample_time", _positive("sample_time", self.sample_time))
-        _set(self, "seed", _index("seed", self.seed))
+        set_field(self, "std", _std(self.std))
+        set_field(self, "sample_time", positive("sample_time", self.sample_time, refuse_nan=True))
+        set_field(self, "seed", _index("seed", self.seed))
 
     def evaluate(self, t: ArrayLike, n_joints: int) -> Array:
-        ts, scalar = _times(t)
+        ts, scalar = times(t)
         std = self._stds(_n_joints(n_joints))
         k = np.floor(ts / self.sample_time + 1e-12).astype(np.int64)
         out = np.zeros((ts.size, std.size))
         held = k >= 0
         for j, s in enumerate(std):
             out[held, j] = s * self._samples(j, k[held])
-        return _result(out, scalar)
+        return result(out, scalar)
 
     def _stds(self, n: int) -> Array:
         if isinstance(self.std, float):
@@ -306,7 +309,7 @@ class Noise(Disturbance):
 
     def to_dict(self) -> dict[str, Any]:
         """``{'type': 'noise', 'std', 'sample_time', 'seed'}``."""
-        return _plain(self)
+        return plain(self)
 
 
 @final
@@ -334,20 +337,12 @@ class CallableDisturbance(Disturbance):
             raise ValueError(f"fn: expected a callable, got {self.fn!r}")
 
     def evaluate(self, t: ArrayLike, n_joints: int) -> Array:
-        ts, scalar = _times(t)
+        ts, scalar = times(t)
         n = _n_joints(n_joints)
         out = np.zeros((ts.size, n))
         for i, ti in enumerate(ts):
-            out[i] = self._call(float(ti), n)
-        return _result(out, scalar)
-
-    def _call(self, t: float, n: int) -> Array:
-        value = np.asarray(self.fn(t), dtype=np.float64)
-        if value.shape != (n,):
-            raise ValueError(f"disturbance: fn({t}) returned shape {value.shape}, expected ({n},)")
-        if not np.all(np.isfinite(value)):
-            raise ValueError(f"disturbance: fn({t}) returned a non-finite value {value.tolist()}")
-        return value
+            out[i] = called("disturbance", self.fn, float(ti), (n,))
+        return result(out, scalar)
 
     def to_dict(self) -> dict[str, Any]:
         """``{'type': 'callable', 'fn': qualified name}``."""
@@ -377,14 +372,14 @@ class Sum(Disturbance):
         for i, term in enumerate(terms):
             if not isinstance(term, Disturbance):
                 raise ValueError(f"terms[{i}]: expected a Disturbance, got {term!r}")
-        _set(self, "terms", terms)
+        set_field(self, "terms", terms)
 
     def evaluate(self, t: ArrayLike, n_joints: int) -> Array:
-        ts, scalar = _times(t)
+        ts, scalar = times(t)
         out = np.zeros((ts.size, _n_joints(n_joints)))
         for term in self.terms:
             out += term.evaluate(ts, n_joints)
-        return _result(out, scalar)
+        return result(out, scalar)
 
     def to_dict(self) -> dict[str, Any]:
         """``{'type': 'sum', 'terms': [term.to_dict(), ...]}``."""
@@ -399,8 +394,8 @@ class Zero(Disturbance):
     name: ClassVar[str] = "zero"
 
     def evaluate(self, t: ArrayLike, n_joints: int) -> Array:
-        ts, scalar = _times(t)
-        return _result(np.zeros((ts.size, _n_joints(n_joints))), scalar)
+        ts, scalar = times(t)
+        return result(np.zeros((ts.size, _n_joints(n_joints))), scalar)
 
     def to_dict(self) -> dict[str, Any]:
         """``{'type': 'zero'}``."""
@@ -446,15 +441,15 @@ class ActuatorFault:
     end: float = math.inf
 
     def __post_init__(self) -> None:
-        _set(self, "joint", _index("joint", self.joint))
+        set_field(self, "joint", _index("joint", self.joint))
         for field in ("start", "effectiveness", "bias"):
-            _set(self, field, _finite(field, getattr(self, field)))
+            set_field(self, field, _finite(field, getattr(self, field)))
         if not 0.0 <= self.effectiveness <= 1.0:
             raise ValueError(f"effectiveness: must lie in [0, 1], got {self.effectiveness}")
-        end = _number("end", self.end)
+        end = number("end", self.end, refuse_nan=True)
         if not end > self.start:
             raise ValueError(f"end: must be later than start = {self.start}, got {end}")
-        _set(self, "end", end)
+        set_field(self, "end", end)
 
     def active(self, t: ArrayLike) -> NDArray[np.bool_]:
         """Whether the fault acts at each time, shape of ``t``."""
@@ -494,7 +489,7 @@ def fault_tables(
         Naming 'faults' for an entry that is not an ActuatorFault, 'joint' for a joint out of
         range.
     """
-    ts, scalar = _times(t)
+    ts, scalar = times(t)
     n = _n_joints(n_joints)
     eta, bias = np.ones((ts.size, n)), np.zeros((ts.size, n))
     for i, fault in enumerate(faults):
@@ -504,28 +499,21 @@ def fault_tables(
         on = fault.active(ts)
         eta[on, fault.joint] *= fault.effectiveness
         bias[on, fault.joint] += fault.bias
-    return _result(eta, scalar), _result(bias, scalar)
+    return result(eta, scalar), result(bias, scalar)
 
 
-def _times(t: ArrayLike) -> tuple[Array, bool]:
-    """t as a finite float64 vector (T,), and whether the caller gave a scalar."""
-    arr = np.asarray(t, dtype=np.float64)
-    if arr.ndim > 1:
-        raise ValueError(f"t: expected a scalar or shape (T,), got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError("t: times must be finite")
-    return arr.reshape(-1), arr.ndim == 0
-
-
-def _result(out: Array, scalar: bool) -> Array:
-    return out[0] if scalar else out
-
-
-def _zeros(ts: Array, n_joints: int, joint: int) -> Array:
-    """A (T, n) zero table, after checking that ``joint`` exists."""
+def _one_joint(t: ArrayLike, n_joints: int, joint: int, torque: Callable[[Array], Any]) -> Array:
+    """A table, zero but for ``torque(ts)`` on ``joint``, after checking that it exists."""
+    ts, scalar = times(t)
     n = _n_joints(n_joints)
     _check_joint(joint, n)
-    return np.zeros((ts.size, n))
+    out = np.zeros((ts.size, n))
+    out[:, joint] = torque(ts)
+    return result(out, scalar)
+
+
+def _finite(field: str, value: Any) -> float:
+    return finite(field, value, refuse_nan=True)
 
 
 def _check_joint(joint: int, n: int) -> None:
@@ -538,34 +526,6 @@ def _n_joints(n_joints: int) -> int:
     if n < 1:
         raise ValueError(f"n_joints: must be at least 1, got {n}")
     return n
-
-
-def _set(obj: object, field: str, value: Any) -> None:
-    object.__setattr__(obj, field, value)
-
-
-def _number(field: str, value: Any) -> float:
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{field}: expected a number, got {value!r}") from None
-    if math.isnan(x):
-        raise ValueError(f"{field}: must not be NaN")
-    return x
-
-
-def _finite(field: str, value: Any) -> float:
-    x = _number(field, value)
-    if not math.isfinite(x):
-        raise ValueError(f"{field}: must be finite, got {x}")
-    return x
-
-
-def _positive(field: str, value: Any) -> float:
-    x = _finite(field, value)
-    if x <= 0:
-        raise ValueError(f"{field}: must be positive, got {x}")
-    return x
 
 
 def _index(field: str, value: Any) -> int:
@@ -600,9 +560,3 @@ def _std(value: Any) -> float | tuple[float, ...]:
     if any(s < 0 for s in stds):
         raise ValueError(f"std: must be non-negative, got {value!r}")
     return stds[0] if np.ndim(value) == 0 else stds
-
-
-def _plain(obj: Any) -> dict[str, Any]:
-    """A disturbance dataclass's fields as plain numbers and lists, with ``'type'`` first."""
-    d = dataclasses.asdict(obj)
-    return {"type": obj.name, **{k: list(v) if isinstance(v, tuple) else v for k, v in d.items()}}

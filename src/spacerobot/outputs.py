@@ -133,11 +133,7 @@ def _describe(model: Any, prefix: str, lines: list[str]) -> None:
             is_list = "list" in str(field.annotation)
             nested.append((name, subs, is_list))
             continue
-        default = (
-            "required"
-            if field.is_required()
-            else repr(field.get_default(call_default_factory=True))
-        )
+        default = _default_text(field)
         lines.append(f"{prefix}{name} = {default:<14s} # {field.description or ''}")
     for name, subs, is_list in nested:
         key = f"{prefix}{name}"
@@ -153,6 +149,11 @@ def _describe(model: Any, prefix: str, lines: list[str]) -> None:
             _describe_fields(sub, lines)
 
 
+def _default_text(field: Any) -> str:
+    """A pydantic field's default as written in the template, or 'required'."""
+    return "required" if field.is_required() else repr(field.get_default(call_default_factory=True))
+
+
 def _describe_fields(model: Any, lines: list[str]) -> None:
     from pydantic import BaseModel
 
@@ -164,16 +165,8 @@ def _describe_fields(model: Any, lines: list[str]) -> None:
             lines.append(f"{name}: a table, see [{name}] of {model.__name__}")
             for sub in subs:
                 for n2, f2 in sub.model_fields.items():
-                    default = (
-                        "required"
-                        if f2.is_required()
-                        else repr(f2.get_default(call_default_factory=True))
-                    )
+                    default = _default_text(f2)
                     lines.append(f"  {name}.{n2} = {default:<12s} # {f2.description or ''}")
             continue
-        default = (
-            "required"
-            if field.is_required()
-            else repr(field.get_default(call_default_factory=True))
-        )
+        default = _default_text(field)
         lines.append(f"{name} = {default:<14s} # {field.description or ''}")

@@ -28,6 +28,7 @@ from typing import Any, ClassVar, final
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from spacerobot._validate import called, finite, plain, positive, result, set_field, times
 from spacerobot.dynamics import center_of_mass, end_effector
 from spacerobot.robot import PlanarRobot, paper2015
 
@@ -120,10 +121,10 @@ class Circle(Reference):
     name: ClassVar[str] = "circle"
 
     def __post_init__(self) -> None:
-        _set(self, "centre", _point("centre", self.centre))
-        _set(self, "radius", _positive("radius", self.radius))
-        _set(self, "omega", _finite("omega", self.omega))
-        _set(self, "phase", _finite("phase", self.phase))
+        set_field(self, "centre", _point("centre", self.centre))
+        set_field(self, "radius", positive("radius", self.radius))
+        set_field(self, "omega", finite("omega", self.omega))
+        set_field(self, "phase", finite("phase", self.phase))
 
     @classmethod
     def paper(cls, robot: PlanarRobot | None = None, q0: ArrayLike = _PAPER_Q0) -> Circle:
@@ -153,14 +154,14 @@ class Circle(Reference):
         return cls(centre=(float(c[0]), float(c[1])), phase=phase)
 
     def evaluate(self, t: ArrayLike) -> Array:
-        ts, scalar = _times(t)
+        ts, scalar = times(t)
         th = self.omega * ts + self.phase
         u = np.stack([np.cos(th), np.sin(th)], axis=-1)
         v = np.stack([-np.sin(th), np.cos(th)], axis=-1)
         R, w = self.radius, self.omega
         out = np.stack([R * u, R * w * v, -R * w**2 * u, -R * w**3 * v], axis=1)
         out[:, 0] += np.asarray(self.centre)
-        return _result(out, scalar)
+        return result(out, scalar)
 
     @property
     def scale(self) -> Scale:
@@ -170,7 +171,7 @@ class Circle(Reference):
 
     def to_dict(self) -> dict[str, Any]:
         """``{'type': 'circle', 'centre': [cx, cy], 'radius', 'omega', 'phase'}``."""
-        return _plain(self)
+        return plain(self)
 
 
 @final
@@ -205,17 +206,17 @@ class Line(Reference):
     name: ClassVar[str] = "line"
 
     def __post_init__(self) -> None:
-        _set(self, "start", _point("start", self.start))
-        _set(self, "end", _point("end", self.end))
-        _set(self, "duration", _positive("duration", self.duration))
-        _set(self, "t_start", _finite("t_start", self.t_start))
+        set_field(self, "start", _point("start", self.start))
+        set_field(self, "end", _point("end", self.end))
+        set_field(self, "duration", positive("duration", self.duration))
+        set_field(self, "t_start", finite("t_start", self.t_start))
 
     def evaluate(self, t: ArrayLike) -> Array:
-        ts, scalar = _times(t)
+        ts, scalar = times(t)
         p0 = np.broadcast_to(np.asarray(self.start), (ts.size, 2))
         p1 = np.broadcast_to(np.asarray(self.end), (ts.size, 2))
         out = _blend(p0, p1, (ts - self.t_start) / self.duration, self.duration)
-        return _result(out, scalar)
+        return result(out, scalar)
 
     @property
     def scale(self) -> Scale:
@@ -224,7 +225,7 @@ class Line(Reference):
 
     def to_dict(self) -> dict[str, Any]:
         """``{'type': 'line', 'start', 'end', 'duration', 't_start'}``."""
-        return _plain(self)
+        return plain(self)
 
 
 @final
@@ -258,20 +259,20 @@ class PointToPoint(Reference):
     name: ClassVar[str] = "point_to_point"
 
     def __post_init__(self) -> None:
-        _set(self, "waypoints", _waypoints(self.waypoints))
-        _set(self, "segment_time", _positive("segment_time", self.segment_time))
-        _set(self, "dwell", _finite("dwell", self.dwell))
+        set_field(self, "waypoints", _waypoints(self.waypoints))
+        set_field(self, "segment_time", positive("segment_time", self.segment_time))
+        set_field(self, "dwell", finite("dwell", self.dwell))
         if self.dwell < 0:
             raise ValueError(f"dwell: must be non-negative, got {self.dwell}")
 
     def evaluate(self, t: ArrayLike) -> Array:
-        ts, scalar = _times(t)
+        ts, scalar = times(t)
         P = np.array(self.waypoints)
         period = self.segment_time + self.dwell
         k = np.clip(np.floor(ts / period), 0, len(P) - 2).astype(np.intp)
         tau = (ts - k * period) / self.segment_time
         out = _blend(P[k], P[k + 1], tau, self.segment_time)
-        return _result(out, scalar)
+        return result(out, scalar)
 
     @property
     def duration(self) -> float:
@@ -286,7 +287,7 @@ class PointToPoint(Reference):
 
     def to_dict(self) -> dict[str, Any]:
         """``{'type': 'point_to_point', 'waypoints': [[x, y], ...], 'segment_time', 'dwell'}``."""
-        return _plain(self)
+        return plain(self)
 
 
 @final
@@ -322,18 +323,18 @@ class Lissajous(Reference):
 
     def __post_init__(self) -> None:
         for field in ("centre", "amplitude", "frequency", "phase"):
-            _set(self, field, _point(field, getattr(self, field)))
+            set_field(self, field, _point(field, getattr(self, field)))
         if min(self.amplitude) < 0:
             raise ValueError(f"amplitude: must be non-negative, got {self.amplitude}")
 
     def evaluate(self, t: ArrayLike) -> Array:
-        ts, scalar = _times(t)
+        ts, scalar = times(t)
         a, w = np.asarray(self.amplitude), np.asarray(self.frequency)
         th = ts[:, None] * w + np.asarray(self.phase)
         sn, cs = np.sin(th), np.cos(th)
         out = np.stack([a * sn, a * w * cs, -a * w**2 * sn, -a * w**3 * cs], axis=1)
         out[:, 0] += np.asarray(self.centre)
-        return _result(out, scalar)
+        return result(out, scalar)
 
     @property
     def scale(self) -> Scale:
@@ -344,7 +345,7 @@ class Lissajous(Reference):
 
     def to_dict(self) -> dict[str, Any]:
         """``{'type': 'lissajous', 'centre', 'amplitude', 'frequency', 'phase'}``."""
-        return _plain(self)
+        return plain(self)
 
 
 @final
@@ -385,23 +386,16 @@ class CallableReference(Reference):
             centre, size, speed = scale
         except (TypeError, ValueError):
             raise ValueError(f"scale: expected (centre, R, speed), got {scale!r}") from None
-        _set(self, "fn", fn)
-        _set(self, "centre", _point("scale centre", centre))
-        _set(self, "size", _positive("scale R", size))
-        _set(self, "speed", _positive("scale speed", speed))
+        set_field(self, "fn", fn)
+        set_field(self, "centre", _point("scale centre", centre))
+        set_field(self, "size", positive("scale R", size))
+        set_field(self, "speed", positive("scale speed", speed))
 
     def evaluate(self, t: ArrayLike) -> Array:
-        ts, scalar = _times(t)
-        out = np.stack([self._call(float(ti)) for ti in ts]) if ts.size else np.empty((0, 4, 2))
-        return _result(out, scalar)
-
-    def _call(self, t: float) -> Array:
-        value = np.asarray(self.fn(t), dtype=np.float64)
-        if value.shape != (4, 2):
-            raise ValueError(f"reference: fn({t}) returned shape {value.shape}, expected (4, 2)")
-        if not np.all(np.isfinite(value)):
-            raise ValueError(f"reference: fn({t}) returned a non-finite value {value.tolist()}")
-        return value
+        ts, scalar = times(t)
+        calls = [called("reference", self.fn, float(ti), (4, 2)) for ti in ts]
+        out = np.stack(calls) if ts.size else np.empty((0, 4, 2))
+        return result(out, scalar)
 
     @property
     def scale(self) -> Scale:
@@ -452,41 +446,6 @@ def _polyline_scale(points: Array, segment_time: float) -> Scale:
     return (lo + hi) / 2, size, speed
 
 
-def _times(t: ArrayLike) -> tuple[Array, bool]:
-    """t as a finite float64 vector (T,), and whether the caller gave a scalar."""
-    arr = np.asarray(t, dtype=np.float64)
-    if arr.ndim > 1:
-        raise ValueError(f"t: expected a scalar or shape (T,), got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError("t: times must be finite")
-    return arr.reshape(-1), arr.ndim == 0
-
-
-def _result(out: Array, scalar: bool) -> Array:
-    return out[0] if scalar else out
-
-
-def _set(obj: object, field: str, value: Any) -> None:
-    object.__setattr__(obj, field, value)
-
-
-def _finite(field: str, value: Any) -> float:
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{field}: expected a number, got {value!r}") from None
-    if not math.isfinite(x):
-        raise ValueError(f"{field}: must be finite, got {x}")
-    return x
-
-
-def _positive(field: str, value: Any) -> float:
-    x = _finite(field, value)
-    if x <= 0:
-        raise ValueError(f"{field}: must be positive, got {x}")
-    return x
-
-
 def _point(field: str, value: Any) -> tuple[float, float]:
     try:
         items = list(value)
@@ -494,7 +453,7 @@ def _point(field: str, value: Any) -> tuple[float, float]:
         raise ValueError(f"{field}: expected two numbers, got {value!r}") from None
     if len(items) != 2:
         raise ValueError(f"{field}: expected two numbers, got {len(items)}")
-    return _finite(field, items[0]), _finite(field, items[1])
+    return finite(field, items[0]), finite(field, items[1])
 
 
 def _waypoints(value: Any) -> tuple[tuple[float, float], ...]:
@@ -505,16 +464,3 @@ def _waypoints(value: Any) -> tuple[tuple[float, float], ...]:
     if len(points) < 2:
         raise ValueError(f"waypoints: need at least two points, got {len(points)}")
     return points
-
-
-def _plain(ref: Any) -> dict[str, Any]:
-    """A reference dataclass's fields as plain numbers and lists, with ``'type'`` first."""
-    return {"type": ref.name, **_lists(dataclasses.asdict(ref))}
-
-
-def _lists(d: dict[str, Any]) -> dict[str, Any]:
-    return {k: _listify(v) for k, v in d.items()}
-
-
-def _listify(v: Any) -> Any:
-    return [_listify(x) for x in v] if isinstance(v, tuple | list) else v

@@ -29,6 +29,7 @@ from spacerobot.disturbances import ActuatorFault, Disturbance, fault_tables
 from spacerobot.references import Reference
 from spacerobot.robot import PlanarRobot
 from spacerobot.simulation import _closed_loop as _cl
+from spacerobot.simulation._shared import stop_message, stop_messages, stop_options, unpack_log
 
 __all__ = ["InitialCondition", "Scenario", "SimulationResult", "simulate", "simulate_batch"]
 
@@ -337,13 +338,7 @@ def prepare(s: Scenario) -> _Prepared:
     ip = (
         ctrl.input_map.pack(s.reference.scale) if isinstance(ctrl, CNNL2Controller) else np.zeros(9)
     )
-    so = np.zeros(_cl.SO_SIZE)
-    so[_cl.SO_DT] = s.dt
-    so[_cl.SO_TAU_LIMIT] = np.inf if s.torque_limit is None else s.torque_limit
-    so[_cl.SO_LIMIT_ABORT] = 1.0 if s.torque_limit_mode == "abort" else 0.0
-    so[_cl.SO_SING] = s.singularity_threshold
-    so[_cl.SO_DIV_Z1] = s.divergence_limit
-    so[_cl.SO_DIV_STATE] = 1e8
+    so = stop_options(_cl, s)
     log_theta = s.log_theta and L > 0
     offsets, spans, width = _log_layout(n, L, log_theta, s.log_weights and L > 0)
     return _Prepared(
@@ -354,28 +349,11 @@ def prepare(s: Scenario) -> _Prepared:
     )  # fmt: skip
 
 
-def _unpack_log(log: Array, spans: dict[str, tuple[int, int]], n: int, L: int) -> dict[str, Array]:
-    data: dict[str, Array] = {}
-    for name, (o, w) in spans.items():
-        block = log[:, o : o + w]
-        if name in ("t", "W1_fro", "W2_fro", "manipulability"):
-            data[name] = block[:, 0].copy()
-        elif name == "W1":
-            data[name] = block.reshape(-1, L, 2).copy()
-        elif name == "W2":
-            data[name] = block.reshape(-1, L, n).copy()
-        else:
-            data[name] = block.copy()
-    return data
-
-
-_MESSAGES = {
-    "success": "finished at t = {t:.3f} s",
-    "singularity": "stopped at t = {t:.3f} s: |det J_G0| fell below {thr:g} (dynamic singularity)",
-    "nan": "stopped at t = {t:.3f} s: the state became NaN or infinite",
-    "diverged": "stopped at t = {t:.3f} s: |z1| exceeded {div:g} m or the state blew up",
-    "torque_limit": "stopped at t = {t:.3f} s: a joint torque exceeded the limit {lim:g} N m",
-}
+_SCALARS = ("t", "W1_fro", "W2_fro", "manipulability")
+_MESSAGES = stop_messages(
+    singularity="stopped at t = {t:.3f} s: |det J_G0| fell below {thr:g} (dynamic singularity)",
+    diverged="stopped at t = {t:.3f} s: |z1| exceeded {div:g} m or the state blew up",
+)
 
 
 def _finish(
@@ -385,10 +363,8 @@ def _finish(
 
     status = _cl.STATUS[code]
     n = s.robot.n_joints
-    data = _unpack_log(log[:n_log], prep.spans, n, prep.L)
-    message = _MESSAGES[status].format(
-        t=k * s.dt, thr=s.singularity_threshold, div=s.divergence_limit, lim=s.torque_limit or 0.0
-    )
+    data = unpack_log(log[:n_log], prep.spans, _SCALARS, {"W1": (prep.L, 2), "W2": (prep.L, n)})
+    message = stop_message(_MESSAGES, status, s, k)
     result = SimulationResult(s, status, message, data, {}, x)
     result.metrics.update(scenario_metrics(result))
     return result

@@ -43,6 +43,7 @@ from spacerobot.dynamics.planar import (
     zero_momentum_base_velocity,
 )
 from spacerobot.robot import PlanarRobot
+from spacerobot.simulation._shared import freeze, vector
 
 __all__ = ["PlantResult", "TorqueFunction", "simulate_plant"]
 
@@ -287,27 +288,17 @@ def _run_adaptive(
 # --------------------------------------------------------------------------- arguments
 
 
-def _vector(name: str, value: ArrayLike, size: int) -> Array:
-    """value as a finite float64 (size,) array, else ValueError naming the argument."""
-    arr = np.array(value, dtype=np.float64)
-    if arr.shape != (size,):
-        raise ValueError(f"{name}: expected shape ({size},), got {arr.shape}")
-    if not np.isfinite(arr).all():
-        raise ValueError(f"{name}: must be finite, got {arr}")
-    return arr
-
-
 def _initial_state(
     robot: PlanarRobot, q0: ArrayLike, qd_m0: ArrayLike | None, qd0: ArrayLike | None
 ) -> Array:
     """x0 = [q0, qd0]; without qd0 the base rates are the zero-momentum ones."""
     d, n = robot.n_coordinates, robot.n_joints
-    q = _vector("q0", q0, d)
+    q = vector("q0", q0, d)
     if qd0 is not None:
         if qd_m0 is not None:
             raise ValueError("qd_m0: give qd0 (all rates) or qd_m0 (joint rates), not both")
-        return np.concatenate([q, _vector("qd0", qd0, d)])
-    qd_m = np.zeros(n) if qd_m0 is None else _vector("qd_m0", qd_m0, n)
+        return np.concatenate([q, vector("qd0", qd0, d)])
+    qd_m = np.zeros(n) if qd_m0 is None else vector("qd_m0", qd_m0, n)
     qd_b = zero_momentum_base_velocity(robot, q, qd_m)
     return np.concatenate([q, qd_b, qd_m])
 
@@ -318,7 +309,7 @@ def _torque(robot: PlanarRobot, tau: ArrayLike | TorqueFunction | None) -> Array
         return np.zeros(robot.n_joints)
     if callable(tau):
         return tau
-    return _vector("tau", tau, robot.n_joints)
+    return vector("tau", tau, robot.n_joints)
 
 
 def _positive(name: str, value: float) -> float:
@@ -367,10 +358,7 @@ def _result(
         message=info[1],
         nfev=info[2],
     )
-    for field in dataclasses.fields(res):
-        value = getattr(res, field.name)
-        if isinstance(value, np.ndarray):
-            value.setflags(write=False)
+    freeze(res)
     return res
 
 

@@ -39,6 +39,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from spacerobot.analysis.metrics import tracking_metrics
+from spacerobot.simulation._shared import stop_message, stop_messages, stop_options, unpack_log
 from spacerobot.spatial import _closed_loop as _cl
 from spacerobot.spatial.control import (
     SPATIAL_CONTROLLERS,
@@ -639,13 +640,7 @@ def _prepare(s: SpatialScenario, *, tables: bool = True) -> _Prepared:
         if isinstance(c, SpatialCNNL2Controller)
         else SpatialInputMap().pack(s.reference.scale)
     )
-    so = np.zeros(_cl.SO_SIZE)
-    so[_cl.SO_DT] = s.dt
-    so[_cl.SO_TAU_LIMIT] = np.inf if s.torque_limit is None else s.torque_limit
-    so[_cl.SO_LIMIT_ABORT] = 1.0 if s.torque_limit_mode == "abort" else 0.0
-    so[_cl.SO_SING] = s.singularity_threshold
-    so[_cl.SO_DIV_Z1] = s.divergence_limit
-    so[_cl.SO_DIV_STATE] = 1e8
+    so = stop_options(_cl, s)
     offsets, spans, width = _log_layout(n, m)
     q0 = _q0(s)
     return _Prepared(
@@ -743,21 +738,14 @@ class SpatialClosedLoopResult:
         return self.status == "success"
 
 
-_MESSAGES = {
-    "success": "finished at t = {t:.3f} s",
-    "singularity": "stopped at t = {t:.3f} s: sigma_min(J0) fell below {thr:g} (singularity)",
-    "nan": "stopped at t = {t:.3f} s: the state became NaN or infinite",
-    "diverged": "stopped at t = {t:.3f} s: |x - x_d| exceeded {div:g} m or the state blew up",
-    "torque_limit": "stopped at t = {t:.3f} s: a joint torque exceeded the limit {lim:g} N m",
-}
+_MESSAGES = stop_messages(
+    singularity="stopped at t = {t:.3f} s: sigma_min(J0) fell below {thr:g} (singularity)",
+    diverged="stopped at t = {t:.3f} s: |x - x_d| exceeded {div:g} m or the state blew up",
+)
 
 
 def _series(s: SpatialScenario, log: Array, spans: dict[str, tuple[int, int]]) -> dict[str, Array]:
-    data: dict[str, Array] = {}
-    for name, (o, w) in spans.items():
-        block = log[:, o : o + w]
-        scalar = name in ("t", "W1_fro", "W2_fro", "sigma_min")
-        data[name] = block[:, 0].copy() if scalar else block.copy()
+    data = unpack_log(log, spans, ("t", "W1_fro", "W2_fro", "sigma_min"))
     q, v = np.ascontiguousarray(data["q"]), np.ascontiguousarray(data["v"])
     data["base_quaternion"] = q[:, 3:7].copy()
     data["quaternion_norm"] = np.linalg.norm(q[:, 3:7], axis=1)
@@ -820,10 +808,7 @@ def simulate_closed_loop(scenario: SpatialScenario) -> SpatialClosedLoopResult:
     )  # fmt: skip
     status = _cl.STATUS[int(code)]
     data = _series(s, log[: int(n_log)], p.spans)
-    message = _MESSAGES[status].format(
-        t=int(k) * s.dt, thr=s.singularity_threshold, div=s.divergence_limit,
-        lim=s.torque_limit or 0.0,
-    )  # fmt: skip
+    message = stop_message(_MESSAGES, status, s, int(k))
     for value in data.values():
         value.setflags(write=False)
     return SpatialClosedLoopResult(s, status, message, data, _metrics(s, data, status), x)

@@ -34,6 +34,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
+from spacerobot.simulation._shared import freeze, vector
 from spacerobot.spatial import _kernels as _k
 from spacerobot.spatial.dynamics import zero_momentum_base_velocity
 from spacerobot.spatial.model import SpatialRobot
@@ -233,20 +234,11 @@ def _rk4_python(
 # --------------------------------------------------------------------------- arguments
 
 
-def _vector(name: str, value: ArrayLike, size: int) -> Array:
-    arr = np.array(value, dtype=np.float64)
-    if arr.shape != (size,):
-        raise ValueError(f"{name}: expected shape ({size},), got {arr.shape}")
-    if not np.isfinite(arr).all():
-        raise ValueError(f"{name}: must be finite, got {arr}")
-    return arr
-
-
 def _initial_state(
     robot: SpatialRobot, q0: ArrayLike, v0: ArrayLike | None, v_m0: ArrayLike | None
 ) -> Array:
     """x0 = [q0 (quaternion renormalised), v0]; without v0 the base is at zero momentum."""
-    q = _vector("q0", q0, robot.nq)
+    q = vector("q0", q0, robot.nq)
     norm = float(np.linalg.norm(q[3:7]))
     if norm < 1e-12:
         raise ValueError("q0: the base quaternion q0[3:7] is zero")
@@ -254,8 +246,8 @@ def _initial_state(
     if v0 is not None:
         if v_m0 is not None:
             raise ValueError("v_m0: give v0 (all velocities) or v_m0 (joint rates), not both")
-        return np.concatenate([q, _vector("v0", v0, robot.nv)])
-    v_m = np.zeros(robot.n_joints) if v_m0 is None else _vector("v_m0", v_m0, robot.n_joints)
+        return np.concatenate([q, vector("v0", v0, robot.nv)])
+    v_m = np.zeros(robot.n_joints) if v_m0 is None else vector("v_m0", v_m0, robot.n_joints)
     return np.concatenate([q, zero_momentum_base_velocity(robot, q, v_m), v_m])
 
 
@@ -296,10 +288,7 @@ def _result(
         message=info[1],
         nfev=info[2],
     )
-    for f in dataclasses.fields(res):
-        value = getattr(res, f.name)
-        if isinstance(value, np.ndarray):
-            value.setflags(write=False)
+    freeze(res)
     return res
 
 
@@ -356,7 +345,7 @@ def simulate_spatial(
     if callable(tau):
         X, U, done = _rk4_python(robot, tau, x0, h, steps, renormalize)
     else:
-        u = np.zeros(robot.n_joints) if tau is None else _vector("tau", tau, robot.n_joints)
+        u = np.zeros(robot.n_joints) if tau is None else vector("tau", tau, robot.n_joints)
         X = np.empty((steps.shape[0], x0.shape[0]))
         done = int(_rk4_constant(tree, geom, x0, u, h, steps, X, renormalize))
         X = X[: np.searchsorted(steps, done, side="right")]
