@@ -13,7 +13,6 @@ from typing import NamedTuple
 
 import numpy as np
 import pytest
-from numba.core.errors import TypingError
 
 import spacerobot as sr
 
@@ -146,12 +145,6 @@ def test_bad_shapes_raise_value_error_naming_the_argument(
                 fn(robot, given["q"], *(given[a] for a in args))
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=AssertionError,
-    reason="src bug: a batch-size mismatch of qd/tau/qd_m raises numpy's broadcast error, "
-    "which does not name the argument (planar._rows)",
-)
 @pytest.mark.parametrize("name", WITH_RATES)
 def test_mismatched_batch_sizes_name_the_argument(name: str, robot, inputs) -> None:
     """Rates with N' != N, 1 rows against a batch of N states raise ValueError starting with
@@ -164,16 +157,6 @@ def test_mismatched_batch_sizes_name_the_argument(name: str, robot, inputs) -> N
         assert str(info.value).startswith(f"{arg}:"), str(info.value)
 
 
-FAST_PATH_BUG = pytest.mark.xfail(
-    strict=True,
-    raises=TypingError,
-    reason="src bug: forward_dynamics' single-state fast path passes any qd or tau that is "
-    "not exactly (w,) (a (1, w) row, or a scalar tau for n = 1) to the compiled kernel, "
-    "which raises numba TypingError; every other function accepts these",
-)
-
-
-@FAST_PATH_BUG
 @pytest.mark.parametrize("arg", ["qd", "tau"])
 def test_forward_dynamics_single_state_accepts_row_rates(arg: str, robot, inputs) -> None:
     """Like every other function, forward_dynamics with one state accepts rates or torques of
@@ -184,7 +167,6 @@ def test_forward_dynamics_single_state_accepts_row_rates(arg: str, robot, inputs
     np.testing.assert_array_equal(sr.forward_dynamics(robot, *given.values()), expected)
 
 
-@FAST_PATH_BUG
 def test_forward_dynamics_single_state_accepts_scalar_torque_for_one_joint(random_robot) -> None:
     """For n = 1 a scalar torque broadcasts to (1,) (as in every other function and in the
     batched path); robot and state from seed 101."""

@@ -38,7 +38,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.integrate import trapezoid
 
 __all__ = ["GammaReport", "gamma_star", "ridge_weights"]
 
@@ -167,7 +166,7 @@ def _ratio(num: float, den: float | None) -> float | None:
 
 def _sq_integral(t: Array, *signals: Array) -> float:
     """Trapezoid integral of the summed squared norms of (T, k) signals."""
-    return float(trapezoid(sum(np.sum(s**2, axis=1) for s in signals), t))
+    return float(np.trapezoid(sum(np.sum(s**2, axis=1) for s in signals), t))
 
 
 def _window(t: ArrayLike, t_start: float) -> tuple[Array, NDArray[np.bool_]]:

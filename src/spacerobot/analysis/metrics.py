@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.integrate import trapezoid
 
 __all__ = ["first_crossing", "settling_time", "tracking_metrics"]
 
@@ -147,7 +146,7 @@ def _window_mean_square(t: Array, e: Array, window: tuple[float, float]) -> floa
     lo, hi = max(a, float(t[0])), min(b, float(t[-1]))
     tw = np.concatenate([[lo], t[(t > lo) & (t < hi)], [hi]])
     sq = np.interp(tw, t, e**2)
-    return float(sq[0]) if hi <= lo else float(trapezoid(sq, tw) / (hi - lo))
+    return float(sq[0]) if hi <= lo else float(np.trapezoid(sq, tw) / (hi - lo))
 
 
 def _time_rms(t: Array, x: Array) -> float:
@@ -155,7 +154,7 @@ def _time_rms(t: Array, x: Array) -> float:
     ms = np.mean(x**2, axis=1)
     if t[-1] <= t[0]:
         return float(np.sqrt(np.mean(ms)))
-    return float(np.sqrt(trapezoid(ms, t) / (t[-1] - t[0])))
+    return float(np.sqrt(np.trapezoid(ms, t) / (t[-1] - t[0])))
 
 
 def _max_fro(name: str, W: ArrayLike | None, n_samples: int) -> float | None:
@@ -200,7 +199,7 @@ def _error_metrics(
         "max_abs_z1_after_5": float(np.max(after)) if after.size else None,
         "settling_time_5mm": settling_time(t, e, band),
         "convergence_time_10pct": t_conv,
-        "iae_z1": float(trapezoid(e, t)),
+        "iae_z1": float(np.trapezoid(e, t)),
         "overshoot": overshoot,
     }
 

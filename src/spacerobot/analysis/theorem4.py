@@ -32,7 +32,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import minimize
 
 from spacerobot.dynamics import generalized_jacobian, reduced_inertia
 from spacerobot.robot import PlanarRobot
@@ -153,6 +152,8 @@ def _refine(
     def objective(x: Array) -> float:
         vals = _quantities(robot, np.array([[0.0, 0.0, 0.0, x[0], x[1]]]))[which]
         return sign * float(vals[0]) if vals is not None else 0.0
+
+    from scipy.optimize import minimize
 
     res = minimize(objective, x0, method="L-BFGS-B", bounds=box)
     return sign * float(res.fun)

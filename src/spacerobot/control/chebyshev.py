@@ -13,6 +13,8 @@ Theta  : the basis (L,);  Thetad: its time derivative.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -20,6 +22,9 @@ from numpy.typing import ArrayLike, NDArray
 
 __all__ = ["ChebyshevNetwork", "basis_length"]
 
+# numba's type stubs know neither no_cpython_wrapper nor no_cfunc_wrapper, nor what an
+# intrinsic returns: decorate through Any
+_jit: Callable[..., Any] = njit
 _OPTS = {"cache": True, "nogil": True, "error_model": "numpy", "boundscheck": False}
 
 
@@ -28,7 +33,7 @@ def basis_length(order: int, n_inputs: int) -> int:
     return 1 + order * n_inputs
 
 
-@njit(**_OPTS)
+@_jit(**_OPTS)
 def basis_into(X, order, theta):  # type: ignore[no-untyped-def]
     """Theta(X) into ``theta`` (length 1 + order * len(X))."""
     theta[0] = 1.0
@@ -45,7 +50,7 @@ def basis_into(X, order, theta):  # type: ignore[no-untyped-def]
             theta[base + k] = tk
 
 
-@njit(**_OPTS)
+@_jit(**_OPTS)
 def basis_rate_into(X, Xd, order, theta, thetad):  # type: ignore[no-untyped-def]
     """Theta(X) and its time derivative for input rate Xd: T'_{k+1} = 2 T_k + 2 x T'_k - T'_{k-1}."""
     theta[0] = 1.0
@@ -104,7 +109,9 @@ class ChebyshevNetwork:
         basis_into(x, self.order, theta)
         return theta
 
-    def basis_rate(self, X: ArrayLike, Xd: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    def basis_rate(
+        self, X: ArrayLike, Xd: ArrayLike
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """(Theta, dTheta/dt), each of shape (L,), for input X and its rate Xd."""
         x = self._input(X)
         xd = np.ascontiguousarray(Xd, dtype=np.float64)

@@ -41,6 +41,8 @@ __all__ = [
 ]
 
 Array = NDArray[np.float64]
+_NDARRAY = np.ndarray
+_FLOAT64 = np.dtype(np.float64)
 
 
 def _states(robot: PlanarRobot, q: ArrayLike) -> tuple[Array, bool]:
@@ -54,22 +56,23 @@ def _states(robot: PlanarRobot, q: ArrayLike) -> tuple[Array, bool]:
 
 
 def _rows(name: str, x: ArrayLike, n_rows: int, width: int) -> Array:
-    """x broadcast to a C-contiguous (n_rows, width) array."""
+    """x broadcast to a C-contiguous (n_rows, width) array.
+
+    Accepted: ``(width,)``, ``(1, width)`` and ``(n_rows, width)``, and a scalar when
+    ``width == 1``; anything else raises a ValueError naming the argument.
+    """
     arr = np.ascontiguousarray(x, dtype=np.float64)
     if arr.shape == (n_rows, width):
         return arr
     if arr.shape == (width,) and n_rows == 1:
         return arr.reshape(1, width)
-    if arr.shape[-1:] != (width,) or arr.ndim > 2:
+    if arr.ndim > 2 or (arr.ndim > 0 and arr.shape[-1] != width) or (arr.ndim == 0 and width != 1):
         raise ValueError(f"{name}: expected shape ({width},) or (N, {width}), got {arr.shape}")
-    return np.ascontiguousarray(np.broadcast_to(arr, (n_rows, width)))
-
-
-def _f64(x: ArrayLike) -> Array:
-    """x as a float64 ndarray, without a call when it already is one."""
-    if type(x) is np.ndarray and x.dtype.char == "d":
-        return x
-    return np.asarray(x, dtype=np.float64)
+    if arr.ndim == 2 and arr.shape[0] != 1:
+        raise ValueError(
+            f"{name}: expected shape ({width},) or ({n_rows}, {width}), got {arr.shape}"
+        )
+    return np.broadcast_to(arr, (n_rows, width)).copy()  # a writable array, as the others
 
 
 def _out(arr: Array, single: bool) -> Array:
@@ -94,7 +97,7 @@ def end_effector(robot: PlanarRobot, q: ArrayLike) -> Array:
     """
     Q, single = _states(robot, q)
     X = np.empty((Q.shape[0], 2))
-    _k.batch_end_effector(robot.packed, Q, X, np.empty((1, 2, 1)), False)
+    _k.batch_points(robot.packed, Q, X, np.empty((Q.shape[0], 2)))
     return _out(X, single)
 
 
@@ -110,9 +113,8 @@ def end_effector_jacobian(robot: PlanarRobot, q: ArrayLike) -> Array:
     Spec section 1.2.
     """
     Q, single = _states(robot, q)
-    X = np.empty((Q.shape[0], 2))
     J = np.empty((Q.shape[0], 2, robot.n_coordinates))
-    _k.batch_end_effector(robot.packed, Q, X, J, True)
+    _k.batch_end_effector_jacobian(robot.packed, Q, J)
     return _out(J, single)
 
 
@@ -171,16 +173,17 @@ def forward_dynamics(robot: PlanarRobot, q: ArrayLike, qd: ArrayLike, tau: Array
     ----------
     Spec section 1.5; Zhang et al. (2015), eq. (1).
     """
-    q, qd, tau = _f64(q), _f64(qd), _f64(tau)
-    if q.ndim == 1:  # single-state fast path: one compiled call, no reshaping
-        n = robot._n  # type: ignore[attr-defined]
-        if q.shape != (n + 3,) or qd.shape != (n + 3,) or tau.shape != (n,):
-            _states(robot, q)
-            _rows("qd", qd, 1, robot.n_coordinates)
-            _rows("tau", tau, 1, robot.n_joints)
-        out = np.empty(n + 3)
-        _k.forward_dynamics_one(robot.packed, q, qd, tau, out)
-        return out
+    # Single-state fast path: float64 vectors go straight to the kernel, which checks their
+    # lengths (cheaper there than here) and returns 1 if one is wrong; anything else, and a
+    # wrong length, takes the general path below, which broadcasts or raises.
+    if (
+        type(q) is _NDARRAY and type(qd) is _NDARRAY and type(tau) is _NDARRAY
+        and q.dtype is _FLOAT64 and qd.dtype is _FLOAT64 and tau.dtype is _FLOAT64
+        and q.ndim == 1 and qd.ndim == 1 and tau.ndim == 1
+    ):  # fmt: skip
+        out = np.empty(robot._n + 3)  # type: ignore[attr-defined]
+        if _k.forward_dynamics_one(robot._packed, q, qd, tau, out) == 0:  # type: ignore[attr-defined]
+            return out
     Q, single = _states(robot, q)
     d = robot.n_coordinates
     QD = _rows("qd", qd, Q.shape[0], d)
@@ -300,7 +303,7 @@ def center_of_mass(robot: PlanarRobot, q: ArrayLike) -> Array:
     """
     Q, single = _states(robot, q)
     OUT = np.empty((Q.shape[0], 2))
-    _k.batch_center_of_mass(robot.packed, Q, OUT)
+    _k.batch_points(robot.packed, Q, np.empty((Q.shape[0], 2)), OUT)
     return _out(OUT, single)
 
 

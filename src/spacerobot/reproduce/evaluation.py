@@ -23,7 +23,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.integrate import trapezoid
 
 from spacerobot.analysis import (
     Bounds,
@@ -107,7 +106,7 @@ def window_rms(t: Array, e: Array, t0: float, t1: float) -> float | None:
     if np.count_nonzero(m) < 2:
         return None
     tw = t[m]
-    return float(np.sqrt(trapezoid(e[m] ** 2, tw) / (tw[-1] - tw[0])))
+    return float(np.sqrt(np.trapezoid(e[m] ** 2, tw) / (tw[-1] - tw[0])))
 
 
 def ripple(

@@ -5,6 +5,22 @@ the disturbance, the actuator-fault tables) arrive tabulated on the stage grid
 ``t_j = j dt / 2``: stage 1 of step k reads row 2k, stages 2 and 3 row 2k+1, stage 4 row 2k+2,
 so the tables are exact, not interpolated.
 
+One right-hand side reads as its stages: measure the plant (true kinematics, x, xdot), the
+nominal reduced model (J0, M0, c0), the control law, the actuators (limit, faults), the
+plant's forward dynamics (reusing the measured kinematics) and, every ``log_every`` steps, the
+log row.
+
+Workspace
+---------
+``ws = (Kt, Mt, Kn, Mn, R, V)`` from :func:`cl_workspace`: the kinematic tables and matrix
+stacks of the true plant and of the nominal model (layouts in
+:mod:`spacerobot.dynamics._kernels`), the reduced-model stack ``R`` (``R_*`` slots of shape
+(n, n): J0 (2, n), M0, its Cholesky factor, dJ0/dt (2, n)) and the vector table ``V`` (``V_*``
+rows of width ``max(3 + n, L, p)``). Functions get these few arrays and pick rows and slots
+themselves. :func:`run` works on borrowed views (``_kernels.borrowed``) of all its arrays, so
+none of the views and argument passes of a right-hand side pays numba's atomic reference
+counting (a third of the time before).
+
 Glossary
 --------
 pt, pn     : packed true and nominal robot parameters.
@@ -18,6 +34,9 @@ Zhang et al. (2015), eqs. (8) to (18); design specification sections 2.4, 2.5 an
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -39,20 +58,36 @@ from spacerobot.control.controllers import (
     CP_XI1,
     CP_XI2,
 )
-from spacerobot.control.inputs import channels_into
+from spacerobot.control.inputs import channels_from_kin
 from spacerobot.dynamics._kernels import (
+    COS,
+    PHI,
+    PX,
+    PY,
+    SIN,
     angular_rates,
+    borrowed,
     cholesky,
     cholesky_solve,
-    forward_dynamics_into,
+    forward_dynamics_from_kin,
     generalized_jacobian_rate,
     kinematics,
     n_of,
-    reduced_into,
+    points_into,
+    reduced_from_kin,
+    release,
     workspace,
 )
 
-_OPTS = {"cache": True, "nogil": True, "error_model": "numpy", "boundscheck": False}
+# numba's type stubs know neither no_cpython_wrapper nor no_cfunc_wrapper, nor what an
+# intrinsic returns: decorate through Any
+_jit: Callable[..., Any] = njit
+_OPTS = {
+    "cache": True, "nogil": True, "error_model": "numpy", "boundscheck": False,
+    "no_cfunc_wrapper": True,
+}  # fmt: skip
+# helpers only called from compiled code: no Python or C entry points (they cost compile time)
+_INNER = {**_OPTS, "no_cpython_wrapper": True, "no_cfunc_wrapper": True}
 
 # simulation options ``so``
 SO_DT, SO_TAU_LIMIT, SO_LIMIT_ABORT, SO_SING, SO_DIV_Z1, SO_DIV_STATE = range(6)
@@ -72,63 +107,67 @@ LOG_GROUPS = (
     G_F1H, G_F2H, G_W1F, G_W2F, G_MANIP, G_QBAR, G_QBARD, G_SHAT, G_QDD, G_THETA, G_W1, G_W2,
 ) = range(26)  # fmt: skip
 
+# slots of the reduced-model stack R, each (n, n)
+R_J0, R_M0, R_ML, R_JD = range(4)
+R_SLOTS = 4
+# rows of the vector table V
+(
+    V_C0, V_XE, V_XDOT, V_QBAR, V_Z2, V_QBD, V_F2, V_U, V_TAU, V_TAUM, V_TAUA, V_QDD, V_TMP,
+    V_QDB, V_NX, V_NXD, V_TH, V_THD, V_FLAG,
+) = range(19)  # fmt: skip
+V_ROWS = 19
 
-@njit(**_OPTS)
+
+@_jit(**_INNER)
 def cl_workspace(n, L, p_inputs):  # type: ignore[no-untyped-def]
-    """Scratch arrays of one closed-loop right-hand side."""
-    d = 3 + n
-    L1 = max(L, 1)
-    return (
-        workspace(n),  # 0 true plant
-        workspace(n),  # 1 nominal model
-        np.empty((2, n)),  # 2 J0
-        np.empty((n, n)),  # 3 M0
-        np.empty(n),  # 4 c0
-        np.empty(3),  # 5 qd_b scratch
-        np.empty(0),  # 6 unused
-        np.empty(0),  # 7 unused
-        np.empty((2, n)),  # 8 J0dot
-        np.empty(max(p_inputs, 1)),  # 9 X
-        np.empty(max(p_inputs, 1)),  # 10 Xd
-        np.empty(L1),  # 11 theta
-        np.empty(L1),  # 12 thetad
-        np.empty(2),  # 13 x (end-effector)
-        np.empty(2),  # 14 xdot
-        np.empty((n, n)),  # 15 Cholesky of M0
-        np.empty(d),  # 16 q shifted
-        np.empty(n),  # 17 qbar
-        np.empty(n),  # 18 z2
-        np.empty(n),  # 19 u / qbar_dot
-        np.empty(n),  # 20 tau
-        np.empty(n),  # 21 tau_m
-        np.empty(n),  # 22 tau applied
-        np.empty(d),  # 23 qdd
-        np.zeros(2),  # 24 flags: [torque limit met, unused]
-        np.empty(n),  # 25 scratch n
-        np.empty((n + 2, 2)),  # 26 pivot velocities
-        np.empty((n + 1, 2)),  # 27 CoM velocities
-        np.empty((3, d)),  # 28 rows 0..2 of dH/dt
-        np.empty((3, n)),  # 29 dX/dt
-    )
+    """Scratch of one closed-loop right-hand side: ``(Kt, Mt, Kn, Mn, R, V)``.
+
+    ``V[V_FLAG, 0]`` becomes 1 once a torque command met the limit and stays so.
+    """
+    Kt, Mt = workspace(n)
+    Kn, Mn = workspace(n)
+    V = np.zeros((V_ROWS, max(3 + n, L, p_inputs, 3)))
+    return Kt, Mt, Kn, Mn, np.zeros((R_SLOTS, n, n)), V
 
 
-@njit(**_OPTS)
-def _end_effector_motion(p, q, qd, ws, x, xdot):  # type: ignore[no-untyped-def]
-    """Measured x and xdot = J qd (fills ws kinematics and angular rates)."""
-    piv, com, phi, om = ws[0], ws[1], ws[2], ws[3]
+# --------------------------------------------------------------------------- stages
+
+
+@_jit(inline="always", **_INNER)
+def _measure(p, q, qd, K, V):  # type: ignore[no-untyped-def]
+    """True-plant kinematics and rates into K; measured x and xdot = J qd into V."""
     n = n_of(p)
-    kinematics(p, q, piv, com, phi)
-    angular_rates(p, qd, om)
-    x[0] = piv[n + 1, 0]
-    x[1] = piv[n + 1, 1]
+    px, py = K[PX], K[PY]
+    x, xdot = V[V_XE], V[V_XDOT]
+    kinematics(p, q, K)
+    angular_rates(p, qd, K)
+    x[0] = px[n + 1]
+    x[1] = py[n + 1]
     xdot[0] = qd[0]
     xdot[1] = qd[1]
     for k in range(n + 1):  # column 2 + k of the Jacobian is S (x - pivot k)
-        xdot[0] -= qd[2 + k] * (x[1] - piv[k, 1])
-        xdot[1] += qd[2 + k] * (x[0] - piv[k, 0])
+        xdot[0] -= qd[2 + k] * (x[1] - py[k])
+        xdot[1] += qd[2 + k] * (x[0] - px[k])
 
 
-@njit(**_OPTS)
+@_jit(inline="always", **_INNER)
+def _nominal_model(pt, pn, q, qd_m, Kt, Kn, Mn, R, V):  # type: ignore[no-untyped-def]
+    """J0, M0 into R and c0 into V: the nominal reduced model at q (spec 1.9).
+
+    The absolute angles depend on q and the mount angle only: when the nominal and true mount
+    angles agree, their cosines and sines are copied from the plant's table Kt.
+    """
+    if pn[1] == pt[1]:
+        for r in (PHI, COS, SIN):
+            for i in range(n_of(pn) + 1):
+                Kn[r, i] = Kt[r, i]
+        points_into(pn, q, Kn)
+    else:
+        kinematics(pn, q, Kn)
+    reduced_from_kin(pn, qd_m, Kn, Mn, R[R_J0], R[R_M0], V[V_C0], V[V_QDB])
+
+
+@_jit(**_INNER)
 def _inverse_gram(J):  # type: ignore[no-untyped-def]
     """(A^-1 entries, sqrt(det A)) for A = J J^T (2 x 2); sqrt(det A) = |det J| when n = 2."""
     a00 = 0.0
@@ -142,128 +181,142 @@ def _inverse_gram(J):  # type: ignore[no-untyped-def]
     return a11 / det, -a01 / det, a00 / det, np.sqrt(max(det, 0.0))
 
 
-@njit(**_OPTS)
-def _jdot(pn, qd, ws):  # type: ignore[no-untyped-def]
-    """dJ_G0/dt along the measured motion, analytic (spec 2.5); needs reduced_into done first."""
-    wsn = ws[1]
-    generalized_jacobian_rate(
-        pn, qd, wsn[0], wsn[1], wsn[4], wsn[6], wsn[7], ws[8], ws[26], ws[27], ws[28], ws[29]
-    )
-    return ws[8]
+@_jit(**_INNER)
+def _actuate(so, eff, bias, taud, V):  # type: ignore[no-untyped-def]
+    """Saturate the command at the limit (raising the flag), then the actuator faults and the
+    disturbance: tau_m = eta tau + b, applied tau_m + tau_d."""
+    tau, taum, taua = V[V_TAU], V[V_TAUM], V[V_TAUA]
+    lim = so[SO_TAU_LIMIT]
+    for k in range(eff.shape[0]):
+        if abs(tau[k]) > lim:
+            V[V_FLAG, 0] = 1.0
+            tau[k] = lim if tau[k] > 0 else -lim
+        taum[k] = eff[k] * tau[k] + bias[k]
+        taua[k] = taum[k] + taud[k]
 
 
-@njit(**_OPTS)
-def _cnn_law(cp, ip, n, L, q, qd, x, ref, dx, ws, pn):  # type: ignore[no-untyped-def]
-    """The corrected control law (16) with adaptive laws (17), (18); fills ws[20] with tau.
+# --------------------------------------------------------------------------- CNN L2 law
 
-    Returns (f1_hat, s_hat) as 2-tuples for the log; qbar is left in ws[17], z2 in ws[18] and
-    dqbar/dt in ws[19].
+
+@_jit(**_INNER)
+def _virtual_command(cp, L, x, ref, R, V, i00, i01, i11):  # type: ignore[no-untyped-def]
+    """f1_hat = W1^T Theta, the virtual command qbar = J0^T A^-1 v (into V), z2 = qdot_m - qbar
+    (into V) and s_hat = J0 qdot_m - v (eqs. (11) to (16)).
+
+    Returns ``(z1, f1_hat, w, s_hat)`` as four scalar pairs, with w = A^-1 v.
     """
+    J0 = R[R_J0]
+    xe, theta, qbar, z2 = V[V_XE], V[V_TH], V[V_QBAR], V[V_Z2]
+    n = J0.shape[1]
     d = 3 + n
-    J0, M0, c0 = ws[2], ws[3], ws[4]
-    X, Xd, theta, thetad, xe, xdot = ws[9], ws[10], ws[11], ws[12], ws[13], ws[14]
-    qbar, z2, qbd, tau = ws[17], ws[18], ws[19], ws[20]
-    k1, k2, rho1 = cp[CP_K1], cp[CP_K2], cp[CP_RHO1]
-    nets = cp[CP_NETWORKS] != 0.0
-    filt = cp[CP_FILTER] != 0.0
-    qdm = qd[3:]
-    W1 = x[2 * d : 2 * d + 2 * L].reshape((L, 2))
-    W2 = x[2 * d + 2 * L : 2 * d + 2 * L + n * L].reshape((L, n))
-    dW1 = dx[2 * d : 2 * d + 2 * L].reshape((L, 2))
-    dW2 = dx[2 * d + 2 * L : 2 * d + 2 * L + n * L].reshape((L, n))
-    order = int(cp[CP_ORDER])
-    ws0 = ws[0]
-    channels_into(ip, n, q, qd, ws0[2], ws0[3], xe, xdot, ref, X, Xd)
-    if filt:
-        basis_into(X, order, theta)
-    else:
-        basis_rate_into(X, Xd, order, theta, thetad)
+    k1 = cp[CP_K1]
     z10 = xe[0] - ref[0, 0]
     z11 = xe[1] - ref[0, 1]
-    e0 = xdot[0] - ref[1, 0]
-    e1 = xdot[1] - ref[1, 1]
     f10 = 0.0
     f11 = 0.0
-    if nets:
+    if cp[CP_NETWORKS] != 0.0:
+        o1 = 2 * d  # W1_hat[i, a] = x[o1 + 2 i + a]
         for i in range(L):
-            f10 += W1[i, 0] * theta[i]
-            f11 += W1[i, 1] * theta[i]
+            f10 += x[o1 + 2 * i] * theta[i]
+            f11 += x[o1 + 2 * i + 1] * theta[i]
     v0 = -k1 * z10 + ref[1, 0] - f10
     v1 = -k1 * z11 + ref[1, 1] - f11
-    i00, i01, i11, _ = _inverse_gram(J0)
     w0 = i00 * v0 + i01 * v1
     w1 = i01 * v0 + i11 * v1
     for k in range(n):
         qbar[k] = J0[0, k] * w0 + J0[1, k] * w1
-        z2[k] = qdm[k] - qbar[k]
+        z2[k] = x[d + 3 + k] - qbar[k]
     s0 = -v0
     s1 = -v1
     for k in range(n):
-        s0 += J0[0, k] * qdm[k]
-        s1 += J0[1, k] * qdm[k]
-    # adaptive laws (17) and (18)
-    nz1 = z10 * z10 + z11 * z11
+        s0 += J0[0, k] * x[d + 3 + k]
+        s1 += J0[1, k] * x[d + 3 + k]
+    return z10, z11, f10, f11, w0, w1, s0, s1
+
+
+@_jit(**_INNER)
+def _adaptation(cp, n, L, x, dx, V, z10, z11, vd0, vd1):  # type: ignore[no-untyped-def]
+    """Adaptive laws (17), (18) into dx and f2_hat = W2^T Theta into V.
+
+    Returns ``vd - d(W1^T Theta)/dt``, the rate of v without the J0 terms (for option A),
+    given ``vd = -k1 z1dot + xddot_d``.
+    """
+    theta, thetad, z2, f2 = V[V_TH], V[V_THD], V[V_Z2], V[V_F2]
+    d = 3 + n
+    o1 = 2 * d  # W1_hat[i, a] = x[o1 + 2 i + a]
+    o2 = o1 + 2 * L  # W2_hat[i, k] = x[o2 + n i + k]
     nz2 = 0.0
     for k in range(n):
         nz2 += z2[k] * z2[k]
+        f2[k] = 0.0
+    if cp[CP_NETWORKS] == 0.0:
+        for i in range(o1, o2 + n * L):
+            dx[i] = 0.0
+        return vd0, vd1
     g1 = 1.0 / cp[CP_XI1]
     g2 = 1.0 / cp[CP_XI2]
-    l1 = cp[CP_ETA1] * nz1
+    l1 = cp[CP_ETA1] * (z10 * z10 + z11 * z11)
     l2 = cp[CP_ETA2] * nz2
     for i in range(L):
         th = theta[i]
-        if nets:
-            dW1[i, 0] = g1 * (th * z10 - l1 * W1[i, 0])
-            dW1[i, 1] = g1 * (th * z11 - l1 * W1[i, 1])
-            for k in range(n):
-                dW2[i, k] = g2 * (th * z2[k] - l2 * W2[i, k])
-        else:
-            dW1[i, 0] = 0.0
-            dW1[i, 1] = 0.0
-            for k in range(n):
-                dW2[i, k] = 0.0
-    # dq_bar/dt: option A (exact) or B (command filter)
-    if filt:
-        alpha = x[2 * d + (2 + n) * L : 2 * d + (2 + n) * L + n]
-        dalpha = dx[2 * d + (2 + n) * L : 2 * d + (2 + n) * L + n]
-        tf = cp[CP_TAU_F]
+        dw0 = g1 * (th * z10 - l1 * x[o1 + 2 * i])
+        dw1 = g1 * (th * z11 - l1 * x[o1 + 2 * i + 1])
+        dx[o1 + 2 * i] = dw0
+        dx[o1 + 2 * i + 1] = dw1
+        vd0 -= dw0 * th + x[o1 + 2 * i] * thetad[i]
+        vd1 -= dw1 * th + x[o1 + 2 * i + 1] * thetad[i]
         for k in range(n):
-            qbd[k] = (qbar[k] - alpha[k]) / tf
-            dalpha[k] = qbd[k]
-    else:
-        Jd = _jdot(pn, qd, ws)
-        vd0 = -k1 * e0 + ref[2, 0]
-        vd1 = -k1 * e1 + ref[2, 1]
-        if nets:
-            for i in range(L):
-                vd0 -= dW1[i, 0] * theta[i] + W1[i, 0] * thetad[i]
-                vd1 -= dW1[i, 1] * theta[i] + W1[i, 1] * thetad[i]
-        # Adot w = Jd J^T w + J Jd^T w
-        jt0 = 0.0
-        jt1 = 0.0
-        for k in range(n):
-            jtw = J0[0, k] * w0 + J0[1, k] * w1
-            jdtw = Jd[0, k] * w0 + Jd[1, k] * w1
-            jt0 += Jd[0, k] * jtw + J0[0, k] * jdtw
-            jt1 += Jd[1, k] * jtw + J0[1, k] * jdtw
-        r0 = vd0 - jt0
-        r1 = vd1 - jt1
-        y0 = i00 * r0 + i01 * r1
-        y1 = i01 * r0 + i11 * r1
-        for k in range(n):
-            qbd[k] = Jd[0, k] * w0 + Jd[1, k] * w1 + J0[0, k] * y0 + J0[1, k] * y1
-    # control law (16): tau = c0 + M0 (-k2 z2 - J0^T z1 - rho1 J0^T s_hat - W2^T theta + dqbar)
-    u = ws[25]
+            w2 = x[o2 + n * i + k]
+            dx[o2 + n * i + k] = g2 * (th * z2[k] - l2 * w2)
+            f2[k] += w2 * th
+    return vd0, vd1
+
+
+@_jit(**_INNER)
+def _qbar_rate_exact(R, V, w0, w1, vd0, vd1, i00, i01, i11):  # type: ignore[no-untyped-def]
+    """Option A: dqbar/dt = Jd^T w + J0^T A^-1 (vd - Adot w), Adot w = Jd J0^T w + J0 Jd^T w."""
+    J0, Jd = R[R_J0], R[R_JD]
+    qbd = V[V_QBD]
+    n = J0.shape[1]
+    jt0 = 0.0
+    jt1 = 0.0
     for k in range(n):
-        f2k = 0.0
-        if nets:
-            for i in range(L):
-                f2k += W2[i, k] * theta[i]
+        jtw = J0[0, k] * w0 + J0[1, k] * w1
+        jdtw = Jd[0, k] * w0 + Jd[1, k] * w1
+        jt0 += Jd[0, k] * jtw + J0[0, k] * jdtw
+        jt1 += Jd[1, k] * jtw + J0[1, k] * jdtw
+    r0 = vd0 - jt0
+    r1 = vd1 - jt1
+    y0 = i00 * r0 + i01 * r1
+    y1 = i01 * r0 + i11 * r1
+    for k in range(n):
+        qbd[k] = Jd[0, k] * w0 + Jd[1, k] * w1 + J0[0, k] * y0 + J0[1, k] * y1
+
+
+@_jit(**_INNER)
+def _qbar_rate_filter(cp, n, L, x, dx, V):  # type: ignore[no-untyped-def]
+    """Option B: the command filter tau_f dalpha/dt = qbar - alpha, dqbar/dt ~ dalpha/dt."""
+    qbar, qbd = V[V_QBAR], V[V_QBD]
+    o = 2 * (3 + n) + (2 + n) * L  # alpha = x[o : o + n]
+    tf = cp[CP_TAU_F]
+    for k in range(n):
+        qbd[k] = (qbar[k] - x[o + k]) / tf
+        dx[o + k] = qbd[k]
+
+
+@_jit(**_INNER)
+def _cnn_torque(cp, R, V, z10, z11, s0, s1):  # type: ignore[no-untyped-def]
+    """Control law (16): tau = c0 + M0 (-k2 z2 - J0^T z1 - rho1 J0^T s_hat - f2_hat + dqbar)."""
+    J0, M0 = R[R_J0], R[R_M0]
+    c0, z2, qbd, f2, u, tau = V[V_C0], V[V_Z2], V[V_QBD], V[V_F2], V[V_U], V[V_TAU]
+    n = J0.shape[1]
+    k2, rho1 = cp[CP_K2], cp[CP_RHO1]
+    for k in range(n):
         u[k] = (
             -k2 * z2[k]
             - (J0[0, k] * z10 + J0[1, k] * z11)
             - rho1 * (J0[0, k] * s0 + J0[1, k] * s1)
-            - f2k
+            - f2[k]
             + qbd[k]
         )
     for j in range(n):
@@ -271,13 +324,51 @@ def _cnn_law(cp, ip, n, L, q, qd, x, ref, dx, ws, pn):  # type: ignore[no-untype
         for k in range(n):
             s += M0[j, k] * u[k]
         tau[j] = s
+
+
+@_jit(inline="always", **_INNER)
+def _cnn_law(cp, ip, L, pn, x, ref, dx, ws, i00, i01, i11):  # type: ignore[no-untyped-def]
+    """The corrected control law (16) with adaptive laws (17), (18); tau into V.
+
+    Returns (f1_hat, s_hat) as 2-tuples for the log; qbar, z2 and dqbar/dt are left in V.
+    """
+    Kt, Kn, Mn, R, V = ws[0], ws[2], ws[3], ws[4], ws[5]
+    n = R.shape[1]
+    d = 3 + n
+    q = x[:d]
+    qd = x[d : 2 * d]
+    order = int(cp[CP_ORDER])
+    X, Xd = V[V_NX, : (L - 1) // order], V[V_NXD, : (L - 1) // order]  # p = (L - 1) / N inputs
+    channels_from_kin(ip, n, q, qd, Kt, V[V_XE], V[V_XDOT], ref, X, Xd)
+    if cp[CP_FILTER] != 0.0:
+        basis_into(X, order, V[V_TH])
+    else:
+        basis_rate_into(X, Xd, order, V[V_TH], V[V_THD])
+    z10, z11, f10, f11, w0, w1, s0, s1 = _virtual_command(cp, L, x, ref, R, V, i00, i01, i11)
+    xdot = V[V_XDOT]
+    k1 = cp[CP_K1]
+    vd0 = -k1 * (xdot[0] - ref[1, 0]) + ref[2, 0]
+    vd1 = -k1 * (xdot[1] - ref[1, 1]) + ref[2, 1]
+    vd0, vd1 = _adaptation(cp, n, L, x, dx, V, z10, z11, vd0, vd1)
+    if cp[CP_FILTER] != 0.0:
+        _qbar_rate_filter(cp, n, L, x, dx, V)
+    else:
+        generalized_jacobian_rate(pn, qd, Kn, Mn, R[R_JD])
+        _qbar_rate_exact(R, V, w0, w1, vd0, vd1, i00, i01, i11)
+    _cnn_torque(cp, R, V, z10, z11, s0, s1)
     return f10, f11, s0, s1
 
 
-@njit(**_OPTS)
-def _baseline_law(cp, n, q, qd, ref, ws, pn):  # type: ignore[no-untyped-def]
-    """Task-space PD through J0^T, or nominal computed torque; fills ws[20] with tau."""
-    J0, M0, c0, xe, xdot, tau = ws[2], ws[3], ws[4], ws[13], ws[14], ws[20]
+# --------------------------------------------------------------------------- baselines
+
+
+@_jit(**_INNER)
+def _baseline_law(cp, pn, qd, ref, ws, i00, i01, i11):  # type: ignore[no-untyped-def]
+    """Task-space PD through J0^T, or nominal computed torque; tau into V."""
+    Kn, Mn, R, V = ws[2], ws[3], ws[4], ws[5]
+    J0, M0, Jd = R[R_J0], R[R_M0], R[R_JD]
+    c0, xe, xdot, tau, acc = V[V_C0], V[V_XE], V[V_XDOT], V[V_TAU], V[V_QBD]
+    n = J0.shape[1]
     kp, kd = cp[CP_KP], cp[CP_KD]
     z10 = xe[0] - ref[0, 0]
     z11 = xe[1] - ref[0, 1]
@@ -287,16 +378,14 @@ def _baseline_law(cp, n, q, qd, ref, ws, pn):  # type: ignore[no-untyped-def]
         for k in range(n):
             tau[k] = -J0[0, k] * (kp * z10 + kd * e0) - J0[1, k] * (kp * z11 + kd * e1)
         return
-    Jd = _jdot(pn, qd, ws)
+    generalized_jacobian_rate(pn, qd, Kn, Mn, Jd)
     a0 = ref[2, 0] - kd * e0 - kp * z10
     a1 = ref[2, 1] - kd * e1 - kp * z11
     for k in range(n):
         a0 -= Jd[0, k] * qd[3 + k]
         a1 -= Jd[1, k] * qd[3 + k]
-    i00, i01, i11, _ = _inverse_gram(J0)
     w0 = i00 * a0 + i01 * a1
     w1 = i01 * a0 + i11 * a1
-    acc = ws[19]
     for k in range(n):
         acc[k] = J0[0, k] * w0 + J0[1, k] * w1
     for j in range(n):
@@ -306,47 +395,48 @@ def _baseline_law(cp, n, q, qd, ref, ws, pn):  # type: ignore[no-untyped-def]
         tau[j] = s
 
 
-@njit(**_OPTS)
+# --------------------------------------------------------------------------- right-hand side
+
+
+@_jit(inline="always", **_OPTS)
 def rhs(pt, pn, cp, ip, so, ref, taud, eff, bias, t, x, dx, ws, L, lo, log, want_log):  # type: ignore[no-untyped-def]
-    """Augmented-state derivative; returns |det J_G0| (sqrt det J0 J0^T for n > 2)."""
+    """Augmented-state derivative; returns |det J_G0| (sqrt det J0 J0^T for n > 2).
+
+    ``ws`` is :func:`cl_workspace`'s; ``log`` the row written when ``want_log``.
+    """
+    Kt, Mt, Kn, Mn, R, V = ws
     n = n_of(pt)
     d = 3 + n
     q = x[:d]
     qd = x[d : 2 * d]
-    qdm = qd[3:]
-    J0, M0, c0 = ws[2], ws[3], ws[4]
-    xe, xdot = ws[13], ws[14]
-    _end_effector_motion(pt, q, qd, ws[0], xe, xdot)
-    reduced_into(pn, q, qdm, J0, M0, c0, ws[5], ws[1])
-    manip = _inverse_gram(J0)[3]
-    kind = cp[CP_KIND]
+    _measure(pt, q, qd, Kt, V)
+    _nominal_model(pt, pn, q, qd[3:], Kt, Kn, Mn, R, V)
+    i00, i01, i11, manip = _inverse_gram(R[R_J0])
+    cnn = cp[CP_KIND] == 0.0
     f10 = f11 = s0 = s1 = 0.0
-    if kind == 0.0:
-        f10, f11, s0, s1 = _cnn_law(cp, ip, n, L, q, qd, x, ref, dx, ws, pn)
+    if cnn:
+        f10, f11, s0, s1 = _cnn_law(cp, ip, L, pn, x, ref, dx, ws, i00, i01, i11)
     else:
-        _baseline_law(cp, n, q, qd, ref, ws, pn)
-    tau, taum, taua, qdd = ws[20], ws[21], ws[22], ws[23]
-    lim = so[SO_TAU_LIMIT]
-    for k in range(n):
-        if abs(tau[k]) > lim:
-            ws[24][0] = 1.0
-            tau[k] = lim if tau[k] > 0 else -lim
-        taum[k] = eff[k] * tau[k] + bias[k]
-        taua[k] = taum[k] + taud[k]
-    forward_dynamics_into(pt, q, qd, taua, qdd, ws[0])
+        _baseline_law(cp, pn, qd, ref, ws, i00, i01, i11)
+    _actuate(so, eff, bias, taud, V)
+    qdd = V[V_QDD]
+    forward_dynamics_from_kin(pt, qd, V[V_TAUA], qdd, Kt, Mt)  # Kt holds the kinematics of q
     for i in range(d):
         dx[i] = qd[i]
         dx[d + i] = qdd[i]
     if want_log:
-        _log_row(n, d, L, t, x, ref, taud, ws, lo, log, f10, f11, s0, s1, manip, kind == 0.0)
+        _log_row(n, L, t, x, ref, taud, R, V, lo, log, f10, f11, s0, s1, manip, cnn)
     return manip
 
 
-@njit(**_OPTS)
-def _log_row(n, d, L, t, x, ref, taud, ws, lo, log, f10, f11, s0, s1, manip, cnn):  # type: ignore[no-untyped-def]
+@_jit(**_INNER)
+def _log_row(n, L, t, x, ref, taud, R, V, lo, log, f10, f11, s0, s1, manip, cnn):  # type: ignore[no-untyped-def]
     """Write one row of the decimated log (groups ``LOG_GROUPS`` at offsets ``lo``)."""
-    J0, M0, c0, xe, xdot = ws[2], ws[3], ws[4], ws[13], ws[14]
-    tau, taum, qdd, ML, tmp = ws[20], ws[21], ws[23], ws[15], ws[25]
+    d = 3 + n
+    J0, M0, ML = R[R_J0], R[R_M0], R[R_ML]
+    c0, xe, xdot, tau, taum, qdd, tmp = (
+        V[V_C0], V[V_XE], V[V_XDOT], V[V_TAU], V[V_TAUM], V[V_QDD], V[V_TMP]
+    )  # fmt: skip
     log[lo[G_T]] = t
     for i in range(d):
         log[lo[G_Q] + i] = x[i]
@@ -376,28 +466,32 @@ def _log_row(n, d, L, t, x, ref, taud, ws, lo, log, f10, f11, s0, s1, manip, cnn
         log[lo[G_TAUM] + k] = taum[k]
         log[lo[G_TAUD] + k] = taud[k]
         log[lo[G_F2] + k] = qdd[3 + k] - tmp[k]
-        log[lo[G_Z2] + k] = ws[18][k] if cnn else 0.0
-        log[lo[G_QBAR] + k] = ws[17][k] if cnn else 0.0
-        log[lo[G_QBARD] + k] = ws[19][k] if cnn else 0.0
+        log[lo[G_Z2] + k] = V[V_Z2, k] if cnn else 0.0
+        log[lo[G_QBAR] + k] = V[V_QBAR, k] if cnn else 0.0
+        log[lo[G_QBARD] + k] = V[V_QBD, k] if cnn else 0.0
     log[lo[G_MANIP]] = manip
+    _log_network(n, L, x, V[V_TH], lo, log, cnn)
+
+
+@_jit(**_INNER)
+def _log_network(n, L, x, theta, lo, log, cnn):  # type: ignore[no-untyped-def]
+    """The weight norms, f2_hat = W2^T Theta, and (if asked for) Theta and the weights."""
+    o1 = 2 * (3 + n)
+    o2 = o1 + 2 * L
     w1 = 0.0
     w2 = 0.0
-    o1 = 2 * d
-    o2 = 2 * d + 2 * L
     for i in range(2 * L):
         w1 += x[o1 + i] * x[o1 + i]
     for i in range(n * L):
         w2 += x[o2 + i] * x[o2 + i]
     log[lo[G_W1F]] = np.sqrt(w1)
     log[lo[G_W2F]] = np.sqrt(w2)
-    theta = ws[11]
-    f2h_off = lo[G_F2H]
     for k in range(n):
         s = 0.0
         if cnn:
             for i in range(L):
                 s += x[o2 + i * n + k] * theta[i]
-        log[f2h_off + k] = s
+        log[lo[G_F2H] + k] = s
     if lo[G_THETA] >= 0 and cnn:
         for i in range(L):
             log[lo[G_THETA] + i] = theta[i]
@@ -408,122 +502,106 @@ def _log_row(n, d, L, t, x, ref, taud, ws, lo, log, f10, f11, s0, s1, manip, cnn
             log[lo[G_W2] + i] = x[o2 + i]
 
 
-@njit(**_OPTS)
+@_jit(**_OPTS)
+def rhs_at(pt, pn, cp, ip, so, ref, taud, eff, bias, t, x, L, p_inputs):  # type: ignore[no-untyped-def]
+    """:func:`rhs` at one state with a fresh workspace, from Python: ``(dx, |det J_G0|)``.
+
+    For tests and benchmarks (compiled on first use); ``ref`` (4, 2), ``taud``, ``eff`` and
+    ``bias`` (n,) are one row of the tables of :func:`run`.
+    """
+    ws = cl_workspace(n_of(pt), L, p_inputs)
+    dx = np.zeros(x.shape[0])
+    no_log = np.full(len(LOG_GROUPS), -1, dtype=np.int64)
+    manip = rhs(pt, pn, cp, ip, so, ref, taud, eff, bias, t, x, dx, ws, L, no_log, dx, False)
+    return dx, manip
+
+
+# --------------------------------------------------------------------------- integration
+
+
+@_jit(**_INNER)
+def _first_stage_status(m, so, V, k, n_steps):  # type: ignore[no-untyped-def]
+    """After the first stage of step k: a stop status, ST_OK to stop at the end, or -1."""
+    if not (m >= so[SO_SING]):
+        return ST_SING if m == m else ST_NAN
+    if V[V_FLAG, 0] != 0.0 and so[SO_LIMIT_ABORT] != 0.0:
+        return ST_LIMIT
+    if k == n_steps:
+        return ST_OK
+    return -1
+
+
+@_jit(**_INNER)
+def _advance(x, dt, KS):  # type: ignore[no-untyped-def]
+    """x += dt/6 (k1 + 2 k2 + 2 k3 + k4); returns max |x_i| (NaN if any entry is NaN)."""
+    big = 0.0
+    for i in range(x.shape[0]):
+        x[i] += dt / 6.0 * (KS[0, i] + 2.0 * KS[1, i] + 2.0 * KS[2, i] + KS[3, i])
+        a = abs(x[i])
+        if a > big or a != a:
+            big = a
+    return big
+
+
+@_jit(**_OPTS)
 def run(pt, pn, cp, ip, so, REF, TAUD, EFF, BIAS, x0, n_steps, log_every, L, p_inputs, lo, LOG):  # type: ignore[no-untyped-def]
-    """Integrate the closed loop with RK4; returns (status, rows logged, steps done)."""
+    """Integrate the closed loop with RK4; returns (status, rows logged, steps done, x).
+
+    The loop works on :func:`~spacerobot.dynamics._kernels.borrowed` views (no reference
+    counting) of the arguments, which the caller holds, and of the local arrays, which
+    ``release`` keeps alive to the end. The four stages of a step go through one call site of
+    :func:`rhs`, so its code is emitted once: stage s evaluates at ``x + a_s k_{s-1}`` into
+    row s of KS.
+    """
     n = n_of(pt)
-    d = 3 + n
     N = x0.shape[0]
     dt = so[SO_DT]
-    ws = cl_workspace(n, L, p_inputs)
     x = x0.copy()
-    xs = np.empty(N)
-    k1 = np.empty(N)
-    k2 = np.empty(N)
-    k3 = np.empty(N)
-    k4 = np.empty(N)
+    owners = (cl_workspace(n, L, p_inputs), np.empty((5, N)))
+    ws, KS, xb = borrowed((owners[0], owners[1], x))
+    xs = KS[4]  # rows 0..3 of KS: the stage derivatives k1..k4; row 4: a stage state
+    pt, pn, cp, ip, so, REF, TAUD, EFF, BIAS, lo, LOG = borrowed(
+        (pt, pn, cp, ip, so, REF, TAUD, EFF, BIAS, lo, LOG)
+    )
+    V = ws[5]
     dummy = LOG[0]
     n_log = 0
     status = ST_OK
     k = 0
     for k in range(n_steps + 1):
-        t = k * dt
-        j = 2 * k
-        want = k % log_every == 0
-        row = LOG[n_log] if want else dummy
-        m = rhs(
-            pt, pn, cp, ip, so, REF[j], TAUD[j], EFF[j], BIAS[j], t, x, k1, ws, L, lo, row, want
-        )
-        if want:
-            n_log += 1
-        if not (m >= so[SO_SING]):
-            status = ST_SING if m == m else ST_NAN
+        stop = -1
+        for stage in range(4):
+            a = 0.0 if stage == 0 else (dt if stage == 3 else 0.5 * dt)  # time offset
+            j = 2 * k + (0 if stage == 0 else (2 if stage == 3 else 1))  # table row
+            want = stage == 0 and k % log_every == 0
+            if stage > 0:
+                for i in range(N):
+                    xs[i] = xb[i] + a * KS[stage - 1, i]
+            m = rhs(
+                pt, pn, cp, ip, so, REF[j], TAUD[j], EFF[j], BIAS[j], k * dt + a,
+                xb if stage == 0 else xs, KS[stage], ws, L, lo, LOG[n_log] if want else dummy,
+                want,
+            )  # fmt: skip
+            if stage == 0:
+                n_log += 1 if want else 0
+                stop = _first_stage_status(m, so, V, k, n_steps)
+                if stop >= 0:
+                    break
+        if stop >= 0:
+            status = stop
             break
-        if ws[24][0] != 0.0 and so[SO_LIMIT_ABORT] != 0.0:
-            status = ST_LIMIT
-            break
-        if k == n_steps:
-            break
-        h2 = 0.5 * dt
-        for i in range(N):
-            xs[i] = x[i] + h2 * k1[i]
-        rhs(
-            pt,
-            pn,
-            cp,
-            ip,
-            so,
-            REF[j + 1],
-            TAUD[j + 1],
-            EFF[j + 1],
-            BIAS[j + 1],
-            t + h2,
-            xs,
-            k2,
-            ws,
-            L,
-            lo,
-            dummy,
-            False,
-        )
-        for i in range(N):
-            xs[i] = x[i] + h2 * k2[i]
-        rhs(
-            pt,
-            pn,
-            cp,
-            ip,
-            so,
-            REF[j + 1],
-            TAUD[j + 1],
-            EFF[j + 1],
-            BIAS[j + 1],
-            t + h2,
-            xs,
-            k3,
-            ws,
-            L,
-            lo,
-            dummy,
-            False,
-        )
-        for i in range(N):
-            xs[i] = x[i] + dt * k3[i]
-        rhs(
-            pt,
-            pn,
-            cp,
-            ip,
-            so,
-            REF[j + 2],
-            TAUD[j + 2],
-            EFF[j + 2],
-            BIAS[j + 2],
-            t + dt,
-            xs,
-            k4,
-            ws,
-            L,
-            lo,
-            dummy,
-            False,
-        )
-        big = 0.0
-        for i in range(N):
-            x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-            a = abs(x[i])
-            if a > big or a != a:
-                big = a
+        big = _advance(xb, dt, KS)
         if big != big:
             status = ST_NAN
             k += 1
             break
         z = 0.0
-        xe = ws[13]
-        for a in range(2):
-            z += (xe[a] - REF[j + 2, 0, a]) ** 2
+        xe = V[V_XE]  # from the last stage
+        for c in range(2):
+            z += (xe[c] - REF[2 * k + 2, 0, c]) ** 2
         if big > so[SO_DIV_STATE] or np.sqrt(z) > so[SO_DIV_Z1]:
             status = ST_DIV
             k += 1
             break
+    release(owners)
     return status, n_log, k, x

@@ -31,7 +31,6 @@ from collections.abc import Callable
 from typing import Literal
 
 import numpy as np
-import scipy.integrate
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
@@ -276,6 +275,8 @@ def _run_adaptive(
         dx = np.empty_like(x)
         _derivative(p, x, _torque_at(fn, t, x, n), dx)
         return dx
+
+    import scipy.integrate  # the accuracy reference only: keep it off the start-up path
 
     sol = scipy.integrate.solve_ivp(
         rhs, (0.0, t_eval[-1]), x0, method="DOP853", t_eval=t_eval, rtol=rtol, atol=atol
