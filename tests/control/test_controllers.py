@@ -164,3 +164,10 @@ def test_controllers_are_frozen():
     """Gains are immutable data (style: parameters are frozen dataclasses)."""
     with pytest.raises(dataclasses.FrozenInstanceError):
         CNNL2Controller().k1 = 1.0  # type: ignore[misc]
+
+
+@pytest.mark.parametrize("field", ["k1", "eta1"])
+def test_boolean_gain_rejected(field):
+    """A boolean is not a gain (Python would read True as 1): ValueError naming the field."""
+    with pytest.raises(ValueError, match=f"controller.{field}"):
+        CNNL2Controller(**{field: True})

@@ -58,7 +58,7 @@ KIND_CNN, KIND_PD, KIND_CT = 0.0, 1.0, 2.0
 def _check_positive(owner: object, *fields: str) -> None:
     for field in fields:
         v = getattr(owner, field)
-        if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+        if isinstance(v, bool) or not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
             raise ValueError(f"controller.{field}: must be a positive number, got {v!r}")
 
 
@@ -135,7 +135,9 @@ class CNNL2Controller(Controller):
         _check_positive(self, "k1", "k2", "xi1", "xi2", "filter_time")
         for field in ("eta1", "eta2", "rho1"):
             v = getattr(self, field)
-            if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
+            if isinstance(v, bool) or not (
+                isinstance(v, int | float) and math.isfinite(v) and v >= 0
+            ):
                 raise ValueError(f"controller.{field}: must be a non-negative number, got {v!r}")
         if not isinstance(self.order, int) or isinstance(self.order, bool) or self.order < 1:
             raise ValueError(
