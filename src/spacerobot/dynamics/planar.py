@@ -47,8 +47,12 @@ _FLOAT64 = np.dtype(np.float64)
 
 def _states(robot: PlanarRobot, q: ArrayLike) -> tuple[Array, bool]:
     """q as a C-contiguous (N, 3+n) array, and whether the caller gave a single state."""
+    return as_states(q, robot.n_coordinates)
+
+
+def as_states(q: ArrayLike, d: int) -> tuple[Array, bool]:
+    """q as a C-contiguous (N, d) array, and whether the caller gave a single state (d,)."""
     arr = np.ascontiguousarray(q, dtype=np.float64)
-    d = robot.n_coordinates
     if arr.shape[-1:] != (d,) or arr.ndim not in (1, 2):
         raise ValueError(f"q: expected shape ({d},) or (N, {d}) for this robot, got {arr.shape}")
     single = arr.ndim == 1

@@ -32,6 +32,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from spacerobot.dynamics.planar import _out, as_states
 from spacerobot.spatial import _kernels as _k
 from spacerobot.spatial.model import SpatialRobot
 
@@ -64,12 +65,7 @@ _REFERENCES = {
 
 def _states(robot: SpatialRobot, q: ArrayLike) -> tuple[Array, bool]:
     """q as a C-contiguous (N, 7+n) array, and whether the caller gave a single state."""
-    arr = np.ascontiguousarray(q, dtype=np.float64)
-    d = robot.nq
-    if arr.shape[-1:] != (d,) or arr.ndim not in (1, 2):
-        raise ValueError(f"q: expected shape ({d},) or (N, {d}) for this robot, got {arr.shape}")
-    single = arr.ndim == 1
-    return (arr.reshape(1, d) if single else arr), single
+    return as_states(q, robot.nq)
 
 
 def _rows(name: str, x: ArrayLike, n_rows: int, width: int) -> Array:
@@ -81,10 +77,6 @@ def _rows(name: str, x: ArrayLike, n_rows: int, width: int) -> Array:
     if arr.shape in ((width,), (1, width)) or (arr.ndim == 0 and width == 1):
         return np.ascontiguousarray(np.broadcast_to(arr.reshape(-1), (n_rows, width)))
     raise ValueError(f"{name}: expected shape ({width},) or ({n_rows}, {width}), got {arr.shape}")
-
-
-def _out(arr: Array, single: bool) -> Array:
-    return arr[0] if single else arr
 
 
 def mass_matrix(robot: SpatialRobot, q: ArrayLike) -> Array:
