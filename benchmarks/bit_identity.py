@@ -199,6 +199,7 @@ def _plants(out: Arrays) -> None:
         value = getattr(spatial, f.name)
         if isinstance(value, np.ndarray):
             out[f"plant/spatial/{f.name}"] = value
+    out["plant/spatial/center_of_mass_velocity"] = np.asarray(spatial.center_of_mass_velocity)
 
 
 def collect() -> Arrays:
@@ -212,13 +213,27 @@ def collect() -> Arrays:
     return out
 
 
-def compare(saved: Arrays, now: Arrays) -> tuple[list[str], float]:
-    """Names that differ (missing, shape, or any bit) and the largest absolute deviation."""
+#: Series renamed since a reference may have been saved: old name -> new name.
+RENAMED = {"/data/x_d": "/data/xd", "plant/spatial/v": "plant/spatial/qd"}
+
+
+def _renamed(key: str) -> str:
+    for old, new in RENAMED.items():
+        if key.endswith(old):
+            return key[: -len(old)] + new
+    return key
+
+
+def compare(saved: Arrays, now: Arrays) -> tuple[list[str], float, list[str]]:
+    """Names that differ (missing, shape, or any bit), the largest absolute deviation, and the
+    names that are new (not in the saved reference: reported, not a difference)."""
+    saved = {_renamed(k): v for k, v in saved.items()}
     bad: list[str] = []
     worst = 0.0
-    for key in sorted(set(saved) | set(now)):
-        if key not in saved or key not in now:
-            bad.append(f"{key}: {'new' if key not in saved else 'missing'}")
+    new = sorted(set(now) - set(saved))
+    for key in sorted(saved):
+        if key not in now:
+            bad.append(f"{key}: missing")
             continue
         a, b = saved[key], now[key]
         if a.shape != b.shape or a.dtype != b.dtype:
@@ -232,7 +247,7 @@ def compare(saved: Arrays, now: Arrays) -> tuple[list[str], float]:
             same = bool(np.array_equal(a, b))
         if not same:
             bad.append(key)
-    return bad, worst
+    return bad, worst, new
 
 
 def main() -> int:
@@ -248,10 +263,12 @@ def main() -> int:
         return 0
     with np.load(args.check) as f:
         saved = {k: f[k] for k in f.files}
-    bad, worst = compare(saved, now)
+    bad, worst, new = compare(saved, now)
     print(f"{len(now)} arrays, {len(saved)} saved: {len(bad)} differ; largest deviation {worst:g}")
     for line in bad[:40]:
         print(f"  {line}")
+    if new:
+        print(f"{len(new)} new arrays (not in the reference): {', '.join(new[:12])} ...")
     return 1 if bad else 0
 
 

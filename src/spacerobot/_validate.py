@@ -39,7 +39,12 @@ def set_field(obj: object, field: str, value: Any) -> None:
 
 
 def number(field: str, value: Any, *, refuse_nan: bool = False) -> float:
-    """``float(value)``; with ``refuse_nan``, a NaN is refused as 'must not be NaN'."""
+    """``float(value)``; with ``refuse_nan``, a NaN is refused as 'must not be NaN'.
+
+    A boolean is not a number (``True`` is refused, not read as 1.0), nor is None.
+    """
+    if isinstance(value, bool | np.bool_) or value is None:
+        raise ValueError(f"{field}: expected a number, got {value!r}")
     try:
         x = float(value)
     except (TypeError, ValueError):
@@ -63,6 +68,18 @@ def positive(field: str, value: Any, *, refuse_nan: bool = False) -> float:
     if x <= 0:
         raise ValueError(f"{field}: must be positive, got {x}")
     return x
+
+
+def index(field: str, value: Any) -> int:
+    """A non-negative integer (a boolean or a float such as 1.5 is refused), naming ``field``."""
+    if isinstance(value, bool | np.bool_) or not isinstance(value, int | np.integer):
+        if isinstance(value, float) and value.is_integer():
+            value = int(value)
+        else:
+            raise ValueError(f"{field}: expected a non-negative integer, got {value!r}")
+    if value < 0:
+        raise ValueError(f"{field}: expected a non-negative integer, got {value!r}")
+    return int(value)
 
 
 def called(kind: str, fn: Callable[[float], ArrayLike], t: float, shape: tuple[int, ...]) -> Array:

@@ -216,7 +216,7 @@ def _reproduce(args: argparse.Namespace) -> int:
 def _check_gains(args: argparse.Namespace) -> int:
     from spacerobot.analysis import check_gains, model_bounds
     from spacerobot.config import InputError
-    from spacerobot.robot import paper2015
+    from spacerobot.planar.model import paper2015
 
     for name in ("k1", "k2", "eta1", "eta2", "rho1", "lambda1", "lambda2", "W_M1", "W_M2", "gamma"):
         v = getattr(args, name)

@@ -18,7 +18,7 @@ if TYPE_CHECKING:
     import pandas as pd
 
     from spacerobot.config import ScenarioFile
-    from spacerobot.simulation.closed_loop import SimulationResult
+    from spacerobot.simulation.result import SimulationResult
 
 __all__ = ["schema_text", "timeseries_frame", "write_run"]
 

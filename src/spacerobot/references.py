@@ -1,7 +1,11 @@
-"""Desired end-effector trajectories in the plane: vectorised functions of time only.
+"""Desired end-effector trajectories, in the plane and in 3-D: vectorised functions of time only.
 
 Every reference returns the desired position and its first three time derivatives at once, so
-the compiled simulator can tabulate it on the RK4 stage grid ``t_j = j dt / 2`` before a run.
+the compiled simulators can tabulate it on the RK4 stage grid ``t_j = j dt / 2`` before a run.
+Planar references (``dim = 2``: :class:`Circle`, :class:`Line`, :class:`PointToPoint`,
+:class:`Lissajous`, :class:`CallableReference`) drive planar robots; 3-D ones (``dim = 3``:
+:class:`Circle3D`, :class:`Point3D`) drive the tool point of spatial robots. One registry,
+:data:`REFERENCES`, maps their names to the classes.
 
 Glossary
 --------
@@ -9,6 +13,7 @@ x_d, xdot_d, xddot_d, xdddot_d : desired end-effector position (m) and its first
     derivatives (m/s, m/s^2, m/s^3), each of shape (2,).
 c, R, R omega : centre (m), size (m) and speed (m/s) that scale the network inputs into
     [-1, 1] (spec section 2.3: ``(x - c)/R``, ``(x_d - c)/R``, ``xdot_d/(R omega)``).
+dim : 2 for the plane, 3 for space: the last axis of every returned array.
 s(tau) : the quintic rest-to-rest time law ``10 tau^3 - 15 tau^4 + 6 tau^5``, tau in [0, 1].
 
 References
@@ -29,15 +34,17 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from spacerobot._validate import called, finite, plain, positive, result, set_field, times
-from spacerobot.dynamics import center_of_mass, end_effector
-from spacerobot.robot import PlanarRobot, paper2015
+from spacerobot.planar.closed_form import center_of_mass, end_effector
+from spacerobot.planar.model import PlanarRobot, paper2015
 
 __all__ = [
     "REFERENCES",
     "CallableReference",
     "Circle",
+    "Circle3D",
     "Line",
     "Lissajous",
+    "Point3D",
     "PointToPoint",
     "Reference",
 ]
@@ -54,10 +61,12 @@ _PAPER_Q0 = (0.0, 0.0, 0.0, math.pi / 4, 2 * math.pi / 3)
 class Reference(abc.ABC):
     """A desired end-effector trajectory ``t -> [x_d, xdot_d, xddot_d, xdddot_d]``.
 
-    Subclasses are frozen dataclasses in SI units; ``name`` is their registry key.
+    Subclasses are frozen dataclasses in SI units; ``name`` is their registry key and ``dim``
+    the dimension of their positions (2: planar robots, 3: the tool point of spatial robots).
     """
 
     name: ClassVar[str]
+    dim: ClassVar[int] = 2
 
     @abc.abstractmethod
     def evaluate(self, t: ArrayLike) -> Array:
@@ -70,14 +79,14 @@ class Reference(abc.ABC):
 
         Returns
         -------
-        ndarray, shape (T, 4, 2), or (4, 2) for a scalar ``t``
+        ndarray, shape (T, 4, dim), or (4, dim) for a scalar ``t``
             ``[x_d, xdot_d, xddot_d, xdddot_d]`` in m, m/s, m/s^2 and m/s^3.
         """
 
     @property
     @abc.abstractmethod
     def scale(self) -> Scale:
-        """``(c, R, R omega)``: centre (2,) in m, size in m and speed in m/s, each size > 0.
+        """``(c, R, R omega)``: centre (dim,) in m, size in m and speed in m/s, each size > 0.
 
         The network inputs are ``(x - c)/R``, ``(x_d - c)/R`` and ``xdot_d/(R omega)``
         (spec section 2.3). Sizes and speeds are floored at ``SCALE_FLOOR``.
@@ -412,9 +421,153 @@ class CallableReference(Reference):
         }
 
 
-#: Registry: CLI name -> reference class (``REFERENCES[d["type"]]``).
+# --------------------------------------------------------------------------- 3-D references
+
+
+def _vec3(field: str, value: Any) -> tuple[float, float, float]:
+    try:
+        items = [finite(field, v) for v in value]
+    except TypeError:
+        raise ValueError(f"{field}: expected 3 finite numbers, got {value!r}") from None
+    if len(items) != 3:
+        raise ValueError(f"{field}: expected 3 finite numbers, got {value!r}")
+    return items[0], items[1], items[2]
+
+
+@final
+@dataclasses.dataclass(frozen=True)
+class Circle3D(Reference):
+    """Uniform circular motion in a plane of any orientation, for a spatial robot's tool.
+
+    ``x_d = c + R (cos(omega t + phi0) u + sin(omega t + phi0) w)``, ``w = n x u``, with exact
+    derivatives (``xdddot_d = -omega^2 xdot_d``): counter-clockwise about the normal n for
+    omega > 0.
+
+    Parameters
+    ----------
+    centre : tuple of 3 floats
+        c, m.
+    radius : float
+        R > 0, m.
+    normal : tuple of 3 floats
+        n, the plane's normal (normalised here).
+    omega : float
+        Angular rate, rad/s.
+    phase : float
+        phi0, rad: ``x_d(0) = c + R (cos phi0 u + sin phi0 w)``.
+    axis : tuple of 3 floats, optional
+        Direction whose projection on the plane is u (phi0 = 0); default world x, or world y
+        when n is within 30 degrees of x.
+    """
+
+    centre: tuple[float, float, float]
+    radius: float = 0.15
+    normal: tuple[float, float, float] = (1.0, 0.0, 0.0)
+    omega: float = 2 * math.pi / 5
+    phase: float = 0.0
+    axis: tuple[float, float, float] | None = None
+    name: ClassVar[str] = "circle3d"
+    dim: ClassVar[int] = 3
+
+    def __post_init__(self) -> None:
+        set_field(self, "centre", _vec3("reference.centre", self.centre))
+        set_field(self, "radius", positive("reference.radius", self.radius))
+        set_field(self, "omega", finite("reference.omega", self.omega))
+        set_field(self, "phase", finite("reference.phase", self.phase))
+        nrm = np.array(_vec3("reference.normal", self.normal))
+        if np.linalg.norm(nrm) < 1e-12:
+            raise ValueError("reference.normal: must not be zero")
+        set_field(self, "normal", _vec3("reference.normal", nrm / np.linalg.norm(nrm)))
+        if self.axis is not None:
+            set_field(self, "axis", _vec3("reference.axis", self.axis))
+        if np.linalg.norm(self._frame()[0]) < 1e-9:
+            raise ValueError("reference.axis: must not be parallel to the normal")
+
+    def _frame(self) -> tuple[Array, Array]:
+        n = np.array(self.normal)
+        a = np.array(
+            self.axis
+            if self.axis is not None
+            else ((1.0, 0.0, 0.0) if abs(n[0]) < math.cos(math.pi / 6) else (0.0, 1.0, 0.0))
+        )
+        u = a - np.dot(a, n) * n
+        nu = np.linalg.norm(u)
+        u = u / nu if nu > 1e-9 else u
+        return u, np.cross(n, u)
+
+    @property
+    def in_plane_axes(self) -> tuple[Array, Array]:
+        """(u, w), the orthonormal in-plane axes (each (3,))."""
+        return self._frame()
+
+    def evaluate(self, t: ArrayLike) -> Array:
+        ts, scalar = times(t)
+        u, w = self._frame()
+        ang = self.omega * ts + self.phase
+        c, s = np.cos(ang)[:, None], np.sin(ang)[:, None]
+        R, om = self.radius, self.omega
+        out = np.empty((ts.size, 4, 3))
+        out[:, 0] = np.array(self.centre) + R * (c * u + s * w)
+        out[:, 1] = R * om * (-s * u + c * w)
+        out[:, 2] = -R * om**2 * (c * u + s * w)
+        out[:, 3] = -(om**2) * out[:, 1]
+        return result(out, scalar)
+
+    @property
+    def scale(self) -> Scale:
+        """``(c, R, R |omega|)``, the speed floored at ``SCALE_FLOOR``."""
+        return np.array(self.centre), self.radius, max(abs(self.radius * self.omega), SCALE_FLOOR)
+
+    def to_dict(self) -> dict[str, Any]:
+        """``{'type': 'circle3d', 'centre', 'radius', 'normal', 'omega', 'phase'[, 'axis']}``."""
+        d = plain(self)
+        if d.get("axis") is None:
+            d.pop("axis", None)
+        return d
+
+
+@final
+@dataclasses.dataclass(frozen=True)
+class Point3D(Reference):
+    """A fixed desired tool position (set-point regulation) for a spatial robot.
+
+    Parameters
+    ----------
+    position : tuple of 3 floats
+        x_d, m.
+    size : float
+        R of the network input scaling, m.
+    """
+
+    position: tuple[float, float, float]
+    size: float = 0.2
+    name: ClassVar[str] = "point3d"
+    dim: ClassVar[int] = 3
+
+    def __post_init__(self) -> None:
+        set_field(self, "position", _vec3("reference.position", self.position))
+        set_field(self, "size", positive("reference.size", self.size))
+
+    def evaluate(self, t: ArrayLike) -> Array:
+        ts, scalar = times(t)
+        out = np.zeros((ts.size, 4, 3))
+        out[:, 0] = self.position
+        return result(out, scalar)
+
+    @property
+    def scale(self) -> Scale:
+        """``(x_d, size, size)``."""
+        return np.array(self.position), self.size, self.size
+
+    def to_dict(self) -> dict[str, Any]:
+        """``{'type': 'point3d', 'position': [x, y, z], 'size'}``."""
+        return plain(self)
+
+
+#: Registry: name -> reference class (``REFERENCES[d["type"]]``), planar and 3-D.
 REFERENCES: dict[str, type[Reference]] = {
-    cls.name: cls for cls in (Circle, Line, PointToPoint, Lissajous, CallableReference)
+    cls.name: cls
+    for cls in (Circle, Line, PointToPoint, Lissajous, CallableReference, Circle3D, Point3D)
 }
 
 

@@ -1,13 +1,21 @@
-"""The paper's numerical example as scenarios: cases C1 to C6 of spec section 5.4.
+"""Named robots and scenarios, for planar and spatial robots alike.
 
-| case | gains          | tau_d | figures (caption numbering) |
-|------|----------------|-------|-----------------------------|
-| C1   | k1=10, k2=5    | on    | 1 to 4                      |
-| C2   | k1=1,  k2=5    | on    | 5                           |
-| C3   | k1=15, k2=5    | on    | 6                           |
-| C4   | k1=10, k2=50   | on    | 7                           |
-| C5   | k1=3,  k2=5    | on    | 8                           |
-| C6   | k1=10, k2=5    | off   | 9 to 12                     |
+* :data:`ROBOT_PRESETS`: the shipped robots by name: ``paper2015`` (the paper's planar two-link
+  arm, Table 1), ``satellite_7dof`` (a 7-joint arm on a satellite) and ``satellite_two_arms``
+  (a boom with two arms), each with its comfortable home configuration and tool frame.
+* :func:`paper_scenario`: the cases C1 to C6 of the paper's numerical example (spec 5.4):
+
+  | case | gains          | tau_d | figures (caption numbering) |
+  |------|----------------|-------|-----------------------------|
+  | C1   | k1=10, k2=5    | on    | 1 to 4                      |
+  | C2   | k1=1,  k2=5    | on    | 5                           |
+  | C3   | k1=15, k2=5    | on    | 6                           |
+  | C4   | k1=10, k2=50   | on    | 7                           |
+  | C5   | k1=3,  k2=5    | on    | 8                           |
+  | C6   | k1=10, k2=5    | off   | 9 to 12                     |
+
+* :func:`circle_scenario`: a 3-D circle in the workspace of a spatial robot, started near the
+  tool.
 
 References
 ----------
@@ -16,14 +24,19 @@ Zhang et al. (2015), section 4 and Table 1; design specification sections 5.1 to
 
 from __future__ import annotations
 
-from spacerobot.control.controllers import CNNL2Controller
+import dataclasses
+import math
+from collections.abc import Callable
+from typing import Any
+
+from spacerobot.control.controllers import CNNL2Controller, Controller
 from spacerobot.disturbances import PaperDisturbance
-from spacerobot.references import Circle
-from spacerobot.robot import PlanarRobot, paper2015
-from spacerobot.simulation.closed_loop import InitialCondition, Scenario
+from spacerobot.planar.model import PlanarRobot, paper2015
+from spacerobot.references import Circle, Circle3D
+from spacerobot.simulation.scenario import InitialCondition, Scenario
 from spacerobot.uncertainty import true_robot
 
-__all__ = ["PAPER_CASES", "paper_scenario"]
+__all__ = ["PAPER_CASES", "ROBOT_PRESETS", "RobotPreset", "circle_scenario", "paper_scenario"]
 
 PAPER_CASES: dict[str, dict[str, float | bool]] = {
     "C1": {"k1": 10.0, "k2": 5.0, "disturbance": True},
@@ -33,6 +46,63 @@ PAPER_CASES: dict[str, dict[str, float | bool]] = {
     "C5": {"k1": 3.0, "k2": 5.0, "disturbance": True},
     "C6": {"k1": 10.0, "k2": 5.0, "disturbance": False},
 }
+
+
+def _satellite_7dof() -> Any:
+    from spacerobot.spatial.urdf import satellite_7dof
+
+    return satellite_7dof()
+
+
+def _satellite_two_arms() -> Any:
+    from spacerobot.spatial.urdf import satellite_two_arms
+
+    return satellite_two_arms()
+
+
+@dataclasses.dataclass(frozen=True)
+class RobotPreset:
+    """A shipped robot and how its named scenarios use it.
+
+    Attributes
+    ----------
+    name, kind : str
+        Registry name; "planar" or "spatial".
+    build : callable
+        Makes the (nominal) robot.
+    home : tuple of float, optional
+        A comfortable joint configuration (rad) for spatial robots.
+    tool : str, optional
+        The tracked tool frame of spatial robots.
+    task_joints : tuple of int, optional
+        The joints that serve the task (the others are held at home).
+    description : str
+    """
+
+    name: str
+    kind: str
+    build: Callable[[], Any]
+    home: tuple[float, ...] | None = None
+    tool: str | None = None
+    task_joints: tuple[int, ...] | None = None
+    description: str = ""
+
+
+ROBOT_PRESETS: dict[str, RobotPreset] = {
+    p.name: p
+    for p in (
+        RobotPreset("paper2015", "planar", paper2015,
+                    description="the paper's two-link arm on a free-floating base (Table 1)"),
+        RobotPreset("satellite_7dof", "spatial", _satellite_7dof,
+                    home=(0.0, 0.7, 0.0, 1.6, 0.0, 0.9, 0.0), tool="tool",
+                    description="a 7-joint arm on a 3-D free-floating satellite (shipped URDF)"),
+        RobotPreset("satellite_two_arms", "spatial", _satellite_two_arms,
+                    home=(0.0, 0.6, -1.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.6, 0.0, 1.5, 0.0, 0.8),
+                    tool="right_tool", task_joints=tuple(range(7, 13)),
+                    description="a satellite with a boom and two arms; the right arm tracks"),
+    )
+}  # fmt: skip
+"""Registry: robot name -> :class:`RobotPreset`."""
 
 
 def paper_scenario(
@@ -83,3 +153,93 @@ def paper_scenario(
         t_final=t_final,
         name=case,
     )
+
+
+def circle_scenario(
+    robot: Any = "satellite_7dof",
+    controller: Controller | None = None,
+    *,
+    uncertainty: str = "paper",
+    delta: float = 0.3,
+    seed: int = 0,
+    radius: float = 0.15,
+    normal: tuple[float, float, float] = (1.0, 0.5, 0.5),
+    omega: float = 2 * math.pi / 5,
+    initial_error: float = 0.05,
+    **options: Any,
+) -> Scenario:
+    """A 3-D circle in the comfortable workspace of a spatial robot, started near the tool.
+
+    The arm starts at its home configuration (base at the origin, identity attitude); the
+    circle has the given radius and normal, and its first point lies ``initial_error`` from
+    the tool along the in-plane axis u (a radial start error, as in spec 5.3):
+    ``c = x(q_home) - (R - initial_error) u``, phi0 = 0.
+
+    Parameters
+    ----------
+    robot : str or SpatialRobot
+        A spatial preset of :data:`ROBOT_PRESETS` ("satellite_7dof", "satellite_two_arms":
+        the right arm's tool is tracked by the right arm's joints, the left arm and boom are
+        held at home), or a robot of your own (its ``home``, ``frame`` and ``task_joints`` may
+        be given in ``options``; default its zero joints and first end-effector).
+    controller : Controller, optional
+        Default :class:`~spacerobot.control.controllers.CNNL2Controller`.
+    uncertainty, delta, seed
+        The true plant, see :func:`spacerobot.true_robot`.
+    radius : float
+        R, m.
+    normal : tuple of 3 floats
+        The plane's normal (default tilted, so the circle moves in x, y and z).
+    omega : float
+        rad/s (default one lap in 5 s).
+    initial_error : float
+        |x_d(0) - x(0)|, m.
+    **options
+        Any other :class:`Scenario` field (t_final, default 10 s; dt, task, frame, home,
+        task_joints, torque_limit, ...; divergence_limit, default 5 m).
+
+    Returns
+    -------
+    Scenario
+    """
+    from spacerobot.spatial.dynamics import end_effector_pose
+
+    nominal, defaults = _spatial_robot(robot)
+    for key, value in defaults.items():
+        options.setdefault(key, value)
+    q0 = nominal.neutral_configuration()
+    if options.get("home") is not None:
+        q0[7:] = options["home"]
+    probe = Circle3D(centre=(0.0, 0.0, 0.0), radius=radius, normal=normal, omega=omega)
+    u = probe.in_plane_axes[0]
+    x0 = end_effector_pose(nominal, q0, frame=options.get("frame"))[:3, 3]
+    centre = x0 - (radius - initial_error) * u
+    reference = dataclasses.replace(probe, centre=tuple(float(c) for c in centre))
+    options.setdefault("initial_condition", InitialCondition(q0=tuple(float(v) for v in q0)))
+    options.setdefault("t_final", 10.0)
+    options.setdefault("divergence_limit", 5.0)
+    options.setdefault("name", f"{nominal.name if not isinstance(robot, str) else robot}-circle")
+    return Scenario(
+        robot=nominal,
+        true_robot=true_robot(nominal, uncertainty, delta=delta, seed=seed),
+        controller=controller or CNNL2Controller(),
+        reference=reference,
+        **options,
+    )
+
+
+def _spatial_robot(robot: Any) -> tuple[Any, dict[str, Any]]:
+    """The nominal spatial robot and the preset's scenario defaults (frame, home, joints)."""
+    if not isinstance(robot, str):
+        from spacerobot.spatial.model import SpatialRobot
+
+        if not isinstance(robot, SpatialRobot):
+            raise ValueError(f"robot: expected a spatial preset name or a SpatialRobot, got {robot!r}")
+        return robot, {}
+    preset = ROBOT_PRESETS.get(robot)
+    if preset is None or preset.kind != "spatial":
+        names = [p.name for p in ROBOT_PRESETS.values() if p.kind == "spatial"]
+        raise ValueError(f"robot: unknown {robot!r}; choose one of {', '.join(names)}")
+    defaults = {"frame": preset.tool, "task_joints": preset.task_joints, "home": preset.home}
+    return preset.build(), defaults
+

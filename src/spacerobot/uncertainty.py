@@ -1,7 +1,10 @@
 """Model uncertainty: the true plant parameters a scenario simulates against.
 
-The controller always uses the nominal model; the plant uses ``p_true``. Lengths (and so the
-kinematics) stay exact unless a preset says otherwise.
+The controller always uses the nominal model; the plant uses the true one,
+``true_robot(robot, preset)``. Masses and inertias are scaled per body; lengths, joint
+placements and CoMs (and so the kinematics) stay exact unless a preset says otherwise. The
+same presets serve planar and spatial robots (a spatial tree carries the planar presets to its
+bodies in index order).
 
 References
 ----------
@@ -11,31 +14,48 @@ Design specification, section 2.7 (decision).
 from __future__ import annotations
 
 import dataclasses
+from typing import TypeVar
 
 import numpy as np
 
-from spacerobot.robot import PlanarRobot
+from spacerobot.planar.model import PlanarRobot
 
 __all__ = ["UNCERTAINTY_PRESETS", "true_robot"]
 
 UNCERTAINTY_PRESETS = ("paper", "pert30", "random", "ideal", "com_offset")
+"""Preset names; ``com_offset`` applies to planar robots only."""
+
+RobotT = TypeVar("RobotT")
 
 
-def true_robot(
-    nominal: PlanarRobot, preset: str = "paper", *, delta: float = 0.3, seed: int = 0
-) -> PlanarRobot:
+def _factors(preset: str, n_bodies: int, delta: float, seed: int) -> tuple[list[float], ...]:
+    """Mass and inertia factors for bodies 0..n of a scaling preset."""
+    if preset == "paper":
+        f = ([0.9, 1.1] + [1.3] * (n_bodies - 2))[:n_bodies]
+        return f, f
+    if preset == "pert30":
+        f = [0.7] + [1.3] * (n_bodies - 1)
+        return f, f
+    rng = np.random.default_rng(np.random.SeedSequence(seed))
+    fm = rng.uniform(1 - delta, 1 + delta, n_bodies)
+    fi = rng.uniform(1 - delta, 1 + delta, n_bodies)
+    return list(fm), list(fi)
+
+
+def true_robot(robot: RobotT, preset: str = "paper", *, delta: float = 0.3, seed: int = 0) -> RobotT:
     """The true plant for an uncertainty preset.
 
     Parameters
     ----------
-    nominal : PlanarRobot
+    robot : PlanarRobot or SpatialRobot
         The controller's model (Table 1 for the paper).
     preset : {"paper", "pert30", "random", "ideal", "com_offset"}
-        "paper": m0, I0 x 0.9; link 1 x 1.1; link 2 (and any further links) x 1.3.
-        "pert30": m0, I0 x 0.7; every link x 1.3.
-        "random": every mass and inertia x U(1 - delta, 1 + delta), seeded.
-        "ideal": p_true = p_nom.
-        "com_offset": CoM offsets a_i x U(1 - delta, 1 + delta) with L_i kept (dynamics only).
+        "paper": base mass and inertia x 0.9; body 1 x 1.1; every further body x 1.3.
+        "pert30": base x 0.7; every other body x 1.3.
+        "random": every mass and every inertia x U(1 - delta, 1 + delta), independently,
+        seeded. "ideal": the nominal model itself.
+        "com_offset" (planar robots): CoM offsets a_i x U(1 - delta, 1 + delta) with the link
+        lengths kept (dynamics only).
     delta : float
         Relative half-width for "random" and "com_offset", in [0, 1).
     seed : int
@@ -43,34 +63,51 @@ def true_robot(
 
     Returns
     -------
-    PlanarRobot
+    PlanarRobot or SpatialRobot
+        Of the type of ``robot``.
     """
-    n = nominal.n_joints
-    if preset == "ideal":
-        return nominal
-    if preset == "paper":
-        f = [0.9, 1.1] + [1.3] * (n - 1)
-        return nominal.scaled(f[: n + 1], f[: n + 1])
-    if preset == "pert30":
-        f = [0.7] + [1.3] * n
-        return nominal.scaled(f, f)
-    if not 0.0 <= delta < 1.0:
-        raise ValueError(f"delta: must lie in [0, 1), got {delta}")
-    rng = np.random.default_rng(np.random.SeedSequence(seed))
-    if preset == "random":
-        fm = rng.uniform(1 - delta, 1 + delta, n + 1)
-        fi = rng.uniform(1 - delta, 1 + delta, n + 1)
-        return nominal.scaled(list(fm), list(fi))
-    if preset == "com_offset":
-        lengths = nominal.link_lengths
-        a = tuple(
-            min(ai * f, li)
-            for ai, f, li in zip(
-                nominal.a, rng.uniform(1 - delta, 1 + delta, n), lengths, strict=True
-            )
+    if preset not in UNCERTAINTY_PRESETS:
+        raise ValueError(
+            f"uncertainty: unknown preset {preset!r}; choose one of {', '.join(UNCERTAINTY_PRESETS)}"
         )
-        b = tuple(li - ai for ai, li in zip(a, lengths, strict=True))
-        return dataclasses.replace(nominal, a=a, b=b)
-    raise ValueError(
-        f"uncertainty: unknown preset {preset!r}; choose one of {', '.join(UNCERTAINTY_PRESETS)}"
+    if preset == "ideal":
+        return robot
+    if preset in ("random", "com_offset") and not 0.0 <= delta < 1.0:
+        raise ValueError(f"delta: must lie in [0, 1), got {delta}")
+    if isinstance(robot, PlanarRobot):
+        out: RobotT = _planar(robot, preset, delta, seed)  # type: ignore[assignment]
+        return out
+    return _spatial(robot, preset, delta, seed)
+
+
+def _planar(nominal: PlanarRobot, preset: str, delta: float, seed: int) -> PlanarRobot:
+    n = nominal.n_joints
+    if preset != "com_offset":
+        fm, fi = _factors(preset, n + 1, delta, seed)
+        return nominal.scaled(fm, fi)
+    rng = np.random.default_rng(np.random.SeedSequence(seed))
+    lengths = nominal.link_lengths
+    f = rng.uniform(1 - delta, 1 + delta, n)
+    a = tuple(min(ai * fa, li) for ai, fa, li in zip(nominal.a, f, lengths, strict=True))
+    b = tuple(li - ai for ai, li in zip(a, lengths, strict=True))
+    return dataclasses.replace(nominal, a=a, b=b)
+
+
+def _spatial(nominal: RobotT, preset: str, delta: float, seed: int) -> RobotT:
+    from spacerobot.spatial.model import SpatialRobot
+
+    if not isinstance(nominal, SpatialRobot):
+        raise ValueError(f"robot: expected a PlanarRobot or a SpatialRobot, got {nominal!r}")
+    if preset == "com_offset":
+        raise ValueError(
+            "uncertainty: 'com_offset' applies to planar robots; choose paper, pert30, random "
+            "or ideal for a spatial robot"
+        )
+    fm, fi = _factors(preset, nominal.n_bodies, delta, seed)
+    out: RobotT = dataclasses.replace(  # type: ignore[assignment]
+        nominal,
+        masses=nominal.masses * np.array(fm),
+        inertias=nominal.inertias * np.array(fi)[:, None, None],
+        name=f"{nominal.name}-{preset}",
     )
+    return out

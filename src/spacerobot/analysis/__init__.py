@@ -1,34 +1,30 @@
 """Post-hoc analysis of runs: tracking metrics, the L2-gain index and Theorem 4's conditions.
 
-Analysis reads arrays and results; it never imports the simulator.
+Analysis reads arrays and results; it never imports the simulator. Names are imported on first
+use, so reading :mod:`spacerobot.analysis.metrics` compiles nothing.
 
 References
 ----------
 Zhang et al. (2015), eqs. (19), (20), (31), (32); design specification sections 1.11, 3, 4, 6.
 """
 
-from spacerobot.analysis.gamma import GammaReport, gamma_star, ridge_weights
-from spacerobot.analysis.metrics import first_crossing, settling_time, tracking_metrics
-from spacerobot.analysis.theorem4 import (
-    Bounds,
-    Theorem4Report,
-    bounds_along,
-    check_gains,
-    format_gain_table,
-    model_bounds,
-)
+from __future__ import annotations
 
-__all__ = [
-    "Bounds",
-    "GammaReport",
-    "Theorem4Report",
-    "bounds_along",
-    "check_gains",
-    "first_crossing",
-    "format_gain_table",
-    "gamma_star",
-    "model_bounds",
-    "ridge_weights",
-    "settling_time",
-    "tracking_metrics",
-]
+import importlib
+from typing import Any
+
+_EXPORTS = {
+    "GammaReport": "gamma", "gamma_star": "gamma", "ridge_weights": "gamma",
+    "first_crossing": "metrics", "settling_time": "metrics", "tracking_metrics": "metrics",
+    "Bounds": "theorem4", "Theorem4Report": "theorem4", "bounds_along": "theorem4",
+    "check_gains": "theorem4", "format_gain_table": "theorem4", "model_bounds": "theorem4",
+}  # fmt: skip
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'spacerobot.analysis' has no attribute {name!r}")
+    return getattr(importlib.import_module(f"spacerobot.analysis.{module}"), name)

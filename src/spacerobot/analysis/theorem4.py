@@ -33,8 +33,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from spacerobot.dynamics import generalized_jacobian, reduced_inertia
-from spacerobot.robot import PlanarRobot
+from spacerobot.planar.dynamics import generalized_jacobian, reduced_inertia
+from spacerobot.planar.model import PlanarRobot
 
 __all__ = [
     "Bounds",

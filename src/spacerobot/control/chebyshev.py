@@ -20,17 +20,14 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
+from spacerobot.control.inputs import basis_length
+
 __all__ = ["ChebyshevNetwork", "basis_length"]
 
 # numba's type stubs know neither no_cpython_wrapper nor no_cfunc_wrapper, nor what an
 # intrinsic returns: decorate through Any
 _jit: Callable[..., Any] = njit
 _OPTS = {"cache": True, "nogil": True, "error_model": "numpy", "boundscheck": False}
-
-
-def basis_length(order: int, n_inputs: int) -> int:
-    """L = 1 + N p."""
-    return 1 + order * n_inputs
 
 
 @_jit(**_OPTS)

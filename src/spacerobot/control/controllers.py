@@ -1,8 +1,14 @@
-"""Controllers on one interface: the paper's CNN L2-gain backstepping law and three baselines.
+"""The controller family: the paper's CNN L2-gain backstepping law and three baselines.
 
-Each controller is a frozen dataclass of gains that packs itself into the float vector the
-compiled closed loop reads (:func:`Controller.pack`). Controller state (the network weights and
-the command filter) is integrated with the plant by the simulator, never hidden here.
+Each controller is a frozen dataclass of gains, the same for planar and spatial robots. It is
+pure data: the engine that runs it (:mod:`spacerobot.planar.layout`,
+:mod:`spacerobot.spatial.layout`) packs it into the float vector its compiled loop reads, and
+knows how many controller states (network weights, command filter) it integrates with the plant.
+Controller state is integrated with the plant by the simulator, never hidden here.
+
+Fields marked *spatial* act on redundant spatial robots only (the null-space term and the
+numerical rate of J0): left at None they take the spatial engine's defaults, and the planar
+engine refuses a value for them.
 
 Glossary
 --------
@@ -11,84 +17,67 @@ eta1, eta2      : leakage (sigma-modification) gains of eqs. (17), (18).
 xi1, xi2        : adaptation gains (inverse rates) of eqs. (17), (18).
 rho1            : the paper's varrho_1 (Table 1 "rho1"), damping through J0^T s_hat.
 kp, kd          : task-space stiffness (N/m or 1/s^2) and damping of the baselines.
+k_null          : joint-centering gain of the spatial null-space term, 1/s.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import math
 from typing import Any, ClassVar
 
-import numpy as np
-from numpy.typing import NDArray
-
-from spacerobot.control.chebyshev import basis_length
+from spacerobot import _validate as check
 from spacerobot.control.inputs import InputMap
 
 __all__ = [
     "CONTROLLERS",
+    "Backstepping",
     "CNNL2Controller",
     "ComputedTorque",
     "Controller",
     "TaskSpacePD",
 ]
 
-# layout of the packed controller vector ``cp`` (shared with the compiled kernel)
-(
-    CP_KIND,
-    CP_K1,
-    CP_K2,
-    CP_ETA1,
-    CP_ETA2,
-    CP_XI1,
-    CP_XI2,
-    CP_RHO1,
-    CP_NETWORKS,
-    CP_FILTER,
-    CP_TAU_F,
-    CP_KP,
-    CP_KD,
-    _CP_RESERVED,
-    CP_ORDER,
-) = range(15)
-CP_SIZE = 15
-KIND_CNN, KIND_PD, KIND_CT = 0.0, 1.0, 2.0
+#: k1 of the "matched" initial joint rates for controllers without a k1 (spec section 5.3).
+BASELINE_MATCHED_K1 = 10.0
+DERIVATIVES = ("analytic", "filter")
 
 
-def _check_positive(owner: object, *fields: str) -> None:
-    for field in fields:
+def _gains(owner: object, positive: tuple[str, ...], non_negative: tuple[str, ...] = ()) -> None:
+    """Check the gain fields (a boolean is not a gain; None is allowed for optional fields)."""
+    for field in positive + non_negative:
         v = getattr(owner, field)
-        if isinstance(v, bool) or not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
-            raise ValueError(f"controller.{field}: must be a positive number, got {v!r}")
+        if v is None and field in _OPTIONAL:
+            continue
+        x = check.finite(f"controller.{field}", v, refuse_nan=True)
+        if (x <= 0) if field in positive else (x < 0):
+            kind = "positive" if field in positive else "non-negative"
+            raise ValueError(f"controller.{field}: must be a {kind} number, got {v!r}")
+        check.set_field(owner, field, x)
+
+
+_OPTIONAL = ("k_null", "fd_step", "null_damping", "null_stiffness")
 
 
 @dataclasses.dataclass(frozen=True)
 class Controller:
-    """Base of all controllers: a name, a packed gain vector and its state size."""
+    """Base of all controllers: a registry name and the k1 of the "matched" start."""
 
     name: ClassVar[str] = "controller"
-    k1_matched: ClassVar[float | None] = None
-
-    def pack(self) -> NDArray[np.float64]:
-        """Gains as the compiled kernel's float vector (layout ``CP_*``)."""
-        raise NotImplementedError
-
-    def network_size(self, n_joints: int) -> int:
-        """L, the basis length (0 for controllers without networks)."""
-        return 0
-
-    def n_states(self, n_joints: int) -> int:
-        """Number of controller states integrated with the plant."""
-        return 0
 
     def matched_k1(self) -> float:
         """The k1 of the "matched" initial joint rates (spec section 5.3)."""
-        return 10.0
+        return BASELINE_MATCHED_K1
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain-number description with a 'type' key."""
-        d = dataclasses.asdict(self)
-        d["type"] = self.name
+        """Plain-number description with a 'type' key (None fields left out)."""
+        d: dict[str, Any] = {"type": self.name}
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, InputMap):
+                value = {k: v for k, v in dataclasses.asdict(value).items() if v is not None}
+                value = {k: list(v) if isinstance(v, tuple) else v for k, v in value.items()}
+            if value is not None:
+                d[f.name] = value
         return d
 
 
@@ -101,16 +90,21 @@ class CNNL2Controller(Controller):
     k1, k2, eta1, eta2, xi1, xi2, rho1 : float
         Table 1: 10, 5, 0.5, 0.7, 0.3, 0.5, 2.2.
     order : int
-        Chebyshev order N (Table 1: 3, giving L = 55 with the default input map).
+        Chebyshev order N (Table 1: 3, giving L = 55 with the paper robot's default input map).
     input_map : InputMap
         How X is formed (spec section 2.3).
     networks : bool
-        False holds W1_hat = W2_hat = 0: the plain backstepping baseline.
+        False holds W1_hat = W2_hat = 0: the plain backstepping law (see :class:`Backstepping`).
     derivative : {"analytic", "filter"}
         Option A (exact, default) or B (first-order command filter, time constant
         ``filter_time``) for dq_bar/dt (spec section 2.5).
     filter_time : float
         tau_f of option B, s (spec: 0.01).
+    k_null : float, optional
+        *Spatial*: joint-centering gain of the null-space term ``q_null = -k_null (q_m -
+        q_home)``, 1/s (default 1; 0 turns it off).
+    fd_step : float, optional
+        *Spatial*: time step of the central difference for dJ0/dt, s (default 1e-6).
 
     References
     ----------
@@ -130,20 +124,21 @@ class CNNL2Controller(Controller):
     networks: bool = True
     derivative: str = "analytic"
     filter_time: float = 0.01
+    k_null: float | None = None
+    fd_step: float | None = None
 
     def __post_init__(self) -> None:
-        _check_positive(self, "k1", "k2", "xi1", "xi2", "filter_time")
-        for field in ("eta1", "eta2", "rho1"):
-            v = getattr(self, field)
-            if isinstance(v, bool) or not (
-                isinstance(v, int | float) and math.isfinite(v) and v >= 0
-            ):
-                raise ValueError(f"controller.{field}: must be a non-negative number, got {v!r}")
+        _gains(self, ("k1", "k2", "xi1", "xi2", "filter_time", "fd_step"),
+               ("eta1", "eta2", "rho1", "k_null"))  # fmt: skip
         if not isinstance(self.order, int) or isinstance(self.order, bool) or self.order < 1:
             raise ValueError(
                 f"controller.order: the Chebyshev order must be an integer >= 1, got {self.order!r}"
             )
-        if self.derivative not in ("analytic", "filter"):
+        if not isinstance(self.networks, bool):
+            raise ValueError(f"controller.networks: expected true or false, got {self.networks!r}")
+        if not isinstance(self.input_map, InputMap):
+            raise ValueError(f"controller.input_map: expected an InputMap, got {self.input_map!r}")
+        if self.derivative not in DERIVATIVES:
             raise ValueError(
                 f"controller.derivative: unknown {self.derivative!r}; choose 'analytic' or 'filter'"
             )
@@ -153,32 +148,28 @@ class CNNL2Controller(Controller):
                 "(its exact rate would need accelerations)"
             )
 
-    def pack(self) -> NDArray[np.float64]:
-        cp = np.zeros(CP_SIZE)
-        cp[CP_KIND] = KIND_CNN
-        cp[CP_K1], cp[CP_K2] = self.k1, self.k2
-        cp[CP_ETA1], cp[CP_ETA2], cp[CP_XI1], cp[CP_XI2] = self.eta1, self.eta2, self.xi1, self.xi2
-        cp[CP_RHO1] = self.rho1
-        cp[CP_NETWORKS] = 1.0 if self.networks else 0.0
-        cp[CP_FILTER] = 1.0 if self.derivative == "filter" else 0.0
-        cp[CP_TAU_F], cp[CP_ORDER] = self.filter_time, self.order
-        return cp
-
-    def network_size(self, n_joints: int) -> int:
-        return basis_length(self.order, self.input_map.n_inputs(n_joints))
-
-    def n_states(self, n_joints: int) -> int:
-        L = self.network_size(n_joints)
-        return L * (2 + n_joints) + (n_joints if self.derivative == "filter" else 0)
-
     def matched_k1(self) -> float:
         return self.k1
 
+
+@dataclasses.dataclass(frozen=True)
+class Backstepping(CNNL2Controller):
+    """The CNN L2 law with the networks off (W1_hat = W2_hat = 0): plain backstepping.
+
+    Takes the gains of :class:`CNNL2Controller` (the adaptation gains are unused).
+    """
+
+    name: ClassVar[str] = "backstepping"
+    networks: bool = False
+
+    def __post_init__(self) -> None:
+        if self.networks is not False:
+            raise ValueError("controller.networks: backstepping has no networks; leave it out")
+        super().__post_init__()
+
     def to_dict(self) -> dict[str, Any]:
         d = super().to_dict()
-        d["input_map"] = {
-            k: v for k, v in dataclasses.asdict(self.input_map).items() if v is not None
-        }
+        d.pop("networks", None)
         return d
 
 
@@ -192,26 +183,31 @@ class TaskSpacePD(Controller):
         Stiffness, N/m.
     kd : float
         Damping, N s/m.
+    null_damping, null_stiffness : float, optional
+        *Spatial*: joint damping (N m s/rad, default 1) and stiffness towards q_home (N m/rad,
+        default 0) in the null space of J0.
+    fd_step : float, optional
+        *Spatial*: unused by this law; kept for one packed layout (default 1e-6).
     """
 
     name: ClassVar[str] = "pd"
     kp: float = 200.0
     kd: float = 40.0
+    null_damping: float | None = None
+    null_stiffness: float | None = None
+    fd_step: float | None = None
 
     def __post_init__(self) -> None:
-        _check_positive(self, "kp", "kd")
-
-    def pack(self) -> NDArray[np.float64]:
-        cp = np.zeros(CP_SIZE)
-        cp[CP_KIND], cp[CP_KP], cp[CP_KD] = KIND_PD, self.kp, self.kd
-        return cp
+        _gains(self, ("kp", "kd", "fd_step"), ("null_damping", "null_stiffness"))
 
 
 @dataclasses.dataclass(frozen=True)
 class ComputedTorque(Controller):
     """Nominal-model computed torque (feedback linearisation through J0 and M0).
 
-    ``qdd_cmd = J0^+ (xddot_d - kd z1dot - kp z1 - J0dot qdot_m)``, ``tau = M0 qdd_cmd + c0``.
+    ``qdd_cmd = J0^+ (xddot_d - kd z1dot - kp z1 - J0dot qdot_m)``, ``tau = M0 qdd_cmd + c0``;
+    on a redundant spatial robot plus ``N (-null_damping qdot_m - null_stiffness (q_m -
+    q_home))`` in the null space.
 
     Parameters
     ----------
@@ -219,28 +215,32 @@ class ComputedTorque(Controller):
         1/s^2 (default 100: natural frequency 10 rad/s).
     kd : float
         1/s (default 20: critical damping).
+    null_damping, null_stiffness : float, optional
+        *Spatial*: 1/s (default 2) and 1/s^2 (default 1).
+    fd_step : float, optional
+        *Spatial*: time step of the central difference for dJ0/dt, s (default 1e-6).
     """
 
     name: ClassVar[str] = "computed_torque"
     kp: float = 100.0
     kd: float = 20.0
+    null_damping: float | None = None
+    null_stiffness: float | None = None
+    fd_step: float | None = None
 
     def __post_init__(self) -> None:
-        _check_positive(self, "kp", "kd")
-
-    def pack(self) -> NDArray[np.float64]:
-        cp = np.zeros(CP_SIZE)
-        cp[CP_KIND], cp[CP_KP], cp[CP_KD] = KIND_CT, self.kp, self.kd
-        return cp
+        _gains(self, ("kp", "kd", "fd_step"), ("null_damping", "null_stiffness"))
 
 
-def _backstepping(**kwargs: Any) -> CNNL2Controller:
-    return CNNL2Controller(networks=False, **kwargs)
-
-
-CONTROLLERS: dict[str, Any] = {
+CONTROLLERS: dict[str, type[Controller]] = {
     "cnn_l2": CNNL2Controller,
-    "backstepping": _backstepping,
+    "backstepping": Backstepping,
     "pd": TaskSpacePD,
     "computed_torque": ComputedTorque,
 }
+"""Registry: controller type name -> class taking the gains as keywords."""
+
+
+def spatial_only_fields(controller: Controller) -> tuple[str, ...]:
+    """The *spatial* fields a controller sets (not None): the planar engine refuses them."""
+    return tuple(f for f in _OPTIONAL if getattr(controller, f, None) is not None)

@@ -23,7 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 from PIL import Image, ImageDraw
 
-from spacerobot.robot import PlanarRobot
+from spacerobot.planar.model import PlanarRobot
 
 __all__ = ["chain_points", "write_gif"]
 

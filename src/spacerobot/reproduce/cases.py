@@ -21,7 +21,7 @@ import dataclasses
 from spacerobot.control.controllers import CNNL2Controller
 from spacerobot.disturbances import PaperDisturbance
 from spacerobot.scenarios import paper_scenario
-from spacerobot.simulation.closed_loop import Scenario
+from spacerobot.simulation.scenario import Scenario
 
 __all__ = ["CASE_IDS", "PAPER_CASE_IDS", "CaseSpec", "case_specs", "gains_of"]
 

@@ -33,8 +33,8 @@ from spacerobot.analysis import (
     model_bounds,
 )
 from spacerobot.analysis.metrics import tracking_metrics
-from spacerobot.robot import PlanarRobot
-from spacerobot.simulation.closed_loop import SimulationResult
+from spacerobot.planar.model import PlanarRobot
+from spacerobot.simulation.result import SimulationResult
 
 __all__ = [
     "METRIC_KEYS",

@@ -11,7 +11,7 @@ from typing import Any
 from spacerobot.control.controllers import CNNL2Controller
 from spacerobot.disturbances import PaperDisturbance
 from spacerobot.references import Circle
-from spacerobot.simulation.closed_loop import Scenario
+from spacerobot.simulation.scenario import Scenario
 
 __all__ = ["parameter_rows"]
 

@@ -43,7 +43,8 @@ from spacerobot.reproduce.claims import evaluate_claims
 from spacerobot.reproduce.figures import FigureJob
 from spacerobot.reproduce.parameters import parameter_rows
 from spacerobot.reproduce.progress import Progress
-from spacerobot.simulation.closed_loop import SimulationResult, simulate
+from spacerobot.simulation.result import SimulationResult
+from spacerobot.simulation.runner import simulate
 
 __all__ = ["FULL", "QUICK", "SIM_THREADS", "Settings", "move_into_place", "run"]
 

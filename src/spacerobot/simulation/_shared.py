@@ -1,17 +1,14 @@
-"""Private bookkeeping that the planar and the spatial simulators share.
+"""Private bookkeeping that the planar and the spatial engines share.
 
-The plant simulators (:mod:`spacerobot.simulation.plant`, :mod:`spacerobot.spatial.simulation`)
-check their vector arguments alike and freeze their results alike. Both compiled closed loops
-(:mod:`spacerobot.simulation._closed_loop` and :mod:`spacerobot.spatial._closed_loop`) read the
-same stop options (``SO_*`` slots), stop with the same status codes and write one flat log row
-per sample; the helpers below pack the options, word the status and cut the log into series.
+Both compiled closed loops (:mod:`spacerobot.planar._loop`, :mod:`spacerobot.spatial._loop`)
+read the same stop options (``SO_*`` slots, defined here), stop with the same status codes and
+write one flat log row per sample; the helpers below pack the options, word the status and cut
+the log into series. The plant simulators check their vector arguments alike.
 """
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Collection, Mapping
-from types import ModuleType
 from typing import Any
 
 import numpy as np
@@ -19,10 +16,21 @@ from numpy.typing import ArrayLike, NDArray
 
 Array = NDArray[np.float64]
 
+# simulation options ``so``, the same slots in both compiled loops
+SO_DT, SO_TAU_LIMIT, SO_LIMIT_ABORT, SO_SING, SO_DIV_Z1, SO_DIV_STATE = range(6)
+SO_SIZE = 6
+#: A state entry above this magnitude means the run diverged.
+DIVERGED_STATE = 1e8
+
+STATUS = ("success", "singularity", "nan", "diverged", "torque_limit")
+ST_OK, ST_SING, ST_NAN, ST_DIV, ST_LIMIT = range(5)
+
 
 def vector(name: str, value: ArrayLike, size: int) -> Array:
     """value as a finite float64 (size,) array, else ValueError naming the argument."""
-    arr = np.array(value, dtype=np.float64)
+    from spacerobot._arrays import as_real
+
+    arr = as_real(name, value).copy()
     if arr.shape != (size,):
         raise ValueError(f"{name}: expected shape ({size},), got {arr.shape}")
     if not np.isfinite(arr).all():
@@ -30,28 +38,20 @@ def vector(name: str, value: ArrayLike, size: int) -> Array:
     return arr
 
 
-def freeze(result: Any) -> None:
-    """Make every array field of a (frozen) dataclass ``result`` read-only."""
-    for field in dataclasses.fields(result):
-        value = getattr(result, field.name)
-        if isinstance(value, np.ndarray):
-            value.setflags(write=False)
-
-
-def stop_options(cl: ModuleType, s: Any) -> Array:
-    """The ``SO_*`` vector of compiled loop ``cl`` for scenario ``s`` (dt, limits, thresholds)."""
-    so = np.zeros(cl.SO_SIZE)
-    so[cl.SO_DT] = s.dt
-    so[cl.SO_TAU_LIMIT] = np.inf if s.torque_limit is None else s.torque_limit
-    so[cl.SO_LIMIT_ABORT] = 1.0 if s.torque_limit_mode == "abort" else 0.0
-    so[cl.SO_SING] = s.singularity_threshold
-    so[cl.SO_DIV_Z1] = s.divergence_limit
-    so[cl.SO_DIV_STATE] = 1e8
+def stop_options(s: Any) -> Array:
+    """The ``SO_*`` vector of scenario ``s`` (dt, limits, thresholds)."""
+    so = np.zeros(SO_SIZE)
+    so[SO_DT] = s.dt
+    so[SO_TAU_LIMIT] = np.inf if s.torque_limit is None else s.torque_limit
+    so[SO_LIMIT_ABORT] = 1.0 if s.torque_limit_mode == "abort" else 0.0
+    so[SO_SING] = s.singularity_threshold
+    so[SO_DIV_Z1] = s.divergence_limit
+    so[SO_DIV_STATE] = DIVERGED_STATE
     return so
 
 
 def stop_messages(*, singularity: str, diverged: str) -> dict[str, str]:
-    """Message templates by status; the loops word a singularity and a divergence their way."""
+    """Message templates by status; the engines word a singularity and a divergence their way."""
     return {
         "success": "finished at t = {t:.3f} s",
         "singularity": singularity,

@@ -3,7 +3,7 @@
 Every function takes a :class:`~spacerobot.spatial.SpatialRobot` and states of one robot
 (``q`` of shape ``(7+n,)``) or of a batch (``q`` of shape ``(N, 7+n)``, other arguments
 broadcast to it); outputs gain the same leading dimension. Names and batching follow the
-planar functions of :mod:`spacerobot.dynamics`; the work is done by the compiled kernels of
+planar functions of :mod:`spacerobot.planar.dynamics`; the work is done by the compiled kernels of
 :mod:`spacerobot.spatial._kernels`.
 
 Conventions (Pinocchio's free-flyer, see :mod:`spacerobot.spatial.model`): ``q = [p0, quat0
@@ -32,7 +32,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from spacerobot.dynamics.planar import _out, as_states
+from spacerobot._arrays import as_states, out as _out
 from spacerobot.spatial import _kernels as _k
 from spacerobot.spatial.model import SpatialRobot
 
@@ -48,6 +48,8 @@ __all__ = [
     "mass_matrix",
     "momentum",
     "nonlinear_terms",
+    "null_space_projector",
+    "orientation_error",
     "reduced_inertia",
     "reduced_nonlinear_terms",
     "zero_momentum_base_velocity",
@@ -378,3 +380,48 @@ def configuration_derivative(robot: SpatialRobot, q: ArrayLike, v: ArrayLike) ->
     OUT = np.empty_like(Q)
     _k.batch_configuration_rate(Q, V, OUT)
     return _out(OUT, single)
+
+
+def orientation_error(R: ArrayLike, R_d: ArrayLike) -> Array:
+    """The attitude error ``e_R = vee(R_d^T R - R^T R_d) / 2``.
+
+    Parameters
+    ----------
+    R, R_d : array_like, shape (3, 3)
+        Actual and desired attitude (rotation matrices, world axes).
+
+    Returns
+    -------
+    ndarray, shape (3,)
+        ``sin(angle) * axis`` of ``R_d^T R`` (axis in the R_d frame); zero iff R = R_d for
+        errors below 90 degrees.
+
+    References
+    ----------
+    Lee, Leok & McClamroch (2010), eq. (8).
+    """
+    from spacerobot.spatial import _loop
+
+    R_arr = np.ascontiguousarray(R, dtype=np.float64)
+    Rd = np.ascontiguousarray(R_d, dtype=np.float64).reshape(9)
+    e, _ = _loop.attitude_map(R_arr, Rd)
+    out: Array = e
+    return out
+
+
+def null_space_projector(J: ArrayLike) -> Array:
+    """``N = I - J^+ J`` with ``J^+ = J^T (J J^T)^-1``, the orthogonal projector onto ker J.
+
+    Parameters
+    ----------
+    J : array_like, shape (m, n)
+        A full-row-rank task Jacobian (m <= n).
+
+    Returns
+    -------
+    ndarray, shape (n, n)
+        Symmetric, idempotent, with ``J N = 0``.
+    """
+    A = np.asarray(J, dtype=np.float64)
+    P: Array = np.eye(A.shape[1]) - A.T @ np.linalg.solve(A @ A.T, A)
+    return P

@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from spacerobot.robot import PlanarRobot
+from spacerobot.planar.model import PlanarRobot
 from spacerobot.spatial import _kernels as _k
 
 __all__ = ["JOINT_TYPES", "SpatialRobot", "from_planar", "random_spatial_robot", "spatial_robot"]

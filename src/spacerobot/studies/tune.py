@@ -199,7 +199,7 @@ def run_tune(
     from scipy.optimize import differential_evolution
 
     from spacerobot.analysis import model_bounds
-    from spacerobot.robot import paper2015
+    from spacerobot.planar.model import paper2015
     from spacerobot.studies.engine import _executor, _pump, _warm_up, _write_tables, results_frame
     from spacerobot.studies.store import ResultStore
 

@@ -1,4 +1,4 @@
-"""Plant simulator: the full free-floating model, integrated open loop under joint torques.
+"""The planar plant: the full free-floating model, integrated open loop under joint torques.
 
 The state is ``x = [q, qd]`` of length ``2 (3+n)`` and obeys ``xdot = [qd, qdd(q, qd, tau)]``
 with ``H(q) qdd + c(q, qd) = [0, 0, 0, tau]`` (spec 1.5). Two integrators share one grid of
@@ -34,99 +34,23 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
-from spacerobot.dynamics import _kernels as _k
-from spacerobot.dynamics.planar import (
+from spacerobot.planar import _kernels as _k
+from spacerobot.planar.dynamics import (
     center_of_mass,
     kinetic_energy,
     momentum,
     zero_momentum_base_velocity,
 )
-from spacerobot.robot import PlanarRobot
-from spacerobot.simulation._shared import freeze, vector
+from spacerobot.planar.model import PlanarRobot
+from spacerobot.plant import PlantResult, TorqueFunction, sample_steps
+from spacerobot.simulation._shared import vector
 
-__all__ = ["PlantResult", "TorqueFunction", "simulate_plant"]
+__all__ = ["simulate_plant"]
 
 Array = NDArray[np.float64]
-TorqueFunction = Callable[[float, Array, Array], ArrayLike]
-"""``tau(t, q, qd) -> (n,)``: joint torques from time and state (must not modify q, qd)."""
 
 _METHODS = ("rk4", "adaptive")
-_STEP_TOL = 1e-9  # relative tolerance for t_final being a whole number of steps
 _jit = njit(cache=True, nogil=True, error_model="numpy", boundscheck=False)
-
-
-# --------------------------------------------------------------------------- result
-
-
-@dataclasses.dataclass(frozen=True, eq=False)
-class PlantResult:
-    """Time series and invariants of one plant run (read-only arrays, T samples).
-
-    Parameters
-    ----------
-    t : ndarray, shape (T,)
-        Sample times in s: ``k dt`` at every ``log_every``-th step and at the final step.
-    q, qd : ndarray, shape (T, 3+n)
-        Generalized coordinates and their rates.
-    tau : ndarray, shape (T, n)
-        Joint torques applied at the samples (N m).
-    linear_momentum : ndarray, shape (T, 2)
-        P (kg m/s).
-    angular_momentum : ndarray, shape (T,)
-        L_O about the world origin (kg m^2/s).
-    center_of_mass : ndarray, shape (T, 2)
-        r_G (m).
-    kinetic_energy : ndarray, shape (T,)
-        T (J).
-    method : {"rk4", "adaptive"}
-        The integrator used.
-    status : int
-        0: reached ``t_final``; -1: stopped early (non-finite state or integrator failure),
-        the arrays then end at the last good sample.
-    message : str
-        What happened, in words.
-    nfev : int
-        Number of evaluations of the dynamics (right-hand side).
-
-    References
-    ----------
-    Spec sections 1.6 (invariants) and 1.10 (what to monitor).
-    """
-
-    t: Array
-    q: Array
-    qd: Array
-    tau: Array
-    linear_momentum: Array
-    angular_momentum: Array
-    center_of_mass: Array
-    kinetic_energy: Array
-    method: str
-    status: int
-    message: str
-    nfev: int
-
-    @property
-    def success(self) -> bool:
-        """Whether the run reached ``t_final``."""
-        return self.status == 0
-
-    @property
-    def momentum_drift(self) -> float:
-        """``max_t max(|P(t) - P(0)|, |L_O(t) - L_O(0)|)``, mixed units (kg m/s, kg m^2/s)."""
-        dp = np.linalg.norm(self.linear_momentum - self.linear_momentum[0], axis=1)
-        dl = np.abs(self.angular_momentum - self.angular_momentum[0])
-        return float(max(dp.max(), dl.max()))
-
-    @property
-    def com_drift(self) -> float:
-        """``max_t |r_G(t) - r_G(0)|`` in m."""
-        return float(np.linalg.norm(self.center_of_mass - self.center_of_mass[0], axis=1).max())
-
-    @property
-    def energy_drift(self) -> float:
-        """``max_t |T(t) - T(0)|`` in J (conserved only when no torque acts)."""
-        return float(np.abs(self.kinetic_energy - self.kinetic_energy[0]).max())
 
 
 # --------------------------------------------------------------------------- compiled stages
@@ -320,21 +244,6 @@ def _positive(name: str, value: float) -> float:
     return value
 
 
-def _grid(t_final: float, dt: float, log_every: int) -> NDArray[np.int64]:
-    """Logged step indices: every log_every-th step and the last one."""
-    dt, t_final = _positive("dt", dt), _positive("t_final", t_final)
-    n_steps = round(t_final / dt)
-    if n_steps < 1 or abs(n_steps * dt - t_final) > _STEP_TOL * t_final:
-        raise ValueError(
-            f"dt: t_final = {t_final!r} is not a whole number of steps of dt = {dt!r} "
-            f"(within {_STEP_TOL:g} relative)"
-        )
-    if isinstance(log_every, bool) or not isinstance(log_every, int | np.integer) or log_every < 1:
-        raise ValueError(f"log_every: expected a positive integer, got {log_every!r}")
-    steps = np.arange(0, n_steps + 1, int(log_every), dtype=np.int64)
-    return steps if steps[-1] == n_steps else np.append(steps, np.int64(n_steps))
-
-
 # --------------------------------------------------------------------------- entry point
 
 
@@ -345,7 +254,7 @@ def _result(
     d = robot.n_coordinates
     q, qd = np.ascontiguousarray(X[:, :d]), np.ascontiguousarray(X[:, d:])
     P, L = momentum(robot, q, qd)
-    res = PlantResult(
+    return PlantResult(
         t=t,
         q=q,
         qd=qd,
@@ -354,13 +263,12 @@ def _result(
         angular_momentum=np.ascontiguousarray(L),
         center_of_mass=center_of_mass(robot, q),
         kinetic_energy=kinetic_energy(robot, q, qd),
+        total_mass=robot.total_mass,
         method=method,
         status=info[0],
         message=info[1],
         nfev=info[2],
     )
-    freeze(res)
-    return res
 
 
 def simulate_plant(
@@ -421,7 +329,7 @@ def simulate_plant(
     """
     if method not in _METHODS:
         raise ValueError(f"method: expected one of {_METHODS}, got {method!r}")
-    steps = _grid(t_final, dt, log_every)
+    steps = sample_steps(t_final, dt, log_every)
     x0 = _initial_state(robot, q0, qd_m0, qd0)
     torque = _torque(robot, tau)
     p, t = robot.packed, np.asarray(steps * float(dt), dtype=np.float64)

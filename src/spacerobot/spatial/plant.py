@@ -1,4 +1,4 @@
-"""Spatial plant simulator: the free-floating tree integrated open loop under joint torques.
+"""The spatial plant: the free-floating tree integrated open loop under joint torques.
 
 The state is ``x = [q, v]`` of length ``(7+n) + (6+n)`` and obeys ``dq/dt = G(q) v``
 (:func:`~spacerobot.spatial.configuration_derivative`) and ``dv/dt = ABA(q, v, tau)``.
@@ -34,95 +34,17 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
-from spacerobot.simulation._shared import freeze, vector
+from spacerobot.plant import PlantResult, TorqueFunction, sample_steps
+from spacerobot._arrays import QUATERNION_TOLERANCE
+from spacerobot.simulation._shared import vector
 from spacerobot.spatial import _kernels as _k
 from spacerobot.spatial.dynamics import zero_momentum_base_velocity
 from spacerobot.spatial.model import SpatialRobot
 
-__all__ = ["SpatialResult", "SpatialTorqueFunction", "simulate_spatial"]
+__all__ = ["simulate_plant"]
 
 Array = NDArray[np.float64]
-SpatialTorqueFunction = Callable[[float, Array, Array], ArrayLike]
-"""``tau(t, q, v) -> (n,)``: joint torques from time and state (must not modify q, v)."""
-
-_STEP_TOL = 1e-9
 _jit = njit(cache=True, nogil=True, error_model="numpy", boundscheck=False)
-
-
-@dataclasses.dataclass(frozen=True, eq=False)
-class SpatialResult:
-    """Time series and invariants of one spatial plant run (read-only arrays, T samples).
-
-    Parameters
-    ----------
-    t : ndarray, shape (T,)
-        Sample times in s.
-    q : ndarray, shape (T, 7+n)
-        Configurations (unit base quaternion).
-    v : ndarray, shape (T, 6+n)
-        Velocities.
-    tau : ndarray, shape (T, n)
-        Joint torques at the samples.
-    linear_momentum, angular_momentum : ndarray, shape (T, 3)
-        P (kg m/s) and L_O about the world origin (kg m^2/s), world frame.
-    center_of_mass : ndarray, shape (T, 3)
-        r_G (m).
-    center_of_mass_velocity : ndarray, shape (3,)
-        ``P(0) / M``, the constant CoM velocity of the exact motion (m/s).
-    kinetic_energy : ndarray, shape (T,)
-        T (J).
-    quaternion_norm : ndarray, shape (T,)
-        ``|quat0|`` of the stored configurations.
-    status : int
-        0: reached ``t_final``; -1: stopped at a non-finite state (arrays end at the last
-        good sample).
-    message : str
-        What happened, in words.
-    nfev : int
-        Number of evaluations of the dynamics.
-    """
-
-    t: Array
-    q: Array
-    v: Array
-    tau: Array
-    linear_momentum: Array
-    angular_momentum: Array
-    center_of_mass: Array
-    center_of_mass_velocity: Array
-    kinetic_energy: Array
-    quaternion_norm: Array
-    status: int
-    message: str
-    nfev: int
-
-    @property
-    def success(self) -> bool:
-        """Whether the run reached ``t_final``."""
-        return self.status == 0
-
-    @property
-    def momentum_drift(self) -> float:
-        """``max_t max(|P(t) - P(0)|, |L_O(t) - L_O(0)|)``, mixed units."""
-        dp = np.linalg.norm(self.linear_momentum - self.linear_momentum[0], axis=1)
-        dl = np.linalg.norm(self.angular_momentum - self.angular_momentum[0], axis=1)
-        return float(max(dp.max(), dl.max()))
-
-    @property
-    def com_drift(self) -> float:
-        """``max_t |r_G(t) - r_G(0) - P(0) t / M|`` in m (zero for exact dynamics)."""
-        line = self.center_of_mass[0] + np.outer(self.t, self.center_of_mass_velocity)
-        return float(np.linalg.norm(self.center_of_mass - line, axis=1).max())
-
-    @property
-    def energy_drift(self) -> float:
-        """``max_t |T(t) - T(0)|`` in J (conserved only when no torque acts)."""
-        return float(np.abs(self.kinetic_energy - self.kinetic_energy[0]).max())
-
-    @property
-    def quaternion_drift(self) -> float:
-        """``max_t | |quat0(t)| - 1 |``."""
-        return float(np.abs(self.quaternion_norm - 1.0).max())
 
 
 # --------------------------------------------------------------------------- compiled stages
@@ -192,7 +114,7 @@ def _rk4_constant(tree, geom, x0, tau, h, steps, X, renorm):  # type: ignore[no-
 # --------------------------------------------------------------------------- Python loop
 
 
-def _torque_at(fn: SpatialTorqueFunction, t: float, x: Array, nq: int, n: int) -> Array:
+def _torque_at(fn: TorqueFunction, t: float, x: Array, nq: int, n: int) -> Array:
     u = np.asarray(fn(t, x[:nq], x[nq:]), dtype=np.float64)
     if u.shape != (n,):
         raise ValueError(f"tau: the torque function returned shape {u.shape}, expected ({n},)")
@@ -201,7 +123,7 @@ def _torque_at(fn: SpatialTorqueFunction, t: float, x: Array, nq: int, n: int) -
 
 def _rk4_python(
     robot: SpatialRobot,
-    fn: SpatialTorqueFunction,
+    fn: TorqueFunction,
     x0: Array,
     h: float,
     steps: NDArray[np.int64],
@@ -235,75 +157,62 @@ def _rk4_python(
 
 
 def _initial_state(
-    robot: SpatialRobot, q0: ArrayLike, v0: ArrayLike | None, v_m0: ArrayLike | None
+    robot: SpatialRobot, q0: ArrayLike, qd0: ArrayLike | None, qd_m0: ArrayLike | None
 ) -> Array:
-    """x0 = [q0 (quaternion renormalised), v0]; without v0 the base is at zero momentum."""
+    """x0 = [q0 (quaternion renormalised), v0]; without qd0 the base is at zero momentum."""
     q = vector("q0", q0, robot.nq)
     norm = float(np.linalg.norm(q[3:7]))
-    if norm < 1e-12:
-        raise ValueError("q0: the base quaternion q0[3:7] is zero")
+    if not abs(norm - 1.0) <= QUATERNION_TOLERANCE:
+        raise ValueError(
+            f"q0: the base quaternion q0[3:7] has norm {norm:.6g}; give a unit quaternion "
+            "(x, y, z, w), e.g. [0, 0, 0, 1]"
+        )
     q[3:7] /= norm
-    if v0 is not None:
-        if v_m0 is not None:
-            raise ValueError("v_m0: give v0 (all velocities) or v_m0 (joint rates), not both")
-        return np.concatenate([q, vector("v0", v0, robot.nv)])
-    v_m = np.zeros(robot.n_joints) if v_m0 is None else vector("v_m0", v_m0, robot.n_joints)
+    if qd0 is not None:
+        if qd_m0 is not None:
+            raise ValueError("qd_m0: give qd0 (all velocities) or qd_m0 (joint rates), not both")
+        return np.concatenate([q, vector("qd0", qd0, robot.nv)])
+    v_m = np.zeros(robot.n_joints) if qd_m0 is None else vector("qd_m0", qd_m0, robot.n_joints)
     return np.concatenate([q, zero_momentum_base_velocity(robot, q, v_m), v_m])
-
-
-def _grid(t_final: float, dt: float, log_every: int) -> NDArray[np.int64]:
-    """Logged step indices: every log_every-th step and the last one."""
-    for name, value in (("dt", dt), ("t_final", t_final)):
-        if not (math.isfinite(float(value)) and float(value) > 0):
-            raise ValueError(f"{name}: must be positive and finite, got {value}")
-    n_steps = round(t_final / dt)
-    if n_steps < 1 or abs(n_steps * dt - t_final) > _STEP_TOL * t_final:
-        raise ValueError(f"dt: t_final = {t_final!r} is not a whole number of steps of {dt!r}")
-    if isinstance(log_every, bool) or not isinstance(log_every, int | np.integer) or log_every < 1:
-        raise ValueError(f"log_every: expected a positive integer, got {log_every!r}")
-    steps = np.arange(0, n_steps + 1, int(log_every), dtype=np.int64)
-    return steps if steps[-1] == n_steps else np.append(steps, np.int64(n_steps))
 
 
 def _result(
     robot: SpatialRobot, t: Array, X: Array, U: Array, info: tuple[int, str, int]
-) -> SpatialResult:
+) -> PlantResult:
     """Split the logged states, compute the invariants and freeze everything."""
     tree, geom, _ = robot.packed
     q, v = np.ascontiguousarray(X[:, : robot.nq]), np.ascontiguousarray(X[:, robot.nq :])
     inv = np.empty((q.shape[0], 10))
     _k.batch_invariants(tree, geom, q, v, inv)
-    res = SpatialResult(
+    return PlantResult(
         t=t,
         q=q,
-        v=v,
+        qd=v,
         tau=U,
         linear_momentum=inv[:, 0:3].copy(),
         angular_momentum=inv[:, 3:6].copy(),
         center_of_mass=inv[:, 6:9].copy(),
-        center_of_mass_velocity=inv[0, 0:3] / robot.total_mass,
         kinetic_energy=inv[:, 9].copy(),
+        total_mass=robot.total_mass,
         quaternion_norm=np.linalg.norm(q[:, 3:7], axis=1),
         status=info[0],
         message=info[1],
         nfev=info[2],
     )
-    freeze(res)
-    return res
 
 
-def simulate_spatial(
+def simulate_plant(
     robot: SpatialRobot,
-    tau: ArrayLike | SpatialTorqueFunction | None,
+    tau: ArrayLike | TorqueFunction | None,
     *,
     q0: ArrayLike,
-    v0: ArrayLike | None = None,
-    v_m0: ArrayLike | None = None,
+    qd0: ArrayLike | None = None,
+    qd_m0: ArrayLike | None = None,
     t_final: float,
     dt: float = 1e-3,
     log_every: int = 1,
     renormalize: bool = True,
-) -> SpatialResult:
+) -> PlantResult:
     """Simulate the spatial free-floating robot (base unactuated) under joint torques.
 
     Parameters
@@ -313,11 +222,11 @@ def simulate_spatial(
         Joint torques: None for zero, a constant, or ``tau(t, q, v) -> (n,)`` evaluated at
         every Runge-Kutta stage.
     q0 : array_like, shape (7+n,)
-        Initial configuration; its quaternion is renormalised.
-    v0 : array_like, shape (6+n,), optional
-        Initial velocity (base part in the base frame).
-    v_m0 : array_like, shape (n,), optional
-        Initial joint rates with the zero-momentum base velocity (default when ``v0`` is not
+        Initial configuration; its quaternion (norm within 1e-3 of 1) is renormalised.
+    qd0 : array_like, shape (6+n,), optional
+        Initial velocity v (base part in the base frame).
+    qd_m0 : array_like, shape (n,), optional
+        Initial joint rates with the zero-momentum base velocity (default when ``qd0`` is not
         given; zero rates if neither is).
     t_final : float
         End time in s, a whole number of steps.
@@ -330,7 +239,7 @@ def simulate_spatial(
 
     Returns
     -------
-    SpatialResult
+    PlantResult
         A run that meets a non-finite state returns ``status = -1`` and the samples so far.
 
     Raises
@@ -338,8 +247,8 @@ def simulate_spatial(
     ValueError
         For arguments of the wrong shape or value; the message names the argument.
     """
-    x0 = _initial_state(robot, q0, v0, v_m0)
-    steps = _grid(t_final, dt, log_every)
+    x0 = _initial_state(robot, q0, qd0, qd_m0)
+    steps = sample_steps(t_final, dt, log_every)
     h = float(dt)
     tree, geom, _ = robot.packed
     if callable(tau):

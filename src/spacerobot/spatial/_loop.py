@@ -3,18 +3,19 @@
 One right-hand side :func:`rhs` evaluates, at every Runge-Kutta stage, the measurement (true
 kinematics), the nominal reduced model (J*, H*, c*), the control law and the plant (true
 articulated-body dynamics). :func:`run` integrates it with fixed-step RK4 and renormalises the
-base quaternion after every step. Time-only signals (the reference and the disturbance) arrive
-tabulated on the stage grid ``t_j = j dt / 2`` (stage 1 of step k reads row 2k, stages 2 and 3
-row 2k+1, stage 4 row 2k+2), so they are exact.
+base quaternion after every step. Time-only signals (the reference, the disturbance and the
+actuator-fault tables) arrive tabulated on the stage grid ``t_j = j dt / 2`` (stage 1 of step k
+reads row 2k, stages 2 and 3 row 2k+1, stage 4 row 2k+2), so they are exact.
 
-Packed inputs (built by :mod:`spacerobot.spatial.closed_loop`):
+Packed inputs (built by :mod:`spacerobot.spatial.engine`; layouts in
+:mod:`spacerobot.spatial.layout`):
 
 * ``pt``, ``pn``: ``(tree, geom, frames)`` of the true and the nominal robot
   (:attr:`SpatialRobot.packed`).
 * ``tk``: the task, offsets ``TK_*``: frame row, task dimension m (3: position, 6: position and
   attitude), the desired tool attitude R_d (9, row-major), then the task-joint mask (n) and the
   home configuration q_home (n).
-* ``cp``: controller gains, offsets ``CP_*`` (see :mod:`spacerobot.spatial.control`).
+* ``cp``: controller gains, offsets ``CP_*``.
 * ``ip``: network input scaling, offsets ``IP_*``.
 * ``so``: simulation options, offsets ``SO_*``.
 * ``x``: the augmented state ``[q (7+n), v (6+n), vec(W1) (L m), vec(W2) (L n), alpha (n)]``,
@@ -45,40 +46,73 @@ from numba import njit
 from spacerobot.control.chebyshev import basis_into, basis_rate_into
 from spacerobot.spatial import _kernels as _k
 
+from spacerobot.simulation._shared import (
+    SO_DIV_STATE,
+    SO_DIV_Z1,
+    SO_DT,
+    SO_LIMIT_ABORT,
+    SO_SING,
+    SO_TAU_LIMIT,
+    ST_DIV,
+    ST_LIMIT,
+    ST_NAN,
+    ST_OK,
+    ST_SING,
+)
+from spacerobot.spatial.layout import (
+    CP_ETA1,
+    CP_ETA2,
+    CP_FD_STEP,
+    CP_FILTER,
+    CP_K1,
+    CP_K2,
+    CP_K_NULL,
+    CP_KD,
+    CP_KIND,
+    CP_KP,
+    CP_NETWORKS,
+    CP_NULL_KD,
+    CP_NULL_KP,
+    CP_ORDER,
+    CP_RHO1,
+    CP_TAU_F,
+    CP_XI1,
+    CP_XI2,
+    G_ATT,
+    G_F1,
+    G_F1H,
+    G_F2H,
+    G_Q,
+    G_QBAR,
+    G_QBARD,
+    G_SHAT,
+    G_SIG,
+    G_T,
+    G_TAU,
+    G_TAUD,
+    G_TAUM,
+    G_V,
+    G_W1F,
+    G_W2F,
+    G_X,
+    G_XD,
+    G_XD1,
+    G_XDOT,
+    G_Z1,
+    G_Z2,
+    IP_C,
+    IP_R,
+    IP_V,
+    IP_Z1,
+    KIND_CNN,
+    KIND_PD,
+    TK_DIM,
+    TK_FRAME,
+    TK_MASK,
+    TK_RD,
+)
+
 _OPTS: dict[str, Any] = {"cache": True, "nogil": True, "error_model": "numpy", "boundscheck": False}
-
-# task vector ``tk``
-TK_FRAME, TK_DIM, TK_RD, TK_MASK = 0, 1, 2, 11  # mask at 11, home at 11 + n
-
-# controller vector ``cp``
-(
-    CP_KIND, CP_K1, CP_K2, CP_ETA1, CP_ETA2, CP_XI1, CP_XI2, CP_RHO1, CP_NETWORKS, CP_FILTER,
-    CP_TAU_F, CP_KP, CP_KD, CP_ORDER, CP_K_NULL, CP_NULL_KP, CP_NULL_KD, CP_FD_STEP,
-) = range(18)  # fmt: skip
-CP_SIZE = 18
-KIND_CNN, KIND_PD, KIND_CT = 0.0, 1.0, 2.0
-
-# input-map vector ``ip``
-IP_Z1, IP_C, IP_R, IP_V = 0, 1, 4, 5
-IP_SIZE = 6
-
-# simulation options ``so``
-SO_DT, SO_TAU_LIMIT, SO_LIMIT_ABORT, SO_SING, SO_DIV_Z1, SO_DIV_STATE = range(6)
-SO_SIZE = 6
-
-STATUS = ("success", "singularity", "nan", "diverged", "torque_limit")
-ST_OK, ST_SING, ST_NAN, ST_DIV, ST_LIMIT = range(5)
-
-# log groups, in order (widths: see ``closed_loop._log_layout``)
-LOG_GROUPS = (
-    "t", "q", "v", "x", "xdot", "x_d", "xd_dot", "z1", "z2", "tau", "tau_d", "qbar",
-    "qbar_dot", "s_hat", "f1", "f1_hat", "f2_hat", "W1_fro", "W2_fro", "sigma_min",
-    "attitude_error",
-)  # fmt: skip
-(
-    G_T, G_Q, G_V, G_X, G_XDOT, G_XD, G_XD1, G_Z1, G_Z2, G_TAU, G_TAUD, G_QBAR, G_QBARD,
-    G_SHAT, G_F1, G_F1H, G_F2H, G_W1F, G_W2F, G_SIG, G_ATT,
-) = range(21)  # fmt: skip
 
 
 # --------------------------------------------------------------------------- small algebra
@@ -472,7 +506,7 @@ def _plant_rate(pt, q, v, tau, dq, dv):  # type: ignore[no-untyped-def]
 
 
 @njit(**_OPTS)
-def rhs(pt, pn, tk, cp, ip, so, ref, taud, t, x, dx, L, lo, log, want_log):  # type: ignore[no-untyped-def]
+def rhs(pt, pn, tk, cp, ip, so, ref, taud, eff, bias, t, x, dx, L, lo, log, want_log):  # type: ignore[no-untyped-def]
     """Augmented-state derivative into dx; returns (sigma_min(J0), |x - x_d|, torque limit
     met).
 
@@ -499,20 +533,22 @@ def rhs(pt, pn, tk, cp, ip, so, ref, taud, t, x, dx, L, lo, log, want_log):  # t
         )
     elif ok:
         tau = baseline_law(cp, tk, pn, q, v, xs, xsd, ref, J, M0, c0)
+    taum = zn
     if ok:
         hit = _saturate(tau, so[SO_TAU_LIMIT])
-        _plant_rate(pt, q, v, tau + taud, dx[: n + 7], dx[n + 7 : 13 + 2 * n])
+        taum = eff * tau + bias  # actuator faults: tau_m = eta tau + b
+        _plant_rate(pt, q, v, taum + taud, dx[: n + 7], dx[n + 7 : 13 + 2 * n])
     if want_log:
         z1 = xs - _desired(ref, m)[0]
         f1 = xsd - _matvec(J, v[6:])
-        series = (q, v, p, xsd[:3], ref[0], ref[1], z1, z2, tau, taud, qbar, qbd, s_hat, f1,
-                  f1h, f2h, e_att)  # fmt: skip
+        series = (q, v, p, xsd[:3], ref[0], ref[1], z1, z2, tau, taum, taud, qbar, qbd, s_hat,
+                  f1, f1h, f2h, e_att)  # fmt: skip
         _log_row(log, lo, t, sig, W1, W2, series)
     return (sig if ok else 0.0), np.sqrt(np.sum((p - ref[0]) ** 2)), hit
 
 
-_SERIES = (G_Q, G_V, G_X, G_XDOT, G_XD, G_XD1, G_Z1, G_Z2, G_TAU, G_TAUD, G_QBAR, G_QBARD,
-           G_SHAT, G_F1, G_F1H, G_F2H, G_ATT)  # fmt: skip
+_SERIES = (G_Q, G_V, G_X, G_XDOT, G_XD, G_XD1, G_Z1, G_Z2, G_TAU, G_TAUM, G_TAUD, G_QBAR,
+           G_QBARD, G_SHAT, G_F1, G_F1H, G_F2H, G_ATT)  # fmt: skip
 
 
 @njit(**_OPTS)
@@ -550,7 +586,7 @@ def _stage(x, h, k, out):  # type: ignore[no-untyped-def]
 
 
 @njit(**_OPTS)
-def run(pt, pn, tk, cp, ip, so, REF, TAUD, x0, n_steps, log_every, L, lo, LOG):  # type: ignore[no-untyped-def]
+def run(pt, pn, tk, cp, ip, so, REF, TAUD, EFF, BIAS, x0, n_steps, log_every, L, lo, LOG):  # type: ignore[no-untyped-def]
     """Integrate the closed loop with RK4; returns (status, rows logged, steps done, x)."""
     N = x0.shape[0]
     dt = so[SO_DT]
@@ -566,7 +602,9 @@ def run(pt, pn, tk, cp, ip, so, REF, TAUD, x0, n_steps, log_every, L, lo, LOG): 
         j = 2 * k
         want = k % log_every == 0
         row = LOG[n_log] if want else dummy
-        sig, z1n, hit = rhs(pt, pn, tk, cp, ip, so, REF[j], TAUD[j], t, x, ks[0], L, lo, row, want)
+        sig, z1n, hit = rhs(
+            pt, pn, tk, cp, ip, so, REF[j], TAUD[j], EFF[j], BIAS[j], t, x, ks[0], L, lo, row, want
+        )
         if want:
             n_log += 1
         if not sig >= so[SO_SING]:
@@ -585,7 +623,8 @@ def run(pt, pn, tk, cp, ip, so, REF, TAUD, x0, n_steps, log_every, L, lo, LOG): 
             _stage(x, a, ks[s], xs)
             r = j + (2 if s == 2 else 1)
             sig, _, hit = rhs(
-                pt, pn, tk, cp, ip, so, REF[r], TAUD[r], t + a, xs, ks[s + 1], L, lo, dummy, False
+                pt, pn, tk, cp, ip, so, REF[r], TAUD[r], EFF[r], BIAS[r], t + a, xs, ks[s + 1], L,
+                lo, dummy, False,
             )
             if not sig >= so[SO_SING]:
                 status = ST_SING if sig == sig else ST_NAN

@@ -1,9 +1,9 @@
 """Public planar free-floating dynamics: kinematics, inertia, bias terms, reduced model.
 
-Every function takes a :class:`~spacerobot.robot.PlanarRobot` and states either of one robot
+Every function takes a :class:`~spacerobot.planar.model.PlanarRobot` and states either of one robot
 (``q`` of shape ``(3+n,)``) or of a batch (``q`` of shape ``(N, 3+n)``, other arguments
 broadcast to it); outputs gain the same leading dimension. The work is done by the compiled
-kernels of :mod:`spacerobot.dynamics._kernels`, one algorithm for every n.
+kernels of :mod:`spacerobot.planar._kernels`, one algorithm for every n.
 
 Glossary
 --------
@@ -19,16 +19,21 @@ Design specification, sections 1.2 to 1.8; Zhang et al. (2015), eqs. (1) to (4).
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from spacerobot.dynamics import _kernels as _k
-from spacerobot.robot import PlanarRobot
+from spacerobot._arrays import as_states, out as _out, rows as _rows
+from spacerobot.planar import _kernels as _k
+from spacerobot.planar.model import PlanarRobot
 
 __all__ = [
     "center_of_mass",
+    "configuration_derivative",
     "end_effector",
     "end_effector_jacobian",
+    "end_effector_pose",
     "forward_dynamics",
     "generalized_jacobian",
     "kinetic_energy",
@@ -48,39 +53,6 @@ _FLOAT64 = np.dtype(np.float64)
 def _states(robot: PlanarRobot, q: ArrayLike) -> tuple[Array, bool]:
     """q as a C-contiguous (N, 3+n) array, and whether the caller gave a single state."""
     return as_states(q, robot.n_coordinates)
-
-
-def as_states(q: ArrayLike, d: int) -> tuple[Array, bool]:
-    """q as a C-contiguous (N, d) array, and whether the caller gave a single state (d,)."""
-    arr = np.ascontiguousarray(q, dtype=np.float64)
-    if arr.shape[-1:] != (d,) or arr.ndim not in (1, 2):
-        raise ValueError(f"q: expected shape ({d},) or (N, {d}) for this robot, got {arr.shape}")
-    single = arr.ndim == 1
-    return (arr.reshape(1, d) if single else arr), single
-
-
-def _rows(name: str, x: ArrayLike, n_rows: int, width: int) -> Array:
-    """x broadcast to a C-contiguous (n_rows, width) array.
-
-    Accepted: ``(width,)``, ``(1, width)`` and ``(n_rows, width)``, and a scalar when
-    ``width == 1``; anything else raises a ValueError naming the argument.
-    """
-    arr = np.ascontiguousarray(x, dtype=np.float64)
-    if arr.shape == (n_rows, width):
-        return arr
-    if arr.shape == (width,) and n_rows == 1:
-        return arr.reshape(1, width)
-    if arr.ndim > 2 or (arr.ndim > 0 and arr.shape[-1] != width) or (arr.ndim == 0 and width != 1):
-        raise ValueError(f"{name}: expected shape ({width},) or (N, {width}), got {arr.shape}")
-    if arr.ndim == 2 and arr.shape[0] != 1:
-        raise ValueError(
-            f"{name}: expected shape ({width},) or ({n_rows}, {width}), got {arr.shape}"
-        )
-    return np.broadcast_to(arr, (n_rows, width)).copy()  # a writable array, as the others
-
-
-def _out(arr: Array, single: bool) -> Array:
-    return arr[0] if single else arr
 
 
 def end_effector(robot: PlanarRobot, q: ArrayLike) -> Array:
@@ -103,6 +75,38 @@ def end_effector(robot: PlanarRobot, q: ArrayLike) -> Array:
     X = np.empty((Q.shape[0], 2))
     _k.batch_points(robot.packed, Q, X, np.empty((Q.shape[0], 2)))
     return _out(X, single)
+
+
+def end_effector_pose(robot: PlanarRobot, q: ArrayLike) -> Array:
+    """End-effector pose as a homogeneous transform in the z = 0 plane of the world.
+
+    The rotation is about the world z axis by the absolute angle of the last link,
+    ``phi_n = theta0 + alpha + q1 + .. + qn``.
+
+    Returns
+    -------
+    ndarray, shape (4, 4) or (N, 4, 4)
+    """
+    Q, single = _states(robot, q)
+    x = end_effector(robot, Q)
+    phi = Q[:, 2] + robot.mount_angle + Q[:, 3:].sum(axis=1)
+    T = np.zeros((Q.shape[0], 4, 4))
+    c, s = np.cos(phi), np.sin(phi)
+    T[:, 0, 0], T[:, 0, 1], T[:, 1, 0], T[:, 1, 1] = c, -s, s, c
+    T[:, 2, 2] = T[:, 3, 3] = 1.0
+    T[:, :2, 3] = x
+    return _out(T, single)
+
+
+def configuration_derivative(robot: PlanarRobot, q: ArrayLike, qd: ArrayLike) -> Array:
+    """dq/dt for the rates qd: qd itself in the plane (a copy, broadcast to q's states).
+
+    Returns
+    -------
+    ndarray, shape (3+n,) or (N, 3+n)
+    """
+    Q, single = _states(robot, q)
+    return _out(_rows("qd", qd, Q.shape[0], robot.n_coordinates).copy(), single)
 
 
 def end_effector_jacobian(robot: PlanarRobot, q: ArrayLike) -> Array:
@@ -197,11 +201,14 @@ def forward_dynamics(robot: PlanarRobot, q: ArrayLike, qd: ArrayLike, tau: Array
     return _out(OUT, single)
 
 
-def _reduced(robot: PlanarRobot, q: ArrayLike, qd_m: ArrayLike | None) -> tuple[Array, ...]:
+_NO_RATES: Any = object()  # J* and H* do not depend on the rates: zero them internally
+
+
+def _reduced(robot: PlanarRobot, q: ArrayLike, qd_m: ArrayLike) -> tuple[Array, ...]:
     Q, single = _states(robot, q)
     n = robot.n_joints
     N = Q.shape[0]
-    QDM = np.zeros((N, n)) if qd_m is None else _rows("qd_m", qd_m, N, n)
+    QDM = np.zeros((N, n)) if qd_m is _NO_RATES else _rows("qd_m", qd_m, N, n)
     JS = np.empty((N, 2, n))
     HS = np.empty((N, n, n))
     CS = np.empty((N, n))
@@ -221,7 +228,7 @@ def generalized_jacobian(robot: PlanarRobot, q: ArrayLike) -> Array:
     ----------
     Umetani & Yoshida (1989); spec section 1.7; the paper's J_G, eq. (3).
     """
-    return _reduced(robot, q, None)[0]
+    return _reduced(robot, q, _NO_RATES)[0]
 
 
 def reduced_inertia(robot: PlanarRobot, q: ArrayLike) -> Array:
@@ -235,7 +242,7 @@ def reduced_inertia(robot: PlanarRobot, q: ArrayLike) -> Array:
     ----------
     Spec section 1.8; the paper's M, eq. (4).
     """
-    return _reduced(robot, q, None)[1]
+    return _reduced(robot, q, _NO_RATES)[1]
 
 
 def reduced_nonlinear_terms(robot: PlanarRobot, q: ArrayLike, qd_m: ArrayLike) -> Array:

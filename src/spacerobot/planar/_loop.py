@@ -14,7 +14,7 @@ Workspace
 ---------
 ``ws = (Kt, Mt, Kn, Mn, R, V)`` from :func:`cl_workspace`: the kinematic tables and matrix
 stacks of the true plant and of the nominal model (layouts in
-:mod:`spacerobot.dynamics._kernels`), the reduced-model stack ``R`` (``R_*`` slots of shape
+:mod:`spacerobot.planar._kernels`), the reduced-model stack ``R`` (``R_*`` slots of shape
 (n, n): J0 (2, n), M0, its Cholesky factor, dJ0/dt (2, n)) and the vector table ``V`` (``V_*``
 rows of width ``max(3 + n, L, p)``). Functions get these few arrays and pick rows and slots
 themselves. :func:`run` works on borrowed views (``_kernels.borrowed``) of all its arrays, so
@@ -42,24 +42,8 @@ import numpy as np
 from numba import njit
 
 from spacerobot.control.chebyshev import basis_into, basis_rate_into
-from spacerobot.control.controllers import (
-    CP_ETA1,
-    CP_ETA2,
-    CP_FILTER,
-    CP_K1,
-    CP_K2,
-    CP_KD,
-    CP_KIND,
-    CP_KP,
-    CP_NETWORKS,
-    CP_ORDER,
-    CP_RHO1,
-    CP_TAU_F,
-    CP_XI1,
-    CP_XI2,
-)
-from spacerobot.control.inputs import channels_from_kin
-from spacerobot.dynamics._kernels import (
+from spacerobot.planar._inputs import channels_from_kin
+from spacerobot.planar._kernels import (
     COS,
     PHI,
     PX,
@@ -78,6 +62,62 @@ from spacerobot.dynamics._kernels import (
     release,
     workspace,
 )
+from spacerobot.planar.layout import (
+    CP_ETA1,
+    CP_ETA2,
+    CP_FILTER,
+    CP_K1,
+    CP_K2,
+    CP_KD,
+    CP_KIND,
+    CP_KP,
+    CP_NETWORKS,
+    CP_ORDER,
+    CP_RHO1,
+    CP_TAU_F,
+    CP_XI1,
+    CP_XI2,
+    G_F1,
+    G_F1H,
+    G_F2,
+    G_F2H,
+    G_MANIP,
+    G_Q,
+    G_QBAR,
+    G_QBARD,
+    G_QD,
+    G_QDD,
+    G_SHAT,
+    G_T,
+    G_TAU,
+    G_TAUD,
+    G_TAUM,
+    G_THETA,
+    G_W1,
+    G_W1F,
+    G_W2,
+    G_W2F,
+    G_X,
+    G_XD,
+    G_XD1,
+    G_XDOT,
+    G_Z1,
+    G_Z2,
+    LOG_GROUPS,
+)
+from spacerobot.simulation._shared import (
+    SO_DIV_STATE,
+    SO_DIV_Z1,
+    SO_DT,
+    SO_LIMIT_ABORT,
+    SO_SING,
+    SO_TAU_LIMIT,
+    ST_DIV,
+    ST_LIMIT,
+    ST_NAN,
+    ST_OK,
+    ST_SING,
+)
 
 # numba's type stubs know neither no_cpython_wrapper nor no_cfunc_wrapper, nor what an
 # intrinsic returns: decorate through Any
@@ -88,24 +128,6 @@ _OPTS = {
 }  # fmt: skip
 # helpers only called from compiled code: no Python or C entry points (they cost compile time)
 _INNER = {**_OPTS, "no_cpython_wrapper": True, "no_cfunc_wrapper": True}
-
-# simulation options ``so``
-SO_DT, SO_TAU_LIMIT, SO_LIMIT_ABORT, SO_SING, SO_DIV_Z1, SO_DIV_STATE = range(6)
-SO_SIZE = 6
-
-STATUS = ("success", "singularity", "nan", "diverged", "torque_limit")
-ST_OK, ST_SING, ST_NAN, ST_DIV, ST_LIMIT = range(5)
-
-# log groups, in order; widths depend on n, d = 3 + n and L (see spacerobot.simulation.layout)
-LOG_GROUPS = (
-    "t", "q", "qd", "x", "xdot", "xd", "xd_dot", "z1", "z2", "tau", "tau_m", "tau_d",
-    "f1", "f2", "f1_hat", "f2_hat", "W1_fro", "W2_fro", "manipulability", "qbar", "qbar_dot",
-    "s_hat", "qdd", "theta", "W1", "W2",
-)  # fmt: skip
-(
-    G_T, G_Q, G_QD, G_X, G_XDOT, G_XD, G_XD1, G_Z1, G_Z2, G_TAU, G_TAUM, G_TAUD, G_F1, G_F2,
-    G_F1H, G_F2H, G_W1F, G_W2F, G_MANIP, G_QBAR, G_QBARD, G_SHAT, G_QDD, G_THETA, G_W1, G_W2,
-) = range(26)  # fmt: skip
 
 # slots of the reduced-model stack R, each (n, n)
 R_J0, R_M0, R_ML, R_JD = range(4)
@@ -547,7 +569,7 @@ def _advance(x, dt, KS):  # type: ignore[no-untyped-def]
 def run(pt, pn, cp, ip, so, REF, TAUD, EFF, BIAS, x0, n_steps, log_every, L, p_inputs, lo, LOG):  # type: ignore[no-untyped-def]
     """Integrate the closed loop with RK4; returns (status, rows logged, steps done, x).
 
-    The loop works on :func:`~spacerobot.dynamics._kernels.borrowed` views (no reference
+    The loop works on :func:`~spacerobot.planar._kernels.borrowed` views (no reference
     counting) of the arguments, which the caller holds, and of the local arrays, which
     ``release`` keeps alive to the end. The four stages of a step go through one call site of
     :func:`rhs`, so its code is emitted once: stage s evaluates at ``x + a_s k_{s-1}`` into

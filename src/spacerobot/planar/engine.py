@@ -1,0 +1,202 @@
+"""The planar engine: a :class:`~spacerobot.simulation.scenario.Scenario` of a planar robot,
+packed, run in the compiled loop of :mod:`spacerobot.planar._loop`, and unpacked into a
+:class:`~spacerobot.simulation.result.SimulationResult`.
+
+The stages of a run: tabulate the time-only signals on the RK4 stage grid ``t_j = j dt / 2``
+(reference, disturbance, fault tables), pack the robots, controller, input map and stop options
+(:mod:`spacerobot.planar.layout`), compute the initial state, run, and cut the log into series
+with the true plant's invariants. A run that meets a singularity, a NaN or divergence returns
+its status and the data up to that point; it never raises.
+
+References
+----------
+Design specification, sections 2.8 (integration) and 5.3 (initial conditions).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from numba import njit, prange
+from numpy.typing import NDArray
+
+from spacerobot.control.controllers import CNNL2Controller
+from spacerobot.disturbances import fault_tables
+from spacerobot.planar import _loop as _cl
+from spacerobot.planar import dynamics, layout
+from spacerobot.simulation._shared import (
+    STATUS,
+    stop_message,
+    stop_messages,
+    stop_options,
+    unpack_log,
+)
+from spacerobot.simulation.result import SimulationResult, run_metrics
+from spacerobot.simulation.scenario import Scenario
+
+__all__ = ["initial_state", "prepare", "simulate", "simulate_many"]
+
+Array = NDArray[np.float64]
+
+_MESSAGES = stop_messages(
+    singularity="stopped at t = {t:.3f} s: |det J_G0| fell below {thr:g} (dynamic singularity)",
+    diverged="stopped at t = {t:.3f} s: |z1| exceeded {div:g} m or the state blew up",
+)
+
+
+def _matched_rates(s: Scenario, q0: Array, ref0: Array, k1: float) -> Array:
+    """q_bar(0) with W_hat = 0: J0^+ (-k1 z1(0) + xdot_d(0)) (spec 5.3)."""
+    J0 = dynamics.generalized_jacobian(s.robot, q0)
+    z1 = dynamics.end_effector(s.robot, q0) - ref0[0]
+    v = -k1 * z1 + ref0[1]
+    out: Array = np.linalg.lstsq(J0, v, rcond=None)[0]
+    return out
+
+
+def initial_state(s: Scenario, ref0: Array) -> Array:
+    """Augmented initial state: q0, zero-momentum rates (true model), zero weights (and the
+    command filter at q_bar(0))."""
+    n = s.robot.n_joints
+    q0 = np.array(s.initial_condition.q0)
+    ic = s.initial_condition
+    if ic.kind == "rest":
+        qd_m = np.zeros(n)
+    elif ic.kind == "explicit":
+        qd_m = np.array(ic.qd_m0, dtype=np.float64)
+    else:
+        qd_m = _matched_rates(s, q0, ref0, s.controller.matched_k1())
+    qd_b = dynamics.zero_momentum_base_velocity(s.true_robot, q0, qd_m)
+    x0 = np.zeros(2 * (3 + n) + layout.n_states(s.controller, n))
+    x0[: 3 + n] = q0
+    x0[3 + n : 6 + n] = qd_b
+    x0[6 + n : 6 + 2 * n] = qd_m
+    if isinstance(s.controller, CNNL2Controller) and s.controller.derivative == "filter":
+        x0[-n:] = _matched_rates(s, q0, ref0, s.controller.k1)  # alpha(0), spec 2.5 option B
+    return x0
+
+
+@dataclasses.dataclass(frozen=True)
+class Prepared:
+    """A scenario packed into the arrays the compiled loop reads."""
+
+    pt: Array
+    pn: Array
+    cp: Array
+    ip: Array
+    so: Array
+    ref: Array
+    taud: Array
+    eff: Array
+    bias: Array
+    x0: Array
+    L: int
+    p_inputs: int
+    offsets: NDArray[np.int64]
+    spans: dict[str, tuple[int, int]]
+    width: int
+    n_rows: int
+
+
+def prepare(s: Scenario) -> Prepared:
+    """Tabulate and pack a scenario for the compiled loop (stage grid t_j = j dt / 2)."""
+    n = s.robot.n_joints
+    steps = s.n_steps
+    tj = np.arange(2 * steps + 1) * (0.5 * s.dt)
+    ref = np.ascontiguousarray(s.reference.evaluate(tj), dtype=np.float64)
+    if s.disturbance is None:
+        taud = np.zeros((tj.size, n))
+    else:
+        taud = np.ascontiguousarray(s.disturbance.evaluate(tj, n), dtype=np.float64)
+    eff, bias = fault_tables(s.faults, tj, n)
+    ctrl = s.controller
+    L = layout.network_size(ctrl, n)
+    cnn = isinstance(ctrl, CNNL2Controller)
+    p_inputs = layout.n_inputs(ctrl.input_map, n) if cnn else 0
+    ip = layout.pack_inputs(ctrl.input_map, s.reference.scale) if cnn else np.zeros(9)
+    offsets, spans, width = layout.log_layout(n, L, s.log_theta and L > 0, s.log_weights and L > 0)
+    return Prepared(
+        pt=s.true_robot.packed.copy(), pn=s.robot.packed.copy(), cp=layout.pack_controller(ctrl),
+        ip=ip, so=stop_options(s), ref=ref, taud=taud, eff=np.ascontiguousarray(eff),
+        bias=np.ascontiguousarray(bias), x0=initial_state(s, ref[0]), L=L, p_inputs=p_inputs,
+        offsets=offsets, spans=spans, width=width, n_rows=steps // s.log_every + 1,
+    )  # fmt: skip
+
+
+def finish(
+    s: Scenario, prep: Prepared, code: int, n_log: int, k: int, x: Array, log: Array
+) -> SimulationResult:
+    """The result of a finished run: the log cut into series, the invariants, the metrics."""
+    status = STATUS[code]
+    n = s.robot.n_joints
+    data = unpack_log(
+        log[:n_log], prep.spans, layout.SCALAR_GROUPS, {"W1": (prep.L, 2), "W2": (prep.L, n)}
+    )
+    if data["t"].size:
+        P, Lm = dynamics.momentum(s.true_robot, data["q"], data["qd"])
+        data["linear_momentum"], data["angular_momentum"] = P, Lm
+        data["center_of_mass"] = dynamics.center_of_mass(s.true_robot, data["q"])
+    message = stop_message(_MESSAGES, status, s, k)
+    return SimulationResult(s, status, message, data, run_metrics(s, data, status), x)
+
+
+def simulate(s: Scenario) -> SimulationResult:
+    """Run one planar scenario with fixed-step RK4 (compiled)."""
+    p = prepare(s)
+    log = np.zeros((p.n_rows, p.width))
+    code, n_log, k, x = _cl.run(
+        p.pt, p.pn, p.cp, p.ip, p.so, p.ref, p.taud, p.eff, p.bias, p.x0,
+        s.n_steps, s.log_every, p.L, p.p_inputs, p.offsets, log,
+    )  # fmt: skip
+    return finish(s, p, int(code), int(n_log), int(k), x, log)
+
+
+@njit(cache=True, parallel=True)
+def _run_batch(  # type: ignore[no-untyped-def]
+    PT, PN, CP, IP, SO, REF, TAUD, EFF, BIAS, X0, n_steps, log_every, L, p_inputs, lo, LOG, OUT, XF
+):
+    for b in prange(PT.shape[0]):
+        code, n_log, k, x = _cl.run(
+            PT[b], PN[b], CP[b], IP[b], SO[b], REF[b], TAUD[b], EFF[b], BIAS[b], X0[b],
+            n_steps, log_every, L, p_inputs, lo, LOG[b],
+        )  # fmt: skip
+        OUT[b, 0] = code
+        OUT[b, 1] = n_log
+        OUT[b, 2] = k
+        XF[b] = x
+
+
+def structure(s: Scenario) -> tuple[Any, ...]:
+    """What scenarios must share to run in one compiled batch."""
+    n = s.robot.n_joints
+    return (
+        n, layout.n_states(s.controller, n), s.n_steps, s.log_every, s.log_theta,
+        s.log_weights,
+    )  # fmt: skip
+
+
+def simulate_many(items: Sequence[Scenario]) -> list[SimulationResult]:
+    """Run scenarios of one :func:`structure` together in the compiled engine, on all the
+    threads numba allows; the same results as :func:`simulate` of each, in order."""
+    preps = [prepare(s) for s in items]
+    if len({(p.L, p.p_inputs, p.width) for p in preps}) != 1:
+        return [simulate(s) for s in items]
+    p0 = preps[0]
+
+    def stack(name: str) -> Array:
+        return np.ascontiguousarray(np.stack([getattr(p, name) for p in preps]))
+
+    LOG = np.zeros((len(items), p0.n_rows, p0.width))
+    OUT = np.zeros((len(items), 3), dtype=np.int64)
+    XF = np.zeros((len(items), p0.x0.size))
+    _run_batch(
+        stack("pt"), stack("pn"), stack("cp"), stack("ip"), stack("so"), stack("ref"),
+        stack("taud"), stack("eff"), stack("bias"), stack("x0"), items[0].n_steps,
+        items[0].log_every, p0.L, p0.p_inputs, p0.offsets, LOG, OUT, XF,
+    )  # fmt: skip
+    return [
+        finish(s, p, int(o[0]), int(o[1]), int(o[2]), xf, log)
+        for s, p, o, xf, log in zip(items, preps, OUT, XF, LOG, strict=True)
+    ]

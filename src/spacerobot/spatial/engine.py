@@ -1,0 +1,294 @@
+"""The spatial engine: a :class:`~spacerobot.simulation.scenario.Scenario` of a spatial robot,
+packed, run in the compiled loop of :mod:`spacerobot.spatial._loop`, and unpacked into a
+:class:`~spacerobot.simulation.result.SimulationResult`.
+
+The stages of a run: tabulate the reference, the disturbance and the actuator-fault tables on
+the RK4 stage grid, pack the robots, the task, the controller, the input map and the stop
+options (:mod:`spacerobot.spatial.layout`), compute the initial state at zero momentum with the
+TRUE model, run (the base quaternion renormalised after every step), and cut the log into series
+with the true plant's invariants and the base attitude. Singularities (sigma_min(J0) below the
+threshold), NaNs, divergence and an aborting torque limit come back as a status.
+
+Glossary
+--------
+q, v        : ``[p0, quat0 (x, y, z, w), q_m]`` and ``[v0, w0 (base frame), qd_m]``.
+x, x_d      : tool position and the reference (m);  z1 = x - x_d (m,) (attitude rows e_R).
+phi_0(t)    : base attitude change ``2 acos(|quat0(0) . quat0(t)|)`` (rad).
+
+References
+----------
+Design specification, sections 2.4 to 2.8 and 5.3 (initial conditions).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from spacerobot.control.controllers import CNNL2Controller
+from spacerobot.disturbances import fault_tables
+from spacerobot.simulation._shared import (
+    STATUS,
+    stop_message,
+    stop_messages,
+    stop_options,
+    unpack_log,
+)
+from spacerobot.simulation.result import SimulationResult, run_metrics
+from spacerobot.simulation.scenario import Scenario
+from spacerobot.spatial import _loop as _cl
+from spacerobot.spatial import layout
+from spacerobot.spatial.dynamics import (
+    center_of_mass,
+    end_effector_pose,
+    momentum,
+    zero_momentum_base_velocity,
+)
+
+__all__ = [
+    "base_attitude_angle",
+    "control_signals",
+    "initial_state",
+    "simulate",
+    "simulate_many",
+    "task_jacobian",
+]
+
+Array = NDArray[np.float64]
+
+_MESSAGES = stop_messages(
+    singularity="stopped at t = {t:.3f} s: sigma_min(J0) fell below {thr:g} (singularity)",
+    diverged="stopped at t = {t:.3f} s: |x - x_d| exceeded {div:g} m or the state blew up",
+)
+
+
+def _task_vector(s: Scenario, q0: Array) -> Array:
+    """tk = [frame row, m, R_d (9), mask (n), q_home (n)]."""
+    n = s.robot.n_joints
+    tk = np.zeros(layout.TK_MASK + 2 * n)
+    tk[layout.TK_FRAME] = s.robot.frame_id(s.frame)
+    tk[layout.TK_DIM] = s.task_dim
+    if s.desired_attitude is not None:
+        Rd = np.array(s.desired_attitude)
+    else:
+        Rd = end_effector_pose(s.robot, q0, frame=s.frame)[:3, :3].ravel()
+    tk[layout.TK_RD : layout.TK_RD + 9] = Rd
+    mask = np.ones(n) if s.task_joints is None else np.isin(np.arange(n), s.task_joints) * 1.0
+    tk[layout.TK_MASK : layout.TK_MASK + n] = mask
+    tk[layout.TK_MASK + n :] = q0[7:] if s.home is None else s.home
+    return tk
+
+
+def task_jacobian(scenario: Scenario, q: ArrayLike) -> tuple[Array, Array]:
+    """The task value and the controller's (nominal, masked) task Jacobian J0 at q.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Of a spatial robot.
+    q : array_like, shape (7+n,)
+
+    Returns
+    -------
+    x : ndarray, shape (m,)
+        Tool position (and e_R for a pose task).
+    J0 : ndarray, shape (m, n)
+        At zero momentum ``dx/dt = J0 qdot_m`` when only task joints move.
+    """
+    tk = _task_vector(scenario, np.array(scenario.initial_condition.q0))
+    x, J, _, _, _ = _cl.task_jacobian(scenario.robot.packed, tk, np.array(q, dtype=np.float64))
+    return x, J
+
+
+def _matched_rates(s: Scenario, q0: Array, tk: Array, ref0: Array) -> Array:
+    """q_bar(0) with W = 0: J0^+ (-k1 z1 + xdot_d) + N q_null(0)."""
+    x, J, _, _, _ = _cl.task_jacobian(s.robot.packed, tk, q0)
+    m = s.task_dim
+    xd0, xd1 = np.zeros(m), np.zeros(m)
+    xd0[:3], xd1[:3] = ref0[0], ref0[1]
+    v = -s.controller.matched_k1() * (x - xd0) + xd1
+    k_null = layout.spatial_field(s.controller, "k_null") if isinstance(s.controller, CNNL2Controller) else 0.0
+    qn = -k_null * (q0[7:] - tk[layout.TK_MASK + s.robot.n_joints :])
+    out: Array = np.linalg.lstsq(J, v - J @ qn, rcond=None)[0] + qn  # J^+ b, also if singular
+    return out
+
+
+def initial_state(scenario: Scenario) -> Array:
+    """The augmented initial state ``[q0, v0, W1 = 0, W2 = 0, alpha = q_bar(0)]``.
+
+    Returns
+    -------
+    ndarray, shape (13 + 2n + controller states,)
+        The base velocity gives zero total momentum with the true model.
+    """
+    s = scenario
+    n, m = s.robot.n_joints, s.task_dim
+    q0 = np.array(s.initial_condition.q0)
+    tk = _task_vector(s, q0)
+    ref0 = s.reference.evaluate(np.zeros(1))[0]
+    ic = s.initial_condition
+    if ic.kind == "rest":
+        v_m = np.zeros(n)
+    elif ic.kind == "explicit":
+        v_m = np.array(ic.qd_m0, dtype=np.float64)
+    else:
+        v_m = _matched_rates(s, q0, tk, ref0)
+    x0 = np.zeros(s.robot.nq + s.robot.nv + layout.n_states(s.controller, n, m))
+    x0[: s.robot.nq] = q0
+    x0[s.robot.nq : s.robot.nq + 6] = zero_momentum_base_velocity(s.true_robot, q0, v_m)
+    x0[s.robot.nq + 6 : s.robot.nq + s.robot.nv] = v_m
+    c = s.controller
+    if isinstance(c, CNNL2Controller) and c.derivative == "filter":
+        x0[-n:] = _matched_rates(s, q0, tk, ref0)  # alpha(0) = q_bar(0), W = 0
+    return x0
+
+
+@dataclasses.dataclass(frozen=True)
+class Prepared:
+    """A scenario packed into the arrays the compiled loop reads."""
+
+    pt: tuple[Any, Any, Any]
+    pn: tuple[Any, Any, Any]
+    tk: Array
+    cp: Array
+    ip: Array
+    so: Array
+    ref: Array
+    taud: Array
+    eff: Array
+    bias: Array
+    x0: Array
+    L: int
+    offsets: NDArray[np.int64]
+    spans: dict[str, tuple[int, int]]
+    width: int
+
+
+def prepare(s: Scenario, *, tables: bool = True) -> Prepared:
+    """Tabulate and pack a scenario for the compiled loop (``tables=False``: one row, t = 0)."""
+    n, m = s.robot.n_joints, s.task_dim
+    tj = np.arange(2 * s.n_steps + 1 if tables else 1) * (0.5 * s.dt)
+    ref = np.ascontiguousarray(s.reference.evaluate(tj), dtype=np.float64)
+    if s.disturbance is None:
+        taud = np.zeros((tj.size, n))
+    else:
+        taud = np.ascontiguousarray(s.disturbance.evaluate(tj, n), dtype=np.float64)
+        if taud.shape != (tj.size, n):
+            raise ValueError(f"disturbance: evaluate returned shape {taud.shape}")
+    eff, bias = fault_tables(s.faults, tj, n)
+    c = s.controller
+    input_map = c.input_map if isinstance(c, CNNL2Controller) else CNNL2Controller().input_map
+    offsets, spans, width = layout.log_layout(n, m)
+    q0 = np.array(s.initial_condition.q0)
+    return Prepared(
+        pt=s.true_robot.packed, pn=s.robot.packed, tk=_task_vector(s, q0),
+        cp=layout.pack_controller(c), ip=layout.pack_inputs(input_map, s.reference.scale),
+        so=stop_options(s), ref=ref, taud=taud, eff=np.ascontiguousarray(eff),
+        bias=np.ascontiguousarray(bias), x0=initial_state(s), L=layout.network_size(c, n, m),
+        offsets=offsets, spans=spans, width=width,
+    )  # fmt: skip
+
+
+def base_attitude_angle(quaternions: ArrayLike) -> Array:
+    """Angle of the base rotation since the first sample, ``2 acos(|quat(0) . quat(t)|)``.
+
+    Parameters
+    ----------
+    quaternions : array_like, shape (T, 4)
+        Unit base quaternions (x, y, z, w).
+
+    Returns
+    -------
+    ndarray, shape (T,)
+        In rad, in [0, pi].
+    """
+    Q = np.asarray(quaternions, dtype=np.float64)
+    Q = Q / np.linalg.norm(Q, axis=1, keepdims=True)
+    dots = np.clip(np.abs(Q @ Q[0]), 0.0, 1.0)
+    out: Array = 2.0 * np.arccos(dots)
+    return out
+
+
+def _series(s: Scenario, log: Array, spans: dict[str, tuple[int, int]]) -> dict[str, Array]:
+    data = unpack_log(log, spans, layout.SCALAR_GROUPS)
+    q, v = np.ascontiguousarray(data["q"]), np.ascontiguousarray(data["v"])
+    data["base_quaternion"] = q[:, 3:7].copy()
+    data["quaternion_norm"] = np.linalg.norm(q[:, 3:7], axis=1)
+    data["base_attitude_angle"] = base_attitude_angle(q[:, 3:7]) if len(q) else np.zeros(0)
+    if len(q):
+        P, Lm = momentum(s.true_robot, q, v)
+        data["linear_momentum"], data["angular_momentum"] = P, Lm
+        data["center_of_mass"] = center_of_mass(s.true_robot, q)
+    return data
+
+
+def simulate(scenario: Scenario) -> SimulationResult:
+    """Run one spatial scenario with fixed-step RK4 (compiled)."""
+    s = scenario
+    p = prepare(s)
+    log = np.zeros((s.n_steps // s.log_every + 1, p.width))
+    code, n_log, k, x = _cl.run(
+        p.pt, p.pn, p.tk, p.cp, p.ip, p.so, p.ref, p.taud, p.eff, p.bias, p.x0, s.n_steps,
+        s.log_every, p.L, p.offsets, log,
+    )  # fmt: skip
+    status = STATUS[int(code)]
+    data = _series(s, log[: int(n_log)], p.spans)
+    message = stop_message(_MESSAGES, status, s, int(k))
+    return SimulationResult(s, status, message, data, run_metrics(s, data, status), x)
+
+
+def structure(s: Scenario) -> tuple[Any, ...]:
+    """What scenarios must share to run in one compiled batch."""
+    n, m = s.robot.n_joints, s.task_dim
+    return n, m, layout.n_states(s.controller, n, m), s.n_steps, s.log_every
+
+
+def simulate_many(items: Sequence[Scenario]) -> list[SimulationResult]:
+    """Run scenarios of one :func:`structure`, in order (one after the other)."""
+    return [simulate(s) for s in items]
+
+
+def control_signals(
+    scenario: Scenario, state: ArrayLike | None = None, t: float = 0.0
+) -> dict[str, Array]:
+    """One evaluation of the closed-loop right-hand side (the simulator's own code).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Of a spatial robot.
+    state : array_like, optional
+        An augmented state; default :func:`initial_state`.
+    t : float
+        Time (s) of the reference, the disturbance and the faults.
+
+    Returns
+    -------
+    dict of str to ndarray
+        The logged groups of the result's ``data`` at this state (without the momentum series)
+        and ``"rate"``, the augmented-state derivative.
+    """
+    s = scenario
+    p = prepare(s, tables=False)
+    x = p.x0 if state is None else np.array(state, dtype=np.float64)
+    times = np.array([float(t)])
+    ref = np.ascontiguousarray(s.reference.evaluate(times))[0]
+    n = s.robot.n_joints
+    taud = (
+        np.zeros(n)
+        if s.disturbance is None
+        else np.asarray(s.disturbance.evaluate(times, n))[0]
+    )
+    eff, bias = fault_tables(s.faults, times, n)
+    dx = np.zeros_like(x)
+    row = np.zeros(p.width)
+    _cl.rhs(p.pt, p.pn, p.tk, p.cp, p.ip, p.so, ref, np.ascontiguousarray(taud, dtype=np.float64),
+            np.ascontiguousarray(eff[0]), np.ascontiguousarray(bias[0]), float(t), x, dx, p.L,
+            p.offsets, row, True)  # fmt: skip
+    out = {name: row[o : o + w].copy() for name, (o, w) in p.spans.items()}
+    out["rate"] = dx
+    return out
