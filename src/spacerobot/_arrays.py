@@ -50,7 +50,9 @@ def as_states(q: ArrayLike, d: int, name: str = "q") -> tuple[Array, bool]:
     """q as a C-contiguous (N, d) array, and whether the caller gave a single state (d,)."""
     arr = as_real(name, q)
     if arr.shape[-1:] != (d,) or arr.ndim not in (1, 2):
-        raise ValueError(f"{name}: expected shape ({d},) or (N, {d}) for this robot, got {arr.shape}")
+        raise ValueError(
+            f"{name}: expected shape ({d},) or (N, {d}) for this robot, got {arr.shape}"
+        )
     single = arr.ndim == 1
     return (arr.reshape(1, d) if single else arr), single
 

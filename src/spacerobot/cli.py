@@ -179,8 +179,9 @@ def _validate(args: argparse.Namespace) -> int:
     from spacerobot.config import load_scenario
 
     scenario, _ = load_scenario(args.scenario)
-    print(f"{args.scenario}: valid ({scenario.name}: {scenario.controller.name}, "
-          f"{scenario.reference.name}, {scenario.t_final:g} s at dt = {scenario.dt:g} s)")  # fmt: skip
+    print(f"{args.scenario}: valid ({scenario.name}: {scenario.kind} {scenario.robot.name}, "
+          f"{scenario.controller.name}, {scenario.reference.name}, {scenario.t_final:g} s at "
+          f"dt = {scenario.dt:g} s)")  # fmt: skip
     return EXIT_OK
 
 
@@ -191,7 +192,7 @@ def _simulate(args: argparse.Namespace) -> int:
     scenario, spec = load_scenario(args.scenario)
     out = Path(args.out) if args.out else Path("results") / _safe_name(scenario.name)
     _check_writable(out)
-    from spacerobot.simulation.closed_loop import simulate
+    from spacerobot.simulation.runner import simulate
 
     result = simulate(scenario)
     _atomic_dir(out, lambda tmp: write_run(tmp, result, spec, plot=args.plot or spec.outputs.plot))
@@ -282,14 +283,16 @@ def _tune(args: argparse.Namespace) -> int:
 def _list(args: argparse.Namespace) -> int:
     from spacerobot.control.controllers import CONTROLLERS
     from spacerobot.disturbances import DISTURBANCES
-    from spacerobot.references import REFERENCES
-    from spacerobot.scenarios import PAPER_CASES
+    from spacerobot.scenarios import PAPER_CASES, ROBOT_PRESETS
     from spacerobot.uncertainty import UNCERTAINTY_PRESETS
 
     rows = {
-        "robots": ["paper2015"],
+        "robots (planar)": [p.name for p in ROBOT_PRESETS.values() if p.kind == "planar"],
+        "robots (spatial)": [p.name for p in ROBOT_PRESETS.values() if p.kind == "spatial"]
+        + ["urdf = PATH"],
         "controllers": sorted(CONTROLLERS),
-        "references": sorted(n for n in REFERENCES if n != "callable"),
+        "references (planar)": ["circle", "line", "lissajous", "point_to_point"],
+        "references (spatial)": ["circle", "point"],
         "disturbances": sorted(
             [
                 "paper",
@@ -301,7 +304,7 @@ def _list(args: argparse.Namespace) -> int:
         "paper cases": list(PAPER_CASES),
     }
     for key, names in rows.items():
-        print(f"{key + ':':22s}{', '.join(names)}")
+        print(f"{key + ':':24s}{', '.join(names)}")
     return EXIT_OK
 
 

@@ -22,12 +22,12 @@ Design specification, sections 1.2 to 1.8; Featherstone (2008) for the spatial a
 
 from __future__ import annotations
 
+import importlib
 from types import ModuleType
 from typing import Any
 
-from numpy.typing import ArrayLike, NDArray
-
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from spacerobot.planar.model import PlanarRobot
 
@@ -49,35 +49,31 @@ __all__ = [
 ]
 
 Array = NDArray[np.float64]
-_ENGINES: dict[bool, ModuleType] = {}
+_ENGINES: dict[str, ModuleType] = {}
 
 
 def _engine(robot: Any, **spatial_options: Any) -> ModuleType:
     """The dynamics module of ``robot``'s engine; planar robots refuse spatial options."""
-    planar = type(robot) is PlanarRobot or isinstance(robot, PlanarRobot)
-    module = _ENGINES.get(planar)
-    if module is None:
-        if planar:
-            from spacerobot.planar import dynamics as module
-        else:
-            from spacerobot.spatial import dynamics as module  # type: ignore[no-redef]
-            from spacerobot.spatial.model import SpatialRobot
-
-            if not isinstance(robot, SpatialRobot):
-                raise ValueError(f"robot: expected a PlanarRobot or a SpatialRobot, got {robot!r}")
-        _ENGINES[planar] = module
-    elif not planar:
-        from spacerobot.spatial.model import SpatialRobot
-
-        if not isinstance(robot, SpatialRobot):
-            raise ValueError(f"robot: expected a PlanarRobot or a SpatialRobot, got {robot!r}")
-    if planar:
+    if isinstance(robot, PlanarRobot):
         for name, (value, default) in spatial_options.items():
             if value != default:
                 raise ValueError(
                     f"{name}: applies to spatial robots only (a planar robot has one "
                     "end-effector); leave it out"
                 )
+        return _module("planar")
+    from spacerobot.spatial.model import SpatialRobot
+
+    if not isinstance(robot, SpatialRobot):
+        raise ValueError(f"robot: expected a PlanarRobot or a SpatialRobot, got {robot!r}")
+    return _module("spatial")
+
+
+def _module(kind: str) -> ModuleType:
+    """spacerobot.<kind>.dynamics, imported once."""
+    module = _ENGINES.get(kind)
+    if module is None:
+        module = _ENGINES[kind] = importlib.import_module(f"spacerobot.{kind}.dynamics")
     return module
 
 
@@ -108,7 +104,7 @@ def end_effector_jacobian(
     if isinstance(robot, PlanarRobot):
         out: Array = engine.end_effector_jacobian(robot, q)
         return out
-    return engine.end_effector_jacobian(robot, q, frame=frame, reference=reference)  # type: ignore[no-any-return]
+    return engine.end_effector_jacobian(robot, q, frame=frame, reference=reference)
 
 
 def mass_matrix(robot: Any, q: ArrayLike) -> Array:
@@ -138,7 +134,7 @@ def generalized_jacobian(
     if isinstance(robot, PlanarRobot):
         out: Array = engine.generalized_jacobian(robot, q)
         return out
-    return engine.generalized_jacobian(robot, q, frame=frame, position_only=position_only)  # type: ignore[no-any-return]
+    return engine.generalized_jacobian(robot, q, frame=frame, position_only=position_only)
 
 
 def reduced_inertia(robot: Any, q: ArrayLike) -> Array:

@@ -2,7 +2,8 @@
 
 A results folder holds ``timeseries.csv`` / ``timeseries.parquet`` (one column per logged
 signal component), ``summary.json`` (status, message, metrics), ``scenario.toml`` (the fully
-resolved scenario, so the run can be repeated exactly) and, on request, figures.
+resolved scenario, so the run can be repeated exactly) and, on request, ``overview.png`` and
+the animation ``animation.gif``, for planar and spatial runs alike.
 """
 
 from __future__ import annotations
@@ -59,7 +60,7 @@ def write_run(
     """Write one run's results folder (see module docstring)."""
     import tomli_w
 
-    from spacerobot.config import scenario_to_dict
+    from spacerobot.config.load import scenario_to_dict
 
     frame = timeseries_frame(result)
     formats = spec.outputs.formats
@@ -81,40 +82,73 @@ def write_run(
 
 
 def _plots(folder: Path, result: SimulationResult) -> None:
+    """``overview.png`` (four panels) and ``animation.gif`` of the run."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from spacerobot.animation import write_animation
+
+    spatial = result.scenario.kind == "spatial"
+    fig = plt.figure(figsize=(8, 6), constrained_layout=True)
+    (_overview_spatial if spatial else _overview_planar)(fig, result)
+    fig.savefig(folder / "overview.png", dpi=120)
+    plt.close(fig)
+    if result.data["t"].size >= 2:
+        write_animation(folder / "animation.gif", result)
+
+
+def _error_and_torques(fig: Any, result: SimulationResult, pos: int) -> None:
     d = result.data
     t = d["t"]
-    fig, axes = plt.subplots(2, 2, figsize=(8, 6), constrained_layout=True)
-    ax = axes[0, 0]
+    ax = fig.add_subplot(2, 2, 2)
+    ax.semilogy(t, np.linalg.norm(d["z1"][:, :pos], axis=1) + 1e-16)
+    ax.set(xlabel="t (s)", ylabel="|z1| (m)", title="position error")
+    ax = fig.add_subplot(2, 2, 3)
+    ax.plot(t, d["tau"])
+    ax.set(xlabel="t (s)", ylabel="tau (N m)", title="joint torques")
+
+
+def _overview_planar(fig: Any, result: SimulationResult) -> None:
+    d = result.data
+    ax = fig.add_subplot(2, 2, 1)
     ax.plot(d["xd"][:, 0], d["xd"][:, 1], "-", label="desired")
     ax.plot(d["x"][:, 0], d["x"][:, 1], "--", label="actual")
     ax.set(xlabel="x (m)", ylabel="y (m)", aspect="equal", title="end-effector")
     ax.legend()
-    ax = axes[0, 1]
-    ax.semilogy(t, np.linalg.norm(d["z1"], axis=1) + 1e-16)
-    ax.set(xlabel="t (s)", ylabel="|z1| (m)", title="position error")
-    ax = axes[1, 0]
-    ax.plot(t, d["tau"])
-    ax.set(xlabel="t (s)", ylabel="tau (N m)", title="joint torques")
-    ax = axes[1, 1]
-    ax.plot(t, d["W1_fro"], label="|W1|_F")
-    ax.plot(t, d["W2_fro"], label="|W2|_F")
+    _error_and_torques(fig, result, 2)
+    ax = fig.add_subplot(2, 2, 4)
+    ax.plot(d["t"], d["W1_fro"], label="|W1|_F")
+    ax.plot(d["t"], d["W2_fro"], label="|W2|_F")
     ax.set(xlabel="t (s)", ylabel="Frobenius norm", title="network weights")
     ax.legend()
-    fig.savefig(folder / "overview.png", dpi=120)
-    plt.close(fig)
+
+
+def _overview_spatial(fig: Any, result: SimulationResult) -> None:
+    d = result.data
+    ax = fig.add_subplot(2, 2, 1, projection="3d")
+    ax.plot(*d["xd"].T, "-", label="desired")
+    ax.plot(*d["x"].T, "--", label="actual")
+    ax.set(xlabel="x (m)", ylabel="y (m)", zlabel="z (m)", title="tool point")
+    ax.set_aspect("equal")
+    ax.legend()
+    _error_and_torques(fig, result, 3)
+    ax = fig.add_subplot(2, 2, 4)
+    ax.plot(d["t"], np.degrees(d["base_attitude_angle"]))
+    ax.set(xlabel="t (s)", ylabel="angle (deg)", title="base attitude change")
 
 
 def schema_text() -> str:
     """The scenario file format, field by field, with unit, default and symbol."""
-    from spacerobot.config import ScenarioFile
+    from spacerobot.config.schema import ScenarioFile
 
     lines = [
-        "# spacerobot scenario file (TOML). Every key is optional; defaults reproduce case C1.",
+        "# spacerobot scenario file (TOML), for planar and spatial robots. Every key is",
+        '# optional: with kind = "planar" (the default) the defaults reproduce the paper\'s case',
+        '# C1; with kind = "spatial" they track a 3-D circle with the satellite_7dof robot.',
+        "# Fields marked 'Planar' or 'Spatial' apply to that kind only; a default written None",
+        "# is the kind's own (given in the description).",
         "",
     ]
     _describe(ScenarioFile, "", lines)
@@ -124,7 +158,7 @@ def schema_text() -> str:
 def _describe(model: Any, prefix: str, lines: list[str]) -> None:
     from pydantic import BaseModel
 
-    from spacerobot.config import _models_in
+    from spacerobot.config.errors import models_in as _models_in
 
     nested: list[tuple[str, list[Any], bool]] = []
     for name, field in model.model_fields.items():
@@ -157,7 +191,7 @@ def _default_text(field: Any) -> str:
 def _describe_fields(model: Any, lines: list[str]) -> None:
     from pydantic import BaseModel
 
-    from spacerobot.config import _models_in
+    from spacerobot.config.errors import models_in as _models_in
 
     for name, field in model.model_fields.items():
         subs = [m for m in _models_in(field.annotation) if issubclass(m, BaseModel)]

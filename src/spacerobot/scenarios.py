@@ -202,7 +202,7 @@ def circle_scenario(
     -------
     Scenario
     """
-    from spacerobot.spatial.dynamics import end_effector_pose
+    from spacerobot.spatial.closed_form import frame_pose
 
     nominal, defaults = _spatial_robot(robot)
     for key, value in defaults.items():
@@ -212,9 +212,11 @@ def circle_scenario(
         q0[7:] = options["home"]
     probe = Circle3D(centre=(0.0, 0.0, 0.0), radius=radius, normal=normal, omega=omega)
     u = probe.in_plane_axes[0]
-    x0 = end_effector_pose(nominal, q0, frame=options.get("frame"))[:3, 3]
+    x0 = frame_pose(nominal, q0, options.get("frame"))[:3, 3]
     centre = x0 - (radius - initial_error) * u
-    reference = dataclasses.replace(probe, centre=tuple(float(c) for c in centre))
+    reference = dataclasses.replace(
+        probe, centre=(float(centre[0]), float(centre[1]), float(centre[2]))
+    )
     options.setdefault("initial_condition", InitialCondition(q0=tuple(float(v) for v in q0)))
     options.setdefault("t_final", 10.0)
     options.setdefault("divergence_limit", 5.0)
@@ -234,7 +236,9 @@ def _spatial_robot(robot: Any) -> tuple[Any, dict[str, Any]]:
         from spacerobot.spatial.model import SpatialRobot
 
         if not isinstance(robot, SpatialRobot):
-            raise ValueError(f"robot: expected a spatial preset name or a SpatialRobot, got {robot!r}")
+            raise ValueError(
+                f"robot: expected a spatial preset name or a SpatialRobot, got {robot!r}"
+            )
         return robot, {}
     preset = ROBOT_PRESETS.get(robot)
     if preset is None or preset.kind != "spatial":
@@ -242,4 +246,3 @@ def _spatial_robot(robot: Any) -> tuple[Any, dict[str, Any]]:
         raise ValueError(f"robot: unknown {robot!r}; choose one of {', '.join(names)}")
     defaults = {"frame": preset.tool, "task_joints": preset.task_joints, "home": preset.home}
     return preset.build(), defaults
-

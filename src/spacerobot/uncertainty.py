@@ -42,7 +42,9 @@ def _factors(preset: str, n_bodies: int, delta: float, seed: int) -> tuple[list[
     return list(fm), list(fi)
 
 
-def true_robot(robot: RobotT, preset: str = "paper", *, delta: float = 0.3, seed: int = 0) -> RobotT:
+def true_robot(
+    robot: RobotT, preset: str = "paper", *, delta: float = 0.3, seed: int = 0
+) -> RobotT:
     """The true plant for an uncertainty preset.
 
     Parameters
@@ -104,7 +106,7 @@ def _spatial(nominal: RobotT, preset: str, delta: float, seed: int) -> RobotT:
             "or ideal for a spatial robot"
         )
     fm, fi = _factors(preset, nominal.n_bodies, delta, seed)
-    out: RobotT = dataclasses.replace(  # type: ignore[assignment]
+    out: RobotT = dataclasses.replace(
         nominal,
         masses=nominal.masses * np.array(fm),
         inertias=nominal.inertias * np.array(fi)[:, None, None],

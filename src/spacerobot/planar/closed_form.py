@@ -15,18 +15,21 @@ Design specification, sections 1.2, 1.3 and 1.7.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from spacerobot.planar.model import PlanarRobot
 
 __all__ = ["center_of_mass", "end_effector", "generalized_jacobian"]
 
 
+def _floats(q: ArrayLike) -> list[float]:
+    return [float(v) for v in np.asarray(q, dtype=np.float64).reshape(-1)]
+
+
 def _points(
-    robot: PlanarRobot, q: Sequence[float]
+    robot: PlanarRobot, q: list[float]
 ) -> tuple[list[float], list[float], list[float], list[float]]:
     """Pivots (px, py), n + 2 of them, and body CoMs (cx, cy), n + 1 (spec 1.2)."""
     n = robot.n_joints
@@ -53,15 +56,15 @@ def _masses(robot: PlanarRobot) -> list[float]:
     return [robot.base_mass, *robot.link_masses]
 
 
-def end_effector(robot: PlanarRobot, q: Sequence[float]) -> NDArray[np.float64]:
+def end_effector(robot: PlanarRobot, q: ArrayLike) -> NDArray[np.float64]:
     """End-effector position (2,) at one configuration q (3 + n,)."""
-    px, py, _, _ = _points(robot, [float(v) for v in q])
+    px, py, _, _ = _points(robot, _floats(q))
     return np.array([px[-1], py[-1]])
 
 
-def center_of_mass(robot: PlanarRobot, q: Sequence[float]) -> NDArray[np.float64]:
+def center_of_mass(robot: PlanarRobot, q: ArrayLike) -> NDArray[np.float64]:
     """System centre of mass (2,) at one configuration q (3 + n,)."""
-    _, _, cx, cy = _points(robot, [float(v) for v in q])
+    _, _, cx, cy = _points(robot, _floats(q))
     mt = sx = sy = 0.0
     for mi, x, y in zip(_masses(robot), cx, cy, strict=True):
         mt += mi
@@ -70,10 +73,10 @@ def center_of_mass(robot: PlanarRobot, q: Sequence[float]) -> NDArray[np.float64
     return np.array([sx / mt, sy / mt])
 
 
-def generalized_jacobian(robot: PlanarRobot, q: Sequence[float]) -> NDArray[np.float64]:
+def generalized_jacobian(robot: PlanarRobot, q: ArrayLike) -> NDArray[np.float64]:
     """``J* = J_m - J_b H_b^-1 H_bm`` (2, n) at one configuration (spec 1.7)."""
     n = robot.n_joints
-    px, py, cx, cy = _points(robot, [float(v) for v in q])
+    px, py, cx, cy = _points(robot, _floats(q))
     m = _masses(robot)
     Hb = np.zeros((3, 3))
     Hbm = np.zeros((3, n))

@@ -24,7 +24,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from spacerobot._arrays import as_states, out as _out, rows as _rows
+from spacerobot._arrays import as_states
+from spacerobot._arrays import out as _out
+from spacerobot._arrays import rows as _rows
 from spacerobot.planar import _kernels as _k
 from spacerobot.planar.model import PlanarRobot
 

@@ -113,9 +113,10 @@ def prepare(s: Scenario) -> Prepared:
     eff, bias = fault_tables(s.faults, tj, n)
     ctrl = s.controller
     L = layout.network_size(ctrl, n)
-    cnn = isinstance(ctrl, CNNL2Controller)
-    p_inputs = layout.n_inputs(ctrl.input_map, n) if cnn else 0
-    ip = layout.pack_inputs(ctrl.input_map, s.reference.scale) if cnn else np.zeros(9)
+    p_inputs, ip = 0, np.zeros(layout.IP_SIZE)
+    if isinstance(ctrl, CNNL2Controller):
+        p_inputs = layout.n_inputs(ctrl.input_map, n)
+        ip = layout.pack_inputs(ctrl.input_map, s.reference.scale)
     offsets, spans, width = layout.log_layout(n, L, s.log_theta and L > 0, s.log_weights and L > 0)
     return Prepared(
         pt=s.true_robot.packed.copy(), pn=s.robot.packed.copy(), cp=layout.pack_controller(ctrl),

@@ -25,9 +25,7 @@ Design specification, sections 1.5, 1.6 and 1.10; Zhang et al. (2015), eq. (1).
 
 from __future__ import annotations
 
-import dataclasses
 import math
-from collections.abc import Callable
 from typing import Literal
 
 import numpy as np

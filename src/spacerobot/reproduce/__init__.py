@@ -14,7 +14,7 @@ and writes into one folder:
 The modules: :mod:`~spacerobot.reproduce.cases` (what is simulated),
 :mod:`~spacerobot.reproduce.evaluation` (metrics, gamma* and Theorem 4 tables),
 :mod:`~spacerobot.reproduce.claims` (verdict rules), :mod:`~spacerobot.reproduce.figures`,
-:mod:`~spacerobot.reproduce.animation`, :mod:`~spacerobot.reproduce.tables`,
+:mod:`~spacerobot.animation`, :mod:`~spacerobot.reproduce.tables`,
 :mod:`~spacerobot.reproduce.report`, :mod:`~spacerobot.reproduce.parameters` and the
 orchestration in :mod:`spacerobot.reproduce.run`.
 

@@ -10,6 +10,7 @@ from typing import Any
 
 from spacerobot.control.controllers import CNNL2Controller
 from spacerobot.disturbances import PaperDisturbance
+from spacerobot.planar import layout
 from spacerobot.references import Circle
 from spacerobot.simulation.scenario import Scenario
 
@@ -71,7 +72,8 @@ def _controller_rows(c: CNNL2Controller) -> list[dict[str, Any]]:
         _row("W_hat(0)", "0", "-", PAPER + " (the estimate, spec 7 item 14)", "initial weights"),
         _row(
             "X",
-            f"{c.input_map.kind}, {c.input_map.n_inputs(2)} channels, L = {c.network_size(2)}",
+            f"{c.input_map.kind}, {layout.n_inputs(c.input_map, 2)} channels, "
+            f"L = {layout.network_size(c, 2)}",
             "-",
             "spec decision, section 2.3 (55 = 1 + 3 x 18 from Table 1)",
             "network input",
@@ -116,7 +118,7 @@ def _task_rows(s: Scenario, t_final: float) -> list[dict[str, Any]]:
             ),
             _row("phi0", round(ref.phase, 7), "rad", "spec decision, section 5.3", "start phase"),
         ]
-    q0 = s.initial_condition.q0
+    q0 = s.initial_condition.q0 or ()
     rows += [
         _row(
             "q(0)",

@@ -275,7 +275,7 @@ class _Outputs:
         )
 
     def _animate(self) -> None:
-        from spacerobot.reproduce.animation import write_gif
+        from spacerobot.animation import write_gif
 
         run = self.runs["C1"]
         path = write_gif(

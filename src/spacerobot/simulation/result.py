@@ -41,7 +41,9 @@ SPATIAL_KEYS = (
 
 def metric_names(kind: str) -> tuple[str, ...]:
     """Every metric key of a run of a ``"planar"`` or ``"spatial"`` robot."""
-    extra = (*GAMMA_KEYS, "gamma_mu", "W1_ls_fro2", "W2_ls_fro2") if kind == "planar" else SPATIAL_KEYS
+    extra = (
+        (*GAMMA_KEYS, "gamma_mu", "W1_ls_fro2", "W2_ls_fro2") if kind == "planar" else SPATIAL_KEYS
+    )
     return (*METRIC_KEYS, *extra, "final_time", "status")
 
 

@@ -176,7 +176,7 @@ class Scenario:
 
     @property
     def kind(self) -> str:
-        """"planar" or "spatial", from the type of the robot."""
+        """ "planar" or "spatial", from the type of the robot."""
         return "planar" if isinstance(self.robot, PlanarRobot) else "spatial"
 
     @property
@@ -233,7 +233,9 @@ def _validate_common(s: Scenario) -> None:
             f"torque_limit_mode: choose 'saturate' or 'abort', got {s.torque_limit_mode!r}"
         )
     if not isinstance(s.initial_condition, InitialCondition):
-        raise ValueError(f"initial_condition: expected an InitialCondition, got {s.initial_condition!r}")
+        raise ValueError(
+            f"initial_condition: expected an InitialCondition, got {s.initial_condition!r}"
+        )
     n = s.robot.n_joints
     qd_m0 = s.initial_condition.qd_m0
     if qd_m0 is not None and len(qd_m0) != n:
@@ -255,7 +257,9 @@ def _validate_planar(s: Scenario) -> None:
         raise ValueError("robot: end-effector tracking in the plane needs at least 2 joints")
     check_controller(s.controller)
     if s.reference.dim != 2:
-        raise ValueError(f"reference: a planar robot needs a planar reference, got {s.reference.name!r}")
+        raise ValueError(
+            f"reference: a planar robot needs a planar reference, got {s.reference.name!r}"
+        )
     for field in ("frame", "task_joints", "home", "desired_attitude"):
         if getattr(s, field) is not None:
             raise ValueError(f"{field}: applies to spatial robots only; leave it out")
@@ -285,12 +289,16 @@ def _validate_spatial(s: Scenario) -> None:
     if s.task not in TASKS:
         raise ValueError(f"task: unknown {s.task!r}; choose one of {tuple(TASKS)}")
     if s.reference.dim != 3:
-        raise ValueError(f"reference: a spatial robot needs a 3-D reference, got {s.reference.name!r}")
+        raise ValueError(
+            f"reference: a spatial robot needs a 3-D reference, got {s.reference.name!r}"
+        )
     if s.task_joints is not None:
         try:
             tj = tuple(check.index("task_joints", j) for j in s.task_joints)
         except TypeError:
-            raise ValueError(f"task_joints: expected joint indices, got {s.task_joints!r}") from None
+            raise ValueError(
+                f"task_joints: expected joint indices, got {s.task_joints!r}"
+            ) from None
         if not tj or len(set(tj)) != len(tj) or not all(0 <= j < n for j in tj):
             raise ValueError(f"task_joints: expected distinct joint indices in 0..{n - 1}")
         if len(tj) < s.task_dim:

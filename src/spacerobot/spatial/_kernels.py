@@ -41,22 +41,22 @@ from typing import Any
 import numpy as np
 from numba import njit
 
+from spacerobot.spatial._packing import (  # noqa: F401  (the kernels' layout, re-exported)
+    BASE,
+    G_A,
+    G_B,
+    G_C,
+    G_I,
+    G_K,
+    G_M,
+    G_P,
+    G_R,
+    G_WIDTH,
+    PRISMATIC,
+    REVOLUTE,
+)
+
 _OPTS: dict[str, Any] = {"cache": True, "nogil": True, "error_model": "numpy", "boundscheck": False}
-
-BASE = 0
-REVOLUTE = 1
-PRISMATIC = 2
-
-# geom columns
-G_R = 0
-G_P = 9
-G_A = 12
-G_K = 15
-G_B = 24
-G_M = 27
-G_C = 28
-G_I = 31
-G_WIDTH = 40
 
 # workspace columns
 W_R = 0

@@ -44,8 +44,6 @@ import numpy as np
 from numba import njit
 
 from spacerobot.control.chebyshev import basis_into, basis_rate_into
-from spacerobot.spatial import _kernels as _k
-
 from spacerobot.simulation._shared import (
     SO_DIV_STATE,
     SO_DIV_Z1,
@@ -59,6 +57,7 @@ from spacerobot.simulation._shared import (
     ST_OK,
     ST_SING,
 )
+from spacerobot.spatial import _kernels as _k
 from spacerobot.spatial.layout import (
     CP_ETA1,
     CP_ETA2,
@@ -623,8 +622,23 @@ def run(pt, pn, tk, cp, ip, so, REF, TAUD, EFF, BIAS, x0, n_steps, log_every, L,
             _stage(x, a, ks[s], xs)
             r = j + (2 if s == 2 else 1)
             sig, _, hit = rhs(
-                pt, pn, tk, cp, ip, so, REF[r], TAUD[r], EFF[r], BIAS[r], t + a, xs, ks[s + 1], L,
-                lo, dummy, False,
+                pt,
+                pn,
+                tk,
+                cp,
+                ip,
+                so,
+                REF[r],
+                TAUD[r],
+                EFF[r],
+                BIAS[r],
+                t + a,
+                xs,
+                ks[s + 1],
+                L,
+                lo,
+                dummy,
+                False,
             )
             if not sig >= so[SO_SING]:
                 status = ST_SING if sig == sig else ST_NAN

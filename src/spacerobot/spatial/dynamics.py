@@ -32,7 +32,8 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from spacerobot._arrays import as_states, out as _out
+from spacerobot._arrays import as_states
+from spacerobot._arrays import out as _out
 from spacerobot.spatial import _kernels as _k
 from spacerobot.spatial.model import SpatialRobot
 

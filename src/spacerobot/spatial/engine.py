@@ -111,7 +111,11 @@ def _matched_rates(s: Scenario, q0: Array, tk: Array, ref0: Array) -> Array:
     xd0, xd1 = np.zeros(m), np.zeros(m)
     xd0[:3], xd1[:3] = ref0[0], ref0[1]
     v = -s.controller.matched_k1() * (x - xd0) + xd1
-    k_null = layout.spatial_field(s.controller, "k_null") if isinstance(s.controller, CNNL2Controller) else 0.0
+    k_null = (
+        layout.spatial_field(s.controller, "k_null")
+        if isinstance(s.controller, CNNL2Controller)
+        else 0.0
+    )
     qn = -k_null * (q0[7:] - tk[layout.TK_MASK + s.robot.n_joints :])
     out: Array = np.linalg.lstsq(J, v - J @ qn, rcond=None)[0] + qn  # J^+ b, also if singular
     return out
@@ -278,11 +282,7 @@ def control_signals(
     times = np.array([float(t)])
     ref = np.ascontiguousarray(s.reference.evaluate(times))[0]
     n = s.robot.n_joints
-    taud = (
-        np.zeros(n)
-        if s.disturbance is None
-        else np.asarray(s.disturbance.evaluate(times, n))[0]
-    )
+    taud = np.zeros(n) if s.disturbance is None else np.asarray(s.disturbance.evaluate(times, n))[0]
     eff, bias = fault_tables(s.faults, times, n)
     dx = np.zeros_like(x)
     row = np.zeros(p.width)

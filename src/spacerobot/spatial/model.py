@@ -39,7 +39,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from spacerobot.planar.model import PlanarRobot
-from spacerobot.spatial import _kernels as _k
+from spacerobot.spatial import _packing as _k
 
 __all__ = ["JOINT_TYPES", "SpatialRobot", "from_planar", "random_spatial_robot", "spatial_robot"]
 

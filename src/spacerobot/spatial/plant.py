@@ -26,16 +26,12 @@ Design specification, section 1.10 (the planar simulator, the same scheme).
 
 from __future__ import annotations
 
-import dataclasses
-import math
-from collections.abc import Callable
-
 import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
-from spacerobot.plant import PlantResult, TorqueFunction, sample_steps
 from spacerobot._arrays import QUATERNION_TOLERANCE
+from spacerobot.plant import PlantResult, TorqueFunction, sample_steps
 from spacerobot.simulation._shared import vector
 from spacerobot.spatial import _kernels as _k
 from spacerobot.spatial.dynamics import zero_momentum_base_velocity

@@ -41,12 +41,7 @@ def simulate_dict(d: dict[str, Any]) -> tuple[str, str, dict[str, Any], dict[str
     InputError
         For an invalid mapping.
     """
-    if d.get("kind") == "spatial":
-        from spacerobot.spatial.closed_loop import simulate_spatial_dict
-
-        sresult, resolved = simulate_spatial_dict(d)
-        return sresult.status, sresult.message, dict(sresult.metrics), resolved
-    from spacerobot.simulation.closed_loop import simulate
+    from spacerobot.simulation.runner import simulate
 
     scenario, spec = scenario_from_dict(d)
     result = simulate(scenario)

@@ -40,7 +40,9 @@ import numpy as np
 import pydantic
 from pydantic import BaseModel, ConfigDict, Field
 
-from spacerobot.config import InputError, _one_line, scenario_from_dict
+from spacerobot.config.errors import InputError
+from spacerobot.config.errors import one_line as _one_line
+from spacerobot.config.load import scenario_from_dict
 
 __all__ = ["RunSpec", "StudySpec", "expand", "load_study", "scenario_dict_of"]
 
@@ -204,10 +206,14 @@ def _base_dict(spec: StudySpec, folder: Path) -> dict[str, Any]:
             raise InputError(f"base: no scenario file {file} (nor a paper case C1..C6)") from None
         except tomllib.TOMLDecodeError as exc:
             raise InputError(f"base: {file}: malformed TOML: {exc}") from None
+        folder = file.parent
     for key, value in spec.overrides.items():
         _set(base, key, value, "overrides")
     if "disturbance" not in base:  # make the default explicit, so dotted paths can reach it
-        base["disturbance"] = [{"type": "paper"}]
+        base["disturbance"] = [] if base.get("kind") == "spatial" else [{"type": "paper"}]
+    robot = base.get("robot")
+    if isinstance(robot, dict) and isinstance(robot.get("urdf"), str):
+        robot["urdf"] = str((folder / robot["urdf"]).resolve())  # runs anywhere, same robot
     return base
 
 
@@ -308,12 +314,7 @@ def scenario_dict_of(
             term["seed"] = run.seed
     if validate:
         try:
-            if d.get("kind") == "spatial":
-                from spacerobot.spatial.closed_loop import spatial_scenario_from_dict
-
-                spatial_scenario_from_dict(d)
-            else:
-                scenario_from_dict(d)
+            scenario_from_dict(d)
         except InputError as exc:
             raise InputError(f"run {run.run_id} {run.params}: {exc}") from None
     return d

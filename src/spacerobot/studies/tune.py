@@ -43,7 +43,8 @@ import pandas as pd
 import pydantic
 from pydantic import BaseModel, ConfigDict, Field
 
-from spacerobot.config import InputError, _one_line
+from spacerobot.config.errors import InputError
+from spacerobot.config.errors import one_line as _one_line
 from spacerobot.studies.spec import RunSpec, StudySpec, _base_dict
 
 __all__ = ["TuneSpec", "load_tune", "run_tune"]
@@ -134,7 +135,7 @@ def load_tune(path: str | Path) -> tuple[TuneSpec, dict[str, Any]]:
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{p}: malformed TOML: {exc}") from None
     except pydantic.ValidationError as exc:
-        raise InputError(f"{p}: {_one_line(exc)}") from None
+        raise InputError(f"{p}: {_one_line(exc, TuneSpec)}") from None
     except InputError as exc:
         raise InputError(f"{p}: {exc}") from None
     return spec, base

@@ -1,0 +1,35 @@
+"""Scenario files for planar and spatial robots: the schema, loading, and one-line errors.
+
+* :mod:`~spacerobot.config.schema`: the TOML format (:class:`ScenarioFile`), one schema for
+  both kinds of robot (``kind = "planar"`` or ``"spatial"``).
+* :mod:`~spacerobot.config.load`: :func:`load_scenario`, :func:`scenario_from_dict`,
+  :func:`resolve` and :func:`scenario_to_dict`.
+* :mod:`~spacerobot.config.errors`: :class:`InputError`, the one-line wording of bad input.
+
+Names are imported on first use: ``from spacerobot.config import InputError`` loads neither
+pydantic nor the schema.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+_EXPORTS = {
+    "InputError": "errors",
+    "ScenarioFile": "schema",
+    "load_scenario": "load",
+    "resolve": "load",
+    "scenario_from_dict": "load",
+    "scenario_to_dict": "load",
+    "workspace_annulus": "load",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'spacerobot.config' has no attribute {name!r}")
+    return getattr(importlib.import_module(f"spacerobot.config.{module}"), name)

@@ -1,0 +1,595 @@
+"""The scenario file format, for planar and spatial robots: one validated TOML schema.
+
+A scenario file's ``kind`` is ``"planar"`` (the default: the paper's world) or ``"spatial"``
+(a 3-D robot from a preset or a URDF). Every field carries its unit, default and the paper's
+symbol in its description, so ``spacerobot schema`` documents the format; fields that apply to
+one kind only say so, and :mod:`spacerobot.config.load` refuses them for the other kind with one
+line. Defaults that differ by kind are written ``None`` here ("the kind's default") and resolved
+when the file is loaded. The controllers' defaults are read from their dataclasses, so each
+default exists once.
+
+Example
+-------
+.. code-block:: toml
+
+    kind = "spatial"
+    name = "sat7"
+    t_final = 1.0
+    [robot]
+    preset = "satellite_7dof"        # or: urdf = "my_arm.urdf", tool = "tool0"
+    [controller]
+    type = "cnn_l2"
+    k1 = 10.0
+    [reference]
+    type = "circle"
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Annotated, Any, Literal
+
+import pydantic
+from pydantic import BaseModel, ConfigDict, Field
+
+from spacerobot.config.errors import models_in
+from spacerobot.control.controllers import CNNL2Controller, ComputedTorque, TaskSpacePD
+from spacerobot.control.inputs import InputMap
+
+__all__ = ["KINDS", "ScenarioFile"]
+
+KINDS = ("planar", "spatial")
+PLANAR_PRESETS = ("paper2015",)
+SPATIAL_PRESETS = ("satellite_7dof", "satellite_two_arms")
+#: Deepest nesting of lists inside one field of a file.
+MAX_NESTING = 16
+
+
+def _default(cls: type, field: str) -> Any:
+    """The default of a dataclass field (the one place it is written)."""
+    for f in dataclasses.fields(cls):
+        if f.name == field:
+            if f.default is not dataclasses.MISSING:
+                return f.default
+            if f.default_factory is not dataclasses.MISSING:
+                return f.default_factory()
+    raise KeyError(field)
+
+
+def _has_bool(value: Any, depth: int = 0) -> bool:
+    """Whether a boolean hides anywhere in nested lists and tables."""
+    if depth > MAX_NESTING:
+        raise ValueError(f"nested more than {MAX_NESTING} levels deep")
+    if isinstance(value, bool):
+        return True
+    if isinstance(value, list | tuple):
+        return any(_has_bool(v, depth + 1) for v in value)
+    if isinstance(value, dict):
+        return any(_has_bool(v, depth + 1) for v in value.values())
+    return False
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False, strict=False)
+
+    @pydantic.model_validator(mode="before")
+    @classmethod
+    def _no_bool_numbers(cls, data: Any) -> Any:
+        """TOML's true/false is not a number (pydantic would read it as 1/0), at any depth."""
+        if not isinstance(data, dict):
+            return data
+        for name, value in data.items():
+            field = cls.model_fields.get(name)
+            if field is None or name == "type" or "bool" in str(field.annotation):
+                continue
+            if models_in(field.annotation):  # a nested table checks its own fields
+                continue
+            if _has_bool(value):
+                raise ValueError(f"{name}: expected a number or text, got a boolean")
+        return data
+
+
+FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
+PositiveFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+# sanity bounds on physical sizes: beyond them the arithmetic overflows, not the physics
+Mass = Annotated[float, Field(gt=0, le=1e9, allow_inf_nan=False)]
+Length = Annotated[float, Field(ge=0, le=1e4, allow_inf_nan=False)]
+Rate = Annotated[float, Field(ge=-1e4, le=1e4, allow_inf_nan=False)]
+Size = Annotated[float, Field(gt=0, le=1e4, allow_inf_nan=False)]
+Coordinate = Annotated[float, Field(ge=-1e4, le=1e4, allow_inf_nan=False)]
+Point = tuple[Coordinate, Coordinate]
+Point3 = tuple[Coordinate, Coordinate, Coordinate]
+Factor = Annotated[float, Field(gt=0, le=1e6, allow_inf_nan=False)]
+
+
+# --------------------------------------------------------------------------- robots
+
+
+class RobotSpec(_Model):
+    """The nominal robot the controller uses: a preset, numbers (planar) or a URDF (spatial)."""
+
+    preset: Literal["paper2015", "satellite_7dof", "satellite_two_arms"] | None = Field(
+        None,
+        description="Named robot: 'paper2015' (planar, Table 1 with b0 = 0.5 m; the default), "
+        "'satellite_7dof' or 'satellite_two_arms' (spatial; 'satellite_7dof' is the spatial "
+        "default).",
+    )
+    urdf: str | None = Field(
+        None, description="Spatial: a URDF file (path relative to this file); not with preset."
+    )
+    base_link: str | None = Field(
+        None, description="Spatial URDF: the free-floating base link (default: the root)."
+    )
+    tool: str | None = Field(
+        None, description="Spatial URDF: the tool frame (default: the first leaf link)."
+    )
+    lock_joints: dict[str, FiniteFloat] | None = Field(
+        None, description="Spatial URDF: joints fixed at a value, {name = value} (rad or m)."
+    )
+    mimic: Literal["independent", "follow", "lock"] = Field(
+        "independent",
+        description="Spatial URDF: mimic joints load as independent joints (as Pinocchio does), "
+        "follow their master, or are locked.",
+    )
+    base_mass: Mass | None = Field(None, description="Planar: m0, base mass, kg (Table 1: 40).")
+    base_inertia: Mass | None = Field(
+        None, description="Planar: I0, base inertia about its CoM, kg m^2 (Table 1: 6.667)."
+    )
+    b0: Length | None = Field(
+        None, description="Planar: b0, base CoM to joint 1 along the base x-axis, m (0.5)."
+    )
+    link_masses: list[Mass] | None = Field(
+        None, description="Planar: m_i, link masses, kg (Table 1: [3, 4])."
+    )
+    link_inertias: list[Mass] | None = Field(
+        None, description="Planar: I_i, link inertias about their CoMs, kg m^2 ([0.25, 0.333])."
+    )
+    a: list[Length] | None = Field(
+        None, description="Planar: a_i, joint i to CoM of link i, m (Table 1: [0.5, 0.5])."
+    )
+    b: list[Length] | None = Field(
+        None, description="Planar: b_i, CoM of link i to joint i+1 or the end-effector, m."
+    )
+    mount_angle: FiniteFloat = Field(
+        0.0, description="Planar: joint-1 zero direction from the base x-axis, rad (default 0)."
+    )
+
+
+PLANAR_NUMBERS = ("base_mass", "base_inertia", "b0", "link_masses", "link_inertias", "a", "b")
+URDF_OPTIONS = ("base_link", "tool", "lock_joints", "mimic")
+
+
+class TrueRobotSpec(_Model):
+    """The simulated plant: an uncertainty preset applied to the nominal robot, or explicit."""
+
+    uncertainty: Literal["paper", "pert30", "random", "ideal", "com_offset", "none"] = Field(
+        "paper",
+        description="Spec 2.7: 'paper' (base x0.9, body 1 x1.1, further bodies x1.3), 'pert30', "
+        "'random' (x U(1-delta,1+delta)), 'ideal' (the nominal model), 'com_offset' (planar: "
+        "a_i perturbed, L_i kept), 'none' (the plant given here).",
+    )
+    delta: Annotated[float, Field(ge=0, lt=1)] = Field(
+        0.3, description="delta, relative half-width of 'random' and 'com_offset' (spec: 0.3)."
+    )
+    seed: Annotated[int, Field(ge=0, le=2**63 - 1)] = Field(
+        0, description="Seed of the random presets."
+    )
+    preset: Literal["paper2015"] | None = Field(
+        None, description="Planar, with uncertainty = 'none': a named robot as the plant."
+    )
+    base_mass: Mass | None = Field(None, description="Planar, 'none': m0, kg.")
+    base_inertia: Mass | None = Field(None, description="Planar, 'none': I0, kg m^2.")
+    b0: Length | None = Field(None, description="Planar, 'none': b0, m.")
+    link_masses: list[Mass] | None = Field(None, description="Planar, 'none': m_i, kg.")
+    link_inertias: list[Mass] | None = Field(None, description="Planar, 'none': I_i, kg m^2.")
+    a: list[Length] | None = Field(None, description="Planar, 'none': a_i, m.")
+    b: list[Length] | None = Field(None, description="Planar, 'none': b_i, m.")
+    mount_angle: FiniteFloat = Field(0.0, description="Planar, 'none': alpha, rad.")
+    mass_factors: list[Factor] | None = Field(
+        None, description="Spatial, 'none': one factor per body (base first) on the masses."
+    )
+    inertia_factors: list[Factor] | None = Field(
+        None,
+        description="Spatial, 'none': one factor per body on the inertias (default: mass_factors).",
+    )
+    masses: list[Mass] | None = Field(
+        None, description="Spatial, 'none': every body's mass, kg (base first)."
+    )
+    inertias: list[list[FiniteFloat]] | None = Field(
+        None,
+        description="Spatial, 'none': every body's inertia about its CoM, 9 numbers "
+        "(row-major, kg m^2) per body.",
+    )
+
+
+# --------------------------------------------------------------------------- controllers
+
+
+class InputMapSpec(_Model):
+    """The Chebyshev networks' input X (spec 2.3)."""
+
+    kind: Literal["velocity_free", "velocity"] = Field(
+        _default(InputMap, "kind"),
+        description="'velocity_free' (default: 18 channels for the paper robot, 2n + m + 9 "
+        "spatial) or 'velocity' (planar; needs derivative = 'filter').",
+    )
+    z1_scale: PositiveFloat = Field(
+        _default(InputMap, "z1_scale"), description="Scale of tanh(z1 / s), m (spec: 0.1)."
+    )
+    qd_scale: PositiveFloat = Field(
+        _default(InputMap, "qd_scale"), description="Joint-rate scale of the 'velocity' map, rad/s."
+    )
+    z1d_scale: PositiveFloat = Field(
+        _default(InputMap, "z1d_scale"),
+        description="Velocity-error scale of the 'velocity' map, m/s.",
+    )
+    centre: list[Coordinate] | None = Field(
+        None,
+        description="c, centre used to scale positions, m: 2 values planar, 3 spatial "
+        "(default: the reference's).",
+    )
+    radius: PositiveFloat | None = Field(
+        None, description="R, position scale, m (default: the reference's)."
+    )
+    speed: PositiveFloat | None = Field(
+        None, description="R omega, velocity scale, m/s (default: the reference's)."
+    )
+
+    def build(self) -> InputMap:
+        d = self.model_dump()
+        if d["centre"] is not None:
+            d["centre"] = tuple(d["centre"])
+        return InputMap(**d)
+
+
+def _cnn(field: str) -> Any:
+    return _default(CNNL2Controller, field)
+
+
+class CNNSpec(_Model):
+    """The paper's adaptive backstepping law with Chebyshev networks (eqs. 8-18)."""
+
+    type: Literal["cnn_l2", "backstepping"] = Field(
+        "cnn_l2", description="'cnn_l2', or 'backstepping' (the same law with W_hat = 0)."
+    )
+    k1: PositiveFloat = Field(_cnn("k1"), description="k1, eq. (11) (Table 1: 10).")
+    k2: PositiveFloat = Field(_cnn("k2"), description="k2, eq. (16) (Table 1: 5).")
+    eta1: NonNegative = Field(_cnn("eta1"), description="eta1, leakage of eq. (17) (Table 1: 0.5).")
+    eta2: NonNegative = Field(_cnn("eta2"), description="eta2, leakage of eq. (18) (Table 1: 0.7).")
+    xi1: PositiveFloat = Field(
+        _cnn("xi1"), description="xi1, adaptation of eq. (17) (Table 1: 0.3)."
+    )
+    xi2: PositiveFloat = Field(
+        _cnn("xi2"), description="xi2, adaptation of eq. (18) (Table 1: 0.5)."
+    )
+    rho1: NonNegative = Field(
+        _cnn("rho1"), description="varrho1 ('rho1' in Table 1), eq. (16) (Table 1: 2.2)."
+    )
+    order: Annotated[int, Field(ge=1, le=12)] = Field(
+        _cnn("order"), description="N, Chebyshev order, eqs. (5)-(6) (paper: 3)."
+    )
+    derivative: Literal["analytic", "filter"] = Field(
+        _cnn("derivative"),
+        description="dq_bar/dt: 'analytic' (option A) or 'filter' (option B), spec 2.5.",
+    )
+    filter_time: PositiveFloat = Field(
+        _cnn("filter_time"), description="tau_f of option B, s (spec: 0.01)."
+    )
+    k_null: NonNegative | None = Field(
+        None, description="Spatial: joint-centering gain of the null-space term, 1/s (default 1)."
+    )
+    fd_step: PositiveFloat | None = Field(
+        None, description="Spatial: time step of the central difference for dJ0/dt, s (1e-6)."
+    )
+    input_map: InputMapSpec = Field(default_factory=InputMapSpec, description="Network input X.")
+
+    def build(self) -> CNNL2Controller:
+        from spacerobot.control.controllers import Backstepping
+
+        fields = self.model_dump(exclude={"type", "input_map"})
+        cls = Backstepping if self.type == "backstepping" else CNNL2Controller
+        return cls(**fields, input_map=self.input_map.build())
+
+
+class PDSpec(_Model):
+    """Task-space PD through the generalized Jacobian: tau = J0^T (-kp z1 - kd z1dot)."""
+
+    type: Literal["pd"] = Field(description="'pd': the task-space PD baseline.")
+    kp: PositiveFloat = Field(_default(TaskSpacePD, "kp"), description="Stiffness, N/m.")
+    kd: PositiveFloat = Field(_default(TaskSpacePD, "kd"), description="Damping, N s/m.")
+    null_damping: NonNegative | None = Field(
+        None, description="Spatial: joint damping in the null space, N m s/rad (default 1)."
+    )
+    null_stiffness: NonNegative | None = Field(
+        None, description="Spatial: joint stiffness to home in the null space, N m/rad (0)."
+    )
+    fd_step: PositiveFloat | None = Field(None, description="Spatial: unused by PD (1e-6).")
+
+    def build(self) -> TaskSpacePD:
+        return TaskSpacePD(**self.model_dump(exclude={"type"}))
+
+
+class CTSpec(_Model):
+    """Nominal-model computed torque through J0 and M0."""
+
+    type: Literal["computed_torque"] = Field(
+        description="'computed_torque': the computed-torque baseline."
+    )
+    kp: PositiveFloat = Field(_default(ComputedTorque, "kp"), description="1/s^2.")
+    kd: PositiveFloat = Field(_default(ComputedTorque, "kd"), description="1/s.")
+    null_damping: NonNegative | None = Field(
+        None, description="Spatial: null-space joint damping, 1/s (default 2)."
+    )
+    null_stiffness: NonNegative | None = Field(
+        None, description="Spatial: null-space stiffness to home, 1/s^2 (default 1)."
+    )
+    fd_step: PositiveFloat | None = Field(
+        None, description="Spatial: time step of the central difference for dJ0/dt, s (1e-6)."
+    )
+
+    def build(self) -> ComputedTorque:
+        return ComputedTorque(**self.model_dump(exclude={"type"}))
+
+
+# --------------------------------------------------------------------------- references
+
+
+class CircleSpec(_Model):
+    """A circle. Planar default: the paper's (spec 5.3), centred on the system CoM, R = 1 m,
+    10 s a lap. Spatial default: R = 0.15 m in a tilted plane, 5 s a lap, started 0.05 m
+    from the tool."""
+
+    type: Literal["circle"] = Field("circle", description="'circle' (the default reference).")
+    centre: Point | Point3 | Literal["paper", "auto"] | None = Field(
+        None,
+        description="c, m: 2 values planar, 3 spatial; planar 'paper' = r_G(q0; p_nom) "
+        "(default), spatial 'auto' = beside the tool at the start (default).",
+    )
+    radius: Size | None = Field(None, description="R, m (default: planar 1, spatial 0.15).")
+    omega: Rate | None = Field(
+        None, description="omega, rad/s (default: planar 2 pi/10, spatial 2 pi/5)."
+    )
+    phase: FiniteFloat | Literal["paper"] | None = Field(
+        None,
+        description="phi0, rad (default: planar 'paper' = the direction of x(0) from c; "
+        "spatial 0).",
+    )
+    normal: Point3 | None = Field(
+        None, description="Spatial: the plane's normal (default [1, 0.5, 0.5])."
+    )
+    axis: Point3 | None = Field(
+        None, description="Spatial: direction of u, the phase origin (default world x or y)."
+    )
+    initial_error: NonNegative | None = Field(
+        None, description="Spatial, centre 'auto': |x_d(0) - x(0)|, m (default 0.05)."
+    )
+
+
+class LineSpec(_Model):
+    """Planar: a straight line with a quintic rest-to-rest time law."""
+
+    type: Literal["line"] = Field(description="'line': a straight line.")
+    start: Point = Field(description="Start point, m.")
+    end: Point = Field(description="End point, m.")
+    duration: PositiveFloat = Field(description="Travel time, s.")
+    t_start: NonNegative = Field(0.0, description="Departure time, s.")
+
+
+class PointToPointSpec(_Model):
+    """Planar: quintic rest-to-rest segments through waypoints."""
+
+    type: Literal["point_to_point"] = Field(description="'point_to_point': point-to-point moves.")
+    waypoints: list[Point] = Field(min_length=2, max_length=10_000, description="Waypoints, m.")
+    segment_time: PositiveFloat = Field(description="Time per segment, s.")
+    dwell: NonNegative = Field(0.0, description="Rest at each waypoint, s.")
+
+
+class LissajousSpec(_Model):
+    """Planar: x = cx + ax sin(wx t + px), y = cy + ay sin(wy t + py)."""
+
+    type: Literal["lissajous"] = Field(description="'lissajous': a Lissajous figure.")
+    centre: Point = Field(description="Centre, m.")
+    amplitude: tuple[Size, Size] = Field(description="(ax, ay), m.")
+    frequency: tuple[Rate, Rate] = Field(description="(wx, wy), rad/s.")
+    phase: tuple[FiniteFloat, FiniteFloat] = Field((math.pi / 2, 0.0), description="(px, py), rad.")
+
+
+class PointSpec(_Model):
+    """Spatial: a fixed desired tool position (set-point regulation)."""
+
+    type: Literal["point"] = Field(description="'point': a set point.")
+    position: Point3 = Field(description="x_d, m.")
+    size: Size = Field(0.2, description="R of the network input scaling, m.")
+
+
+# --------------------------------------------------------------------------- disturbances
+
+
+class PaperDisturbanceSpec(_Model):
+    """The paper's tau_d = a [2 sin(nc t), cos(2 nc t), -4 sin(nc t)] (Table 1)."""
+
+    type: Literal["paper", "visible"] = Field(
+        description="'paper' (a = 0.01, nc = 0.02) or 'visible' (a = 5, nc = 2, spec 5.2)."
+    )
+    amplitude: PositiveFloat | None = Field(None, description="a, N m.")
+    frequency: PositiveFloat | None = Field(None, description="n_c, rad/s.")
+    components: list[Annotated[int, Field(ge=-1, le=2)]] | None = Field(
+        None,
+        description="Component of the paper's 3-vector driving each joint (-1: none); default "
+        "[0, 1, 2] on the first joints, none on the others.",
+    )
+
+
+class StepSpec(_Model):
+    """A torque step on one joint."""
+
+    type: Literal["step"] = Field(description="'step': a torque step.")
+    joint: Annotated[int, Field(ge=0)] = Field(description="Joint index, from 0.")
+    time: NonNegative = Field(description="Step time, s.")
+    magnitude: FiniteFloat = Field(description="Torque, N m.")
+
+
+class SinusoidSpec(_Model):
+    """amplitude sin(frequency t + phase) on one joint."""
+
+    type: Literal["sinusoid"] = Field(description="'sinusoid': a sinusoidal torque.")
+    joint: Annotated[int, Field(ge=0)] = Field(description="Joint index, from 0.")
+    amplitude: FiniteFloat = Field(description="N m.")
+    frequency: FiniteFloat = Field(description="rad/s.")
+    phase: FiniteFloat = Field(0.0, description="rad.")
+
+
+class NoiseSpec(_Model):
+    """Zero-order-held Gaussian torque noise, deterministic for a seed."""
+
+    type: Literal["noise"] = Field(description="'noise': held Gaussian noise.")
+    std: NonNegative | list[NonNegative] = Field(
+        description="Standard deviation, N m (one, or one per joint)."
+    )
+    sample_time: PositiveFloat = Field(0.01, description="Hold time, s.")
+    seed: Annotated[int, Field(ge=0, le=2**63 - 1)] = Field(0, description="Seed.")
+
+
+DisturbanceSpec = Annotated[
+    PaperDisturbanceSpec | StepSpec | SinusoidSpec | NoiseSpec, Field(discriminator="type")
+]
+ControllerSpec = Annotated[CNNSpec | PDSpec | CTSpec, Field(discriminator="type")]
+ReferenceSpec = Annotated[
+    CircleSpec | LineSpec | PointToPointSpec | LissajousSpec | PointSpec,
+    Field(discriminator="type"),
+]
+
+
+class FaultSpec(_Model):
+    """Actuator fault: from ``start`` the joint delivers effectiveness * tau + bias."""
+
+    joint: Annotated[int, Field(ge=0)] = Field(description="Joint index, from 0.")
+    start: NonNegative = Field(description="Onset, s.")
+    effectiveness: Annotated[float, Field(ge=0, le=1)] = Field(
+        1.0, description="Loss of effectiveness factor in [0, 1]."
+    )
+    bias: FiniteFloat = Field(0.0, description="Bias torque, N m.")
+    end: Annotated[float, Field(gt=0)] = Field(
+        math.inf, description="End of the fault, s (default: never)."
+    )
+
+
+class InitialConditionSpec(_Model):
+    """Initial configuration and joint rates (spec 5.3)."""
+
+    kind: Literal["matched", "rest", "explicit"] = Field(
+        "matched", description="'matched' (z2(0) = 0), 'rest' (qdot = 0) or 'explicit' (qd_m0)."
+    )
+    q0: list[FiniteFloat] | None = Field(
+        None,
+        description="Planar [x0, y0, theta0, q1..qn], m and rad (default [0, 0, 0, pi/4, "
+        "2 pi/3]); spatial [p0 (3), quat0 (x, y, z, w), q_m] (default: the base at the origin, "
+        "the joints at home).",
+    )
+    qd_m0: list[FiniteFloat] | None = Field(None, description="Joint rates for 'explicit', rad/s.")
+
+
+class LimitsSpec(_Model):
+    """Runtime guards."""
+
+    torque_limit: PositiveFloat | None = Field(
+        None, description="|tau_i| limit, N m (default: none)."
+    )
+    torque_limit_mode: Literal["saturate", "abort"] = Field(
+        "saturate", description="Saturate the command, or stop with status 'torque_limit'."
+    )
+    singularity_threshold: PositiveFloat = Field(
+        1e-3,
+        description="Stop when the manipulability falls below it: |det J_G0| planar (spec 7, "
+        "item 24), sigma_min(J0) spatial.",
+    )
+    divergence_limit: PositiveFloat | None = Field(
+        None, description="Stop when |z1| exceeds it, m (default: planar 10, spatial 5)."
+    )
+
+
+class OutputsSpec(_Model):
+    """What a results folder gets."""
+
+    log_theta: bool = Field(True, description="Planar: log the basis Theta (for gamma*_LS).")
+    log_weights: bool = Field(False, description="Planar: log every weight entry (Fig. 4).")
+    formats: Annotated[list[Literal["csv", "parquet"]], Field(min_length=1)] = Field(
+        ["csv", "parquet"], description="Time-series table formats."
+    )
+    plot: bool = Field(False, description="Write the figures and the animation (also --plot).")
+
+
+class ScenarioFile(_Model):
+    """A closed-loop scenario file (TOML), planar or spatial."""
+
+    kind: Literal["planar", "spatial"] = Field(
+        "planar", description="'planar' (the default: the paper's world) or 'spatial' (3-D)."
+    )
+    name: str = Field("scenario", max_length=200, description="A label for reports.")
+    t_final: PositiveFloat | None = Field(
+        None, description="Duration, s (default: planar 20, the spec's; spatial 10)."
+    )
+    dt: PositiveFloat = Field(1e-3, description="RK4 step, s (spec: 1e-3).")
+    integrator: Literal["rk4"] = Field(
+        "rk4",
+        description="Fixed-step classic Runge-Kutta, the controller evaluated at every stage.",
+    )
+    log_every: Annotated[int, Field(ge=1)] = Field(
+        10, description="Log every this many steps (spec: 10)."
+    )
+    robot: RobotSpec = Field(
+        default_factory=RobotSpec, description="Nominal robot (the controller's model)."
+    )
+    true_robot: TrueRobotSpec = Field(
+        default_factory=TrueRobotSpec, description="The simulated plant."
+    )
+    controller: ControllerSpec = Field(default_factory=CNNSpec, description="Controller and gains.")
+    reference: ReferenceSpec = Field(
+        default_factory=CircleSpec, description="Desired end-effector or tool trajectory."
+    )
+    disturbance: list[DisturbanceSpec] | None = Field(
+        None,
+        description="Joint-space disturbance terms, summed ([] for none; default: planar the "
+        "paper's, spatial none).",
+    )
+    faults: list[FaultSpec] = Field(default_factory=list, description="Actuator faults.")
+    initial_condition: InitialConditionSpec = Field(
+        default_factory=InitialConditionSpec, description="Start."
+    )
+    limits: LimitsSpec = Field(default_factory=LimitsSpec, description="Runtime guards.")
+    outputs: OutputsSpec = Field(default_factory=OutputsSpec, description="Outputs.")
+    task: Literal["position", "pose"] = Field(
+        "position", description="Spatial: track the tool position (m = 3) or its pose (m = 6)."
+    )
+    frame: str | None = Field(
+        None, description="Spatial: the tracked tool frame (default: the robot's tool)."
+    )
+    task_joints: list[Annotated[int, Field(ge=0)]] | None = Field(
+        None,
+        description="Spatial: joints serving the task, from 0 (default: all, or the preset's).",
+    )
+    home: list[FiniteFloat] | None = Field(
+        None, description="Spatial: q_home of the null-space term, rad (default: the start)."
+    )
+    desired_attitude: list[FiniteFloat] | None = Field(
+        None, description="Spatial pose task: R_d, 9 numbers row-major (default: the start's)."
+    )
+
+    @pydantic.model_validator(mode="before")
+    @classmethod
+    def _default_types(cls, data: Any) -> Any:
+        """A [controller] or [reference] table without 'type' means the default choice."""
+        if isinstance(data, dict):
+            data = dict(data)
+            for key, default in (("controller", "cnn_l2"), ("reference", "circle")):
+                table = data.get(key)
+                if isinstance(table, dict) and "type" not in table:
+                    data[key] = {"type": default, **table}
+        return data
+
+
+#: Fields that only spatial robots take, and their defaults.
+SPATIAL_FIELDS = {"task": "position", "frame": None, "task_joints": None, "home": None,
+                  "desired_attitude": None}  # fmt: skip
