@@ -25,8 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
-from spacerobot.spatial.closed_loop import circle_scenario, simulate_closed_loop
-from spacerobot.spatial.control import SPATIAL_CONTROLLERS
+import spacerobot as sr
+from spacerobot.control.controllers import CONTROLLERS
 
 
 def _figure(result, path: Path) -> None:  # type: ignore[no-untyped-def]
@@ -38,14 +38,14 @@ def _figure(result, path: Path) -> None:  # type: ignore[no-untyped-def]
     d = result.data
     fig = plt.figure(figsize=(12, 4.2))
     ax = fig.add_subplot(1, 3, 1, projection="3d")
-    ax.plot(*d["x_d"].T, "k-", lw=1.2, label="desired")
+    ax.plot(*d["xd"].T, "k-", lw=1.2, label="desired")
     ax.plot(*d["x"].T, "C3--", lw=1.2, label="actual")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_zlabel("z [m]")
     ax.set_title("tool path")
     ax.view_init(elev=25, azim=15)  # nearly along the circle's normal (1, 0.5, 0.5)
-    ax.set_box_aspect(np.ptp(np.vstack([d["x"], d["x_d"]]), axis=0) + 1e-3)
+    ax.set_box_aspect(np.ptp(np.vstack([d["x"], d["xd"]]), axis=0) + 1e-3)
     ax.legend(loc="upper left", fontsize=8)
     ax2 = fig.add_subplot(1, 3, 2)
     ax2.plot(d["t"], np.degrees(d["base_attitude_angle"]), "C0")
@@ -71,14 +71,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=Path("spatial_circle_7dof.png"),
                         help="PNG figure to write (default ./spatial_circle_7dof.png)")  # fmt: skip
     parser.add_argument("--quick", action="store_true", help="run 2 s instead of 10 s")
-    parser.add_argument("--controller", default="cnn_l2", choices=sorted(SPATIAL_CONTROLLERS))
+    parser.add_argument("--controller", default="cnn_l2", choices=sorted(CONTROLLERS))
     args = parser.parse_args(argv)
     t_final = 2.0 if args.quick else 10.0
-    scenario = circle_scenario(
-        "satellite_7dof", SPATIAL_CONTROLLERS[args.controller](), t_final=t_final
-    )
+    scenario = sr.circle_scenario("satellite_7dof", CONTROLLERS[args.controller](), t_final=t_final)
     start = time.perf_counter()
-    result = simulate_closed_loop(scenario)
+    result = sr.simulate(scenario)
     elapsed = time.perf_counter() - start
     m = result.metrics
     print(f"status: {result.status} ({result.message}); {elapsed:.1f} s wall time")

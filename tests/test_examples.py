@@ -38,8 +38,11 @@ def test_examples_cover_the_paper_cases_and_every_reference_type():
 
     names = {p.stem for p in SCENARIOS}
     assert {f"paper_C{i}" for i in range(1, 7)} <= names
-    kinds = {load_scenario(p)[1].reference.type for p in SCENARIOS}
-    assert kinds == set(REFERENCES) - {"callable"}
+    specs = [load_scenario(p)[1] for p in SCENARIOS]
+    planar = {s.reference.type for s in specs if s.kind == "planar"}
+    spatial = {s.reference.type for s in specs if s.kind == "spatial"}
+    assert planar == {n for n, c in REFERENCES.items() if c.dim == 2} - {"callable"}
+    assert spatial == {"circle", "point"}  # the file names of Circle3D and Point3D
     assert len(ALL) == len(SCENARIOS) + len(OTHERS) and SCENARIOS
 
 

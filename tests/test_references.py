@@ -20,8 +20,10 @@ from spacerobot.references import (
     SCALE_FLOOR,
     CallableReference,
     Circle,
+    Circle3D,
     Line,
     Lissajous,
+    Point3D,
     PointToPoint,
     Reference,
 )
@@ -44,6 +46,10 @@ EXAMPLES: dict[str, Reference] = {
     "point_to_point": P2P,
     "lissajous": Lissajous(centre=(0.1, 0.2), amplitude=(0.5, 0.3), frequency=(1.1, 2.3)),
     "callable": CallableReference(_circle_fn, scale=((0.5, -0.5), 0.3, 0.39)),
+    "circle3d": Circle3D(centre=(2.0, 0.1, 0.3), radius=0.2, normal=(1.0, 0.5, 0.5), omega=1.3),
+    "circle3d_axis": Circle3D(centre=(0.0, 0.0, 1.0), normal=(0.0, 0.0, 1.0), axis=(1.0, 1.0, 0.0),
+                              phase=0.7, omega=-0.9),
+    "point3d": Point3D(position=(1.0, -0.5, 0.25), size=0.3),
 }
 
 # Times away from the quintic segment ends (LINE: 1, 4; P2P: 0, 2, 2.5, 4.5), where the jerk jumps.
@@ -51,7 +57,7 @@ SMOOTH_TIMES = np.array([0.37, 1.9, 2.2, 3.1, 4.05, 5.6, 7.3, 8.8])
 
 
 def _finite_difference(ref: Reference, t: np.ndarray) -> np.ndarray:
-    """Central differences of [x, xd, xdd], shape (T, 3, 2)."""
+    """Central differences of [x, xd, xdd], shape (T, 3, dim)."""
     return (ref.evaluate(t + H)[:, :3] - ref.evaluate(t - H)[:, :3]) / (2 * H)
 
 
@@ -69,17 +75,18 @@ def test_shapes_and_scalar(key: str) -> None:
     ref = EXAMPLES[key]
     t = np.linspace(-1.0, 12.0, 7)
     table = ref.evaluate(t)
-    assert table.shape == (7, 4, 2)
+    d = ref.dim
+    assert table.shape == (7, 4, d)
     assert table.dtype == np.float64
-    assert ref.evaluate(2.5).shape == (4, 2)
+    assert ref.evaluate(2.5).shape == (4, d)
     np.testing.assert_array_equal(ref.evaluate(t[3]), table[3])
-    assert ref.evaluate(np.empty(0)).shape == (0, 4, 2)
+    assert ref.evaluate(np.empty(0)).shape == (0, 4, d)
 
 
 @pytest.mark.parametrize("key", list(EXAMPLES))
 def test_scale_is_positive(key: str) -> None:
     centre, size, speed = EXAMPLES[key].scale
-    assert centre.shape == (2,)
+    assert centre.shape == (EXAMPLES[key].dim,)
     assert size >= SCALE_FLOOR
     assert speed >= SCALE_FLOOR
 
@@ -246,9 +253,12 @@ def test_to_dict_round_trips_through_the_registry(key: str) -> None:
 
 
 def test_registry_names() -> None:
-    assert set(REFERENCES) == {"circle", "line", "point_to_point", "lissajous", "callable"}
+    """One registry for both kinds: the planar references (dim 2) and the 3-D ones (dim 3)."""
+    planar = {"circle", "line", "point_to_point", "lissajous", "callable"}
+    assert set(REFERENCES) == planar | {"circle3d", "point3d"}
     for key, cls in REFERENCES.items():
         assert cls.name == key
+        assert cls.dim == (2 if key in planar else 3)
 
 
 def test_references_are_frozen() -> None:

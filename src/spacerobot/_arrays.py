@@ -17,8 +17,8 @@ from numpy.typing import ArrayLike, NDArray
 
 Array = NDArray[np.float64]
 
-#: Largest |norm - 1| of a base quaternion that is renormalised rather than refused.
-QUATERNION_TOLERANCE = 1e-3
+#: Smallest norm of a base quaternion that is renormalised rather than refused as zero.
+MIN_QUATERNION_NORM = 1e-9
 
 __all__ = ["as_real", "as_states", "freeze", "out", "rows"]
 

@@ -282,7 +282,9 @@ def _tune(args: argparse.Namespace) -> int:
 
 def _list(args: argparse.Namespace) -> int:
     from spacerobot.control.controllers import CONTROLLERS
+    from spacerobot.config.schema import SPATIAL_REFERENCE_TYPES
     from spacerobot.disturbances import DISTURBANCES
+    from spacerobot.references import REFERENCES
     from spacerobot.scenarios import PAPER_CASES, ROBOT_PRESETS
     from spacerobot.uncertainty import UNCERTAINTY_PRESETS
 
@@ -291,8 +293,10 @@ def _list(args: argparse.Namespace) -> int:
         "robots (spatial)": [p.name for p in ROBOT_PRESETS.values() if p.kind == "spatial"]
         + ["urdf = PATH"],
         "controllers": sorted(CONTROLLERS),
-        "references (planar)": ["circle", "line", "lissajous", "point_to_point"],
-        "references (spatial)": ["circle", "point"],
+        "references (planar)": sorted(
+            n for n, c in REFERENCES.items() if c.dim == 2 and n != "callable"
+        ),
+        "references (spatial)": sorted(SPATIAL_REFERENCE_TYPES),
         "disturbances": sorted(
             [
                 "paper",

@@ -52,9 +52,13 @@ def test_list_shows_the_registries(cli):
     assert run.rc == 0 and run.err == ""
     rows = dict(line.split(":", 1) for line in run.out.splitlines())
     rows = {k.strip(): [n.strip() for n in v.split(",") if n.strip()] for k, v in rows.items()}
-    assert rows["robots"] == ["paper2015"]
+    assert rows["robots (planar)"] == ["paper2015"]
+    assert rows["robots (spatial)"] == ["satellite_7dof", "satellite_two_arms", "urdf = PATH"]
     assert rows["controllers"] == sorted(CONTROLLERS)
-    assert set(rows["references"]) == set(REFERENCES) - {"callable"}
+    assert set(rows["references (planar)"]) == {
+        n for n, c in REFERENCES.items() if c.dim == 2
+    } - {"callable"}
+    assert rows["references (spatial)"] == ["circle", "point"]
     assert {"paper", "visible", "step", "sinusoid", "noise"} <= set(rows["disturbances"])
     assert rows["uncertainty presets"] == list(UNCERTAINTY_PRESETS)
     assert {"C1", "C6"} <= set(rows["paper cases"])
@@ -148,7 +152,7 @@ def test_simulate_writes_the_results_folder(short_run):
     assert rc == 0, err
     assert err == ""
     assert _names(folder) == ["out", "short.toml"]  # no temporary folder left beside it
-    assert _names(folder / "out") == sorted([*RESULT_FILES, "overview.png"])
+    assert _names(folder / "out") == sorted([*RESULT_FILES, "overview.png", "animation.gif"])
     summary = json.loads((folder / "out" / "summary.json").read_text())
     assert summary["status"] == "success" and summary["name"] == "short"
     assert summary["metrics"]["final_time"] == pytest.approx(1.0)
@@ -161,6 +165,7 @@ def test_simulate_writes_the_results_folder(short_run):
     assert parquet["t"].iloc[-1] == pytest.approx(1.0)
     np.testing.assert_allclose(csv.to_numpy(), parquet.to_numpy(), rtol=1e-12, atol=0)
     assert (folder / "out" / "overview.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert (folder / "out" / "animation.gif").read_bytes()[:6] == b"GIF89a"
 
 
 def test_written_scenario_repeats_bit_identically(short_run, cli):

@@ -115,7 +115,7 @@ TAGS = sorted(
 
 
 def _field_names() -> list[str]:
-    from spacerobot.config import _models_in
+    from spacerobot.config.errors import models_in as _models_in
 
     names: set[str] = set()
     todo = [ScenarioFile]

@@ -15,6 +15,7 @@ from hypothesis import strategies as st
 from spacerobot.control.chebyshev import ChebyshevNetwork, basis_length
 from spacerobot.control.controllers import CNNL2Controller
 from spacerobot.control.inputs import InputMap
+from spacerobot.planar import layout
 
 ANGLES = st.floats(min_value=0.0, max_value=np.pi, allow_nan=False)
 
@@ -38,13 +39,13 @@ def test_default_network_size_is_55():
     filter states of option B. Exact integers.
     """
     ctrl = CNNL2Controller()
-    assert ctrl.input_map.n_inputs(2) == 18
-    assert InputMap(kind="velocity").n_inputs(2) == 18
+    assert layout.n_inputs(ctrl.input_map, 2) == 18
+    assert layout.n_inputs(InputMap(kind="velocity"), 2) == 18
     assert basis_length(3, 18) == 55
     assert ChebyshevNetwork(n_inputs=18).size == 55
-    assert ctrl.network_size(2) == 55
-    assert ctrl.n_states(2) == 55 * 4
-    assert CNNL2Controller(derivative="filter").n_states(2) == 55 * 4 + 2
+    assert layout.network_size(ctrl, 2) == 55
+    assert layout.n_states(ctrl, 2) == 55 * 4
+    assert layout.n_states(CNNL2Controller(derivative="filter"), 2) == 55 * 4 + 2
 
 
 @settings(max_examples=50, deadline=None)

@@ -1,9 +1,8 @@
-"""Tests of the controller and input-map dataclasses: validation and the packed layouts.
+"""Tests of the controller and input-map dataclasses: defaults and validation.
 
-The compiled closed loop reads the gains only through ``Controller.pack()`` (layout ``CP_*``)
-and the input map through ``InputMap.pack()`` (layout ``IP_*``), so a field landing in the
-wrong slot would silently change the control law; these tests pin every slot. Provenance:
-the gains of Table 1 (spec section 2.1) and the scalings of spec section 2.3.
+The controllers are pure data, the same for planar and spatial robots; each engine packs them
+(its layout is tested in ``tests/planar/test_layout.py`` and ``tests/spatial/test_layout.py``).
+Provenance: the gains of Table 1 (spec section 2.1) and the scalings of spec section 2.3.
 """
 
 from __future__ import annotations
@@ -14,10 +13,9 @@ import math
 import numpy as np
 import pytest
 
-from spacerobot.control import controllers as C
-from spacerobot.control import inputs as I
 from spacerobot.control.controllers import (
     CONTROLLERS,
+    Backstepping,
     CNNL2Controller,
     ComputedTorque,
     TaskSpacePD,
@@ -99,54 +97,6 @@ def test_input_map_validated(kwargs, field):
         InputMap(**kwargs)
 
 
-def test_cnn_pack_layout():
-    """Every CNN gain lands in its ``CP_*`` slot (distinct values, so no two slots swap)."""
-    c = CNNL2Controller(
-        k1=1.5, k2=2.5, eta1=3.5, eta2=4.5, xi1=5.5, xi2=6.5, rho1=7.5, order=4,
-        derivative="filter", filter_time=0.02,
-    )  # fmt: skip
-    cp = c.pack()
-    assert cp.shape == (C.CP_SIZE,) and cp.dtype == np.float64
-    expected = {
-        C.CP_KIND: C.KIND_CNN, C.CP_K1: 1.5, C.CP_K2: 2.5, C.CP_ETA1: 3.5, C.CP_ETA2: 4.5,
-        C.CP_XI1: 5.5, C.CP_XI2: 6.5, C.CP_RHO1: 7.5, C.CP_NETWORKS: 1.0, C.CP_FILTER: 1.0,
-        C.CP_TAU_F: 0.02, C.CP_ORDER: 4.0, C.CP_KP: 0.0, C.CP_KD: 0.0,
-    }  # fmt: skip
-    for slot, value in expected.items():
-        assert cp[slot] == value, slot
-    flags = CNNL2Controller(networks=False).pack()
-    assert flags[C.CP_NETWORKS] == 0.0 and flags[C.CP_FILTER] == 0.0
-
-
-@pytest.mark.parametrize(("cls", "kind"), [(TaskSpacePD, C.KIND_PD), (ComputedTorque, C.KIND_CT)])
-def test_baseline_pack_layout(cls, kind):
-    """The baselines pack their kind, kp and kd and nothing else."""
-    cp = cls(kp=12.0, kd=3.0).pack()
-    assert cp.shape == (C.CP_SIZE,)
-    assert (cp[C.CP_KIND], cp[C.CP_KP], cp[C.CP_KD]) == (kind, 12.0, 3.0)
-    rest = np.delete(cp, [C.CP_KIND, C.CP_KP, C.CP_KD])
-    assert np.all(rest == 0.0)
-    assert cls().network_size(2) == 0 and cls().n_states(2) == 0
-
-
-def test_input_map_pack_layout():
-    """``InputMap.pack`` stores the scales and the reference's (c, R, R omega) in its slots;
-    explicit centre/radius/speed override the reference's; the acceleration scale is
-    (R omega)^2 / R = R omega^2 (spec 2.3)."""
-    scale = (np.array([0.1, -0.2]), 2.0, 3.0)
-    ip = InputMap(kind="velocity", z1_scale=0.2, qd_scale=1.5, z1d_scale=0.7).pack(scale)
-    assert ip.shape == (I.IP_SIZE,)
-    expected = {
-        I.IP_KIND: 1.0, I.IP_Z1: 0.2, I.IP_CX: 0.1, I.IP_CY: -0.2, I.IP_R: 2.0, I.IP_V: 3.0,
-        I.IP_A: 4.5, I.IP_QD: 1.5, I.IP_Z1D: 0.7,
-    }  # fmt: skip
-    for slot, value in expected.items():
-        assert ip[slot] == value, slot
-    own = InputMap(centre=(1.0, 2.0), radius=0.5, speed=0.25).pack(scale)
-    assert (own[I.IP_KIND], own[I.IP_CX], own[I.IP_CY]) == (0.0, 1.0, 2.0)
-    assert (own[I.IP_R], own[I.IP_V], own[I.IP_A]) == (0.5, 0.25, 0.125)
-
-
 def test_to_dict_round_trip():
     """``to_dict`` names the registry entry, and the registry rebuilds an equal controller."""
     ctrl = CNNL2Controller(k1=3.0, eta2=0.1, input_map=InputMap(z1_scale=0.05))
@@ -157,7 +107,34 @@ def test_to_dict_round_trip():
     for base in (TaskSpacePD(kp=5.0), ComputedTorque(kd=7.0)):
         bd = base.to_dict()
         assert CONTROLLERS[bd.pop("type")](**bd) == base
-    assert CONTROLLERS["backstepping"]() == CNNL2Controller(networks=False)
+    bd = Backstepping(k1=3.0).to_dict()
+    assert bd.pop("type") == "backstepping" and "networks" not in bd
+    bd["input_map"] = InputMap(**bd["input_map"])
+    assert CONTROLLERS["backstepping"](**bd) == Backstepping(k1=3.0)
+
+
+def test_backstepping_is_the_law_without_networks():
+    """``Backstepping`` is the CNN law with W_hat held at zero: it refuses networks = True, and
+    its gains are those of ``CNNL2Controller(networks=False)``."""
+    b = Backstepping(k1=3.0, k2=7.0)
+    assert not b.networks and b.name == "backstepping"
+    assert dataclasses.asdict(b) == dataclasses.asdict(CNNL2Controller(k1=3.0, k2=7.0, networks=False))
+    with pytest.raises(ValueError, match=r"controller\.networks"):
+        Backstepping(networks=True)
+
+
+@pytest.mark.parametrize(
+    ("cls", "field"),
+    [(CNNL2Controller, "k_null"), (CNNL2Controller, "fd_step"), (TaskSpacePD, "null_damping"),
+     (ComputedTorque, "null_stiffness")],
+)  # fmt: skip
+def test_spatial_fields_default_to_none(cls, field):
+    """The spatial-only fields are None by default (the spatial engine's default applies) and
+    validated when given."""
+    assert getattr(cls(), field) is None
+    assert getattr(cls(**{field: 0.5}), field) == 0.5
+    with pytest.raises(ValueError, match=rf"controller\.{field}"):
+        cls(**{field: -1.0})
 
 
 def test_controllers_are_frozen():

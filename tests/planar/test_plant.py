@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import spacerobot as sr
-from spacerobot.simulation import PlantResult, simulate_plant
+from spacerobot import PlantResult, simulate_plant
 
 ROBOT = sr.paper2015()
 Q0 = np.array([0.0, 0.0, 0.0, np.pi / 4, 2 * np.pi / 3])

@@ -20,7 +20,7 @@ from spacerobot.control.controllers import CNNL2Controller, ComputedTorque, Task
 from spacerobot.control.inputs import InputMap
 from spacerobot.disturbances import ActuatorFault
 from spacerobot.scenarios import paper_scenario
-from spacerobot.simulation.closed_loop import (
+from spacerobot import (
     InitialCondition,
     SimulationResult,
     simulate,

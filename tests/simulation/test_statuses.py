@@ -22,7 +22,7 @@ from spacerobot.control.controllers import CNNL2Controller
 from spacerobot.disturbances import Step
 from spacerobot.references import Circle
 from spacerobot.scenarios import paper_scenario
-from spacerobot.simulation.closed_loop import InitialCondition, SimulationResult, simulate
+from spacerobot import InitialCondition, SimulationResult, simulate
 
 replace = dataclasses.replace
 STATUSES = {"success", "singularity", "nan", "diverged", "torque_limit"}

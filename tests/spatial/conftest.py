@@ -26,7 +26,7 @@ from typing import Any, NamedTuple
 import numpy as np
 import pytest
 
-import spacerobot.spatial as sp
+import spacerobot as sp
 
 try:  # Pinocchio (PyPI ``pin``) is a test extra; the tests that need it skip without it
     import pinocchio as pin

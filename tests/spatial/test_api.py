@@ -7,7 +7,7 @@ import re
 import numpy as np
 import pytest
 
-import spacerobot.spatial as sp
+import spacerobot as sp
 
 N = 4
 

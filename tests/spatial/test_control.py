@@ -12,16 +12,19 @@ import math
 import numpy as np
 import pytest
 
-import spacerobot.spatial as sp
-from spacerobot.spatial import closed_loop as cl
-from spacerobot.spatial import control as sc
+import spacerobot as sp
+import spacerobot as sr
+from spacerobot.control.controllers import CONTROLLERS
+from spacerobot.spatial import dynamics as spatial_dynamics
+from spacerobot.spatial import engine
+from spacerobot.spatial import layout as spatial_layout
 
 
-def _random_state(scenario: cl.SpatialScenario, rng: np.random.Generator) -> np.ndarray:
+def _random_state(scenario: sr.Scenario, rng: np.random.Generator) -> np.ndarray:
     """The initial augmented state with the joints moved by up to 0.3 rad, random joint rates
     at zero momentum (true model), the base turned by up to about 0.35 rad and random network
     weights in [-0.01, 0.01]."""
-    x = cl.initial_state(scenario).copy()
+    x = engine.initial_state(scenario).copy()
     r = scenario.robot
     n = r.n_joints
     quat = np.append(rng.uniform(-0.1, 0.1, 3), 1.0)
@@ -40,12 +43,12 @@ def test_s_hat_equals_J0_z2(k_null: float, task: str) -> None:
     """Eq. (25): s_hat = J0 qdot_m + f1_hat - xdot_d + k1 z1 equals J0 z2 to 1e-10 (absolute),
     with the networks' weights random and the null-space term off or on, at 5 random states."""
     rng = np.random.default_rng(25)
-    ctrl = sc.SpatialCNNL2Controller(k_null=k_null)
-    s = cl.circle_scenario(controller=ctrl, task=task, uncertainty="paper")
+    ctrl = sr.CNNL2Controller(k_null=k_null)
+    s = sr.circle_scenario(controller=ctrl, task=task, uncertainty="paper")
     for _ in range(5):
         x = _random_state(s, rng)
-        sig = cl.control_signals(s, x, t=rng.uniform(0, 5))
-        _, J0 = cl.task_jacobian(s, x[: s.robot.nq])
+        sig = engine.control_signals(s, x, t=rng.uniform(0, 5))
+        _, J0 = engine.task_jacobian(s, x[: s.robot.nq])
         assert np.abs(sig["f1_hat"]).max() > 1e-3  # the networks are active
         assert np.abs(sig["s_hat"] - J0 @ sig["z2"]).max() < 1e-10
 
@@ -60,11 +63,11 @@ def test_null_space_term_does_not_disturb_the_task(
     """J0 (I - J0^+ J0) = 0 to 1e-12 (absolute), N symmetric and idempotent to 1e-12, at 5
     random configurations; with task joints, N is the identity on the other joints."""
     rng = np.random.default_rng(3)
-    s = cl.circle_scenario(model, task=task, task_joints=joints)
+    s = sr.circle_scenario(model, task=task, task_joints=joints)
     for _ in range(5):
         q = _random_state(s, rng)[: s.robot.nq]
-        _, J0 = cl.task_jacobian(s, q)
-        N = sc.null_space_projector(J0)
+        _, J0 = engine.task_jacobian(s, q)
+        N = spatial_dynamics.null_space_projector(J0)
         assert np.abs(J0 @ N).max() < 1e-12
         assert np.abs(N - N.T).max() < 1e-12
         assert np.abs(N @ N - N).max() < 1e-12
@@ -81,10 +84,10 @@ def test_null_space_term_leaves_the_task_velocity_unchanged() -> None:
     x = None
     outs = []
     for k_null in (0.0, 2.0):
-        s = cl.circle_scenario(controller=sc.SpatialCNNL2Controller(k_null=k_null))
+        s = sr.circle_scenario(controller=sr.CNNL2Controller(k_null=k_null))
         x = _random_state(s, rng) if x is None else x
-        sig = cl.control_signals(s, x, t=1.0)
-        _, J0 = cl.task_jacobian(s, x[: s.robot.nq])
+        sig = engine.control_signals(s, x, t=1.0)
+        _, J0 = engine.task_jacobian(s, x[: s.robot.nq])
         outs.append((J0 @ sig["qbar"], sig["qbar"]))
     assert np.abs(outs[0][0] - outs[1][0]).max() < 1e-10
     assert np.abs(outs[0][1] - outs[1][1]).max() > 1e-3  # but q_bar itself differs
@@ -95,15 +98,15 @@ def test_task_jacobian_matches_finite_differences(task: str) -> None:
     """At zero momentum dx/dt = J0 qdot_m: central differences of the task value (tool
     position and e_R) along the configuration rate, step 1e-6 s, agree to 1e-8 (relative)."""
     rng = np.random.default_rng(11)
-    s = cl.circle_scenario(task=task, uncertainty="ideal")
+    s = sr.circle_scenario(task=task, uncertainty="ideal")
     h = 1e-6
     for _ in range(5):
         x = _random_state(s, rng)
         q, v = x[: s.robot.nq], x[s.robot.nq : s.robot.nq + s.robot.nv]
         dq = sp.configuration_derivative(s.robot, q, v)
-        xp, _ = cl.task_jacobian(s, q + h * dq)
-        xm, _ = cl.task_jacobian(s, q - h * dq)
-        _, J0 = cl.task_jacobian(s, q)
+        xp, _ = engine.task_jacobian(s, q + h * dq)
+        xm, _ = engine.task_jacobian(s, q - h * dq)
+        _, J0 = engine.task_jacobian(s, q)
         fd = (xp - xm) / (2 * h)
         analytic = J0 @ v[6:]
         assert np.abs(fd - analytic).max() < 1e-8 * max(1.0, np.abs(analytic).max())
@@ -113,9 +116,9 @@ def test_measured_task_rate_equals_J0_qdot_for_the_ideal_model() -> None:
     """f1 = xdot - J0 qdot_m (logged) vanishes to 1e-12 when true = nominal and every joint
     serves the task: J* maps joint rates to the tool's (linear and e_R) rates at zero momentum."""
     rng = np.random.default_rng(5)
-    s = cl.circle_scenario(task="pose", uncertainty="ideal")
+    s = sr.circle_scenario(task="pose", uncertainty="ideal")
     x = _random_state(s, rng)
-    f1 = cl.control_signals(s, x)["f1"]
+    f1 = engine.control_signals(s, x)["f1"]
     assert f1.shape == (6,)
     assert np.abs(f1).max() < 1e-12
 
@@ -131,16 +134,16 @@ def test_orientation_error_is_sin_angle_times_axis() -> None:
     th = 0.7
     K = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
     Rot = np.eye(3) + math.sin(th) * K + (1 - math.cos(th)) * K @ K
-    assert np.abs(sc.orientation_error(Rd @ Rot, Rd) - math.sin(th) * a).max() < 1e-15
-    assert np.abs(sc.orientation_error(Rd, Rd)).max() == 0.0
+    assert np.abs(spatial_dynamics.orientation_error(Rd @ Rot, Rd) - math.sin(th) * a).max() < 1e-15
+    assert np.abs(spatial_dynamics.orientation_error(Rd, Rd)).max() == 0.0
 
 
 def test_analytic_qbar_rate_matches_the_closed_loop_derivative() -> None:
     """Option A: the logged dq_bar/dt agrees with the central difference of the logged q_bar
     (every step, dt = 1e-4 s) along a CNN-L2 run with the paper uncertainty to 2e-6
     (relative): the exact rate of the network input, of W1 and of J0 are consistent."""
-    s = cl.circle_scenario(uncertainty="paper", t_final=0.3, dt=1e-4, log_every=1)
-    r = cl.simulate_closed_loop(s)
+    s = sr.circle_scenario(uncertainty="paper", t_final=0.3, dt=1e-4, log_every=1)
+    r = sr.simulate(s)
     assert r.ok, r.message
     qbar, qbd, t = r.data["qbar"], r.data["qbar_dot"], r.t
     fd = (qbar[2:] - qbar[:-2]) / (t[2:] - t[:-2])[:, None]
@@ -154,27 +157,27 @@ def test_true_robot_presets() -> None:
     exactly); 'random' is seeded and within [1 - delta, 1 + delta]; 'ideal' is the nominal
     model; the geometry never changes."""
     nom = sp.satellite_7dof()
-    paper = cl.spatial_true_robot(nom, "paper")
+    paper = sr.true_robot(nom, "paper")
     f = np.array([0.9, 1.1, 1.3, 1.3, 1.3, 1.3, 1.3, 1.3])
     assert np.array_equal(paper.masses, nom.masses * f)
     assert np.array_equal(paper.inertias, nom.inertias * f[:, None, None])
     assert np.array_equal(paper.joint_origins, nom.joint_origins)
     assert np.array_equal(paper.coms, nom.coms)
-    r1 = cl.spatial_true_robot(nom, "random", delta=0.2, seed=4)
-    r2 = cl.spatial_true_robot(nom, "random", delta=0.2, seed=4)
-    r3 = cl.spatial_true_robot(nom, "random", delta=0.2, seed=5)
+    r1 = sr.true_robot(nom, "random", delta=0.2, seed=4)
+    r2 = sr.true_robot(nom, "random", delta=0.2, seed=4)
+    r3 = sr.true_robot(nom, "random", delta=0.2, seed=5)
     assert np.array_equal(r1.masses, r2.masses) and not np.array_equal(r1.masses, r3.masses)
     ratio = r1.masses / nom.masses
     assert ratio.min() >= 0.8 and ratio.max() <= 1.2
-    assert cl.spatial_true_robot(nom, "ideal") is nom
+    assert sr.true_robot(nom, "ideal") is nom
     with pytest.raises(ValueError, match="uncertainty: unknown preset"):
-        cl.spatial_true_robot(nom, "bogus")
+        sr.true_robot(nom, "bogus")
 
 
 def test_circle_reference_is_exact() -> None:
     """|x_d - c| = R and (x_d - c) . n = 0 to 1e-15 m; the derivatives match central
     differences (step 1e-5 s) to 1e-9 (relative)."""
-    ref = cl.SpatialCircle(centre=(2.0, 0.1, 0.3), radius=0.2, normal=(1, 1, 1), omega=1.3)
+    ref = sr.Circle3D(centre=(2.0, 0.1, 0.3), radius=0.2, normal=(1, 1, 1), omega=1.3)
     t = np.linspace(0, 5, 11)
     d = ref.evaluate(t)
     rel = d[:, 0] - np.array(ref.centre)
@@ -189,17 +192,17 @@ def test_circle_reference_is_exact() -> None:
 def test_controller_parameters_are_validated() -> None:
     """Bad gains and options raise ValueError naming the field."""
     with pytest.raises(ValueError, match=r"controller\.k1"):
-        sc.SpatialCNNL2Controller(k1=-1.0)
+        sr.CNNL2Controller(k1=-1.0)
     with pytest.raises(ValueError, match=r"controller\.derivative"):
-        sc.SpatialCNNL2Controller(derivative="euler")
+        sr.CNNL2Controller(derivative="euler")
     with pytest.raises(ValueError, match=r"controller\.null_damping"):
-        sc.SpatialTaskSpacePD(null_damping=-1.0)
+        sr.TaskSpacePD(null_damping=-1.0)
     with pytest.raises(ValueError, match=r"input_map\.z1_scale"):
-        sc.SpatialInputMap(z1_scale=0.0)
-    assert sc.SPATIAL_CONTROLLERS["backstepping"]().networks is False
+        sr.InputMap(z1_scale=0.0)
+    assert CONTROLLERS["backstepping"]().networks is False
     # the basis length: 1 + 3 (2n + m + 9) = 79 for 7 joints and a position task
-    assert sc.SpatialCNNL2Controller().network_size(7, 3) == 79
-    s = cl.circle_scenario()
+    assert spatial_layout.network_size(sr.CNNL2Controller(), 7, 3) == 79
+    s = sr.circle_scenario()
     with pytest.raises(ValueError, match="task_joints"):
         dataclasses.replace(s, task_joints=(0, 1))
     with pytest.raises(ValueError, match="task: unknown"):

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import spacerobot.spatial as sp
+import spacerobot as sp
 
 pin = pytest.importorskip("pinocchio")
 

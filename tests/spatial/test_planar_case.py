@@ -14,8 +14,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+import spacerobot as sp
 import spacerobot as sr
-import spacerobot.spatial as sp
 
 SEEDS = (0, 1, 2)
 
@@ -134,9 +134,7 @@ def test_simulation_matches_planar_simulator(assert_close) -> None:
     q0 = np.array([0.1, -0.2, 0.3, 0.4, -0.5])
     tau = np.array([0.3, -0.2])
     planar = sr.simulate_plant(robot, tau, q0=q0, qd_m0=[0.2, -0.1], t_final=2.0, dt=1e-3)
-    res = sp.simulate_spatial(
-        spatial, tau, q0=spatial_q(q0), v_m0=[0.2, -0.1], t_final=2.0, dt=1e-3
-    )
+    res = sp.simulate_plant(spatial, tau, q0=spatial_q(q0), qd_m0=[0.2, -0.1], t_final=2.0, dt=1e-3)
     assert_close(res.q[:, 7:], planar.q[:, 3:], tol=1e-9)
     assert_close(sp.end_effector(spatial, res.q)[:, :2], sr.end_effector(robot, planar.q), tol=1e-9)
     yaw = 2.0 * np.arctan2(res.q[:, 5], res.q[:, 6])

@@ -7,7 +7,7 @@ import re
 import numpy as np
 import pytest
 
-import spacerobot.spatial as sp
+import spacerobot as sp
 
 
 def random_torque(robot: sp.SpatialRobot, q0: np.ndarray, rng: np.random.Generator):
@@ -36,11 +36,11 @@ def test_momentum_and_com_conserved_over_10_s(model) -> None:
     q0 = robot.neutral_configuration()
     q0[3:7] = rng.standard_normal(4)
     q0[7:] = rng.uniform(-1.0, 1.0, robot.n_joints)
-    res = sp.simulate_spatial(
+    res = sp.simulate_plant(
         robot,
         random_torque(robot, q0, rng),
         q0=q0,
-        v_m0=rng.uniform(-0.5, 0.5, robot.n_joints),
+        qd_m0=rng.uniform(-0.5, 0.5, robot.n_joints),
         t_final=10.0,
         dt=1e-3,
         log_every=10,
@@ -61,7 +61,7 @@ def test_free_motion_conserves_energy_and_needs_no_renormalisation() -> None:
     rng = np.random.default_rng(3)
     q0 = robot.neutral_configuration()
     v0 = rng.uniform(-0.5, 0.5, robot.nv)
-    res = sp.simulate_spatial(robot, None, q0=q0, v0=v0, t_final=10.0, dt=1e-3, renormalize=False)
+    res = sp.simulate_plant(robot, None, q0=q0, qd0=v0, t_final=10.0, dt=1e-3, renormalize=False)
     assert res.energy_drift < 1e-9 * res.kinetic_energy[0]
     assert res.momentum_drift < 1e-9
     assert res.com_drift < 1e-9  # the CoM moves on a straight line at P / M
@@ -78,7 +78,7 @@ def test_rk4_converges_at_fourth_order() -> None:
     v_m0 = np.full(robot.n_joints, 0.5)
 
     def run(dt: float) -> np.ndarray:
-        return sp.simulate_spatial(robot, tau, q0=q0, v_m0=v_m0, t_final=1.0, dt=dt).q[-1]
+        return sp.simulate_plant(robot, tau, q0=q0, qd_m0=v_m0, t_final=1.0, dt=dt).q[-1]
 
     ref = run(5e-4)
     errors = np.array([np.abs(run(dt) - ref).max() for dt in (0.04, 0.02, 0.01)])
@@ -92,9 +92,9 @@ def test_constant_and_function_torque_agree_and_are_deterministic() -> None:
     robot = sp.satellite_7dof()
     q0 = robot.neutral_configuration()
     tau = np.linspace(-1, 1, 7)
-    a = sp.simulate_spatial(robot, tau, q0=q0, t_final=0.5, dt=1e-2)
-    b = sp.simulate_spatial(robot, lambda t, q, v: tau, q0=q0, t_final=0.5, dt=1e-2)
-    c = sp.simulate_spatial(robot, tau, q0=q0, t_final=0.5, dt=1e-2)
+    a = sp.simulate_plant(robot, tau, q0=q0, t_final=0.5, dt=1e-2)
+    b = sp.simulate_plant(robot, lambda t, q, v: tau, q0=q0, t_final=0.5, dt=1e-2)
+    c = sp.simulate_plant(robot, tau, q0=q0, t_final=0.5, dt=1e-2)
     np.testing.assert_allclose(a.q, b.q, rtol=0, atol=1e-13)
     np.testing.assert_array_equal(a.q, c.q)
     assert a.nfev == 4 * 50 and a.t.shape == (51,) and not a.q.flags.writeable
@@ -103,7 +103,7 @@ def test_constant_and_function_torque_agree_and_are_deterministic() -> None:
 def test_non_finite_state_returns_a_status() -> None:
     robot = sp.satellite_7dof()
     tau = lambda t, q, v: np.full(7, np.nan if t > 0.25 else 0.0)
-    res = sp.simulate_spatial(robot, tau, q0=robot.neutral_configuration(), t_final=1.0, dt=0.1)
+    res = sp.simulate_plant(robot, tau, q0=robot.neutral_configuration(), t_final=1.0, dt=0.1)
     assert res.status == -1 and not res.success
     assert "non-finite" in res.message
     assert np.isfinite(res.q).all() and res.t[-1] < 0.5
@@ -114,9 +114,9 @@ def test_non_finite_state_returns_a_status() -> None:
     [
         ({"q0": np.zeros(5)}, "q0: expected shape (14,)"),
         ({"q0": np.zeros(14)}, "q0: the base quaternion q0[3:7] is zero"),
-        ({"v0": np.zeros(13), "v_m0": np.zeros(7)}, "v_m0: give v0"),
-        ({"v0": np.zeros(3)}, "v0: expected shape (13,)"),
-        ({"v_m0": np.zeros(3)}, "v_m0: expected shape (7,)"),
+        ({"qd0": np.zeros(13), "qd_m0": np.zeros(7)}, "qd_m0: give qd0"),
+        ({"qd0": np.zeros(3)}, "qd0: expected shape (13,)"),
+        ({"qd_m0": np.zeros(3)}, "qd_m0: expected shape (7,)"),
         ({"dt": 0.3}, "dt: t_final = 1.0 is not a whole number"),
         ({"dt": -1.0}, "dt: must be positive"),
         ({"log_every": 0}, "log_every: expected a positive integer"),
@@ -129,4 +129,4 @@ def test_bad_arguments_name_the_argument(kwargs, message) -> None:
     args = {"tau": None, "q0": robot.neutral_configuration(), "t_final": 1.0, "dt": 0.1} | kwargs
     tau = args.pop("tau")
     with pytest.raises(ValueError, match=re.escape(message)):
-        sp.simulate_spatial(robot, tau, **args)
+        sp.simulate_plant(robot, tau, **args)

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import spacerobot.spatial as sp
+import spacerobot as sp
 
 
 def inertial(mass: float = 2.0, xyz: str = "0 0 0.1", inertia: str | None = None) -> str:

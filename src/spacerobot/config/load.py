@@ -522,7 +522,7 @@ def scenario_to_dict(spec: S.ScenarioFile, scenario: Scenario) -> dict[str, Any]
             "inertias": s.true_robot.inertias.reshape(-1, 9).tolist(),
         }  # fmt: skip
         ref = s.reference.to_dict()
-        ref["type"] = {"circle3d": "circle", "point3d": "point"}[ref["type"]]
+        ref["type"] = {v: k for k, v in S.SPATIAL_REFERENCE_TYPES.items()}[ref["type"]]
         d["reference"] = ref
         robot = d.setdefault("robot", {})
         if "urdf" in robot:
@@ -536,7 +536,8 @@ def scenario_to_dict(spec: S.ScenarioFile, scenario: Scenario) -> dict[str, Any]
     for f in d.get("faults", []):
         if f.get("end") in (math.inf, "inf", "Infinity"):
             f.pop("end")
-    return _toml_safe(d)
+    ordered = {k: d[k] for k in S.ScenarioFile.model_fields if k in d}  # the schema's order
+    return _toml_safe(ordered)
 
 
 def _robot_numbers(r: PlanarRobot) -> dict[str, Any]:

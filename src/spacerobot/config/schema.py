@@ -452,6 +452,9 @@ class NoiseSpec(_Model):
     seed: Annotated[int, Field(ge=0, le=2**63 - 1)] = Field(0, description="Seed.")
 
 
+#: The reference types of spatial scenario files, and the 3-D reference each one builds.
+SPATIAL_REFERENCE_TYPES = {"circle": "circle3d", "point": "point3d"}
+
 DisturbanceSpec = Annotated[
     PaperDisturbanceSpec | StepSpec | SinusoidSpec | NoiseSpec, Field(discriminator="type")
 ]
@@ -580,9 +583,12 @@ class ScenarioFile(_Model):
     @pydantic.model_validator(mode="before")
     @classmethod
     def _default_types(cls, data: Any) -> Any:
-        """A [controller] or [reference] table without 'type' means the default choice."""
+        """A [controller] or [reference] table without 'type' means the default choice, and
+        ``robot = "NAME"`` is short for ``[robot] preset = "NAME"``."""
         if isinstance(data, dict):
             data = dict(data)
+            if isinstance(data.get("robot"), str):
+                data["robot"] = {"preset": data["robot"]}
             for key, default in (("controller", "cnn_l2"), ("reference", "circle")):
                 table = data.get(key)
                 if isinstance(table, dict) and "type" not in table:

@@ -23,6 +23,7 @@ k_null          : joint-centering gain of the spatial null-space term, 1/s.
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import Any, ClassVar
 
 from spacerobot import _validate as check
@@ -43,16 +44,17 @@ DERIVATIVES = ("analytic", "filter")
 
 
 def _gains(owner: object, positive: tuple[str, ...], non_negative: tuple[str, ...] = ()) -> None:
-    """Check the gain fields (a boolean is not a gain; None is allowed for optional fields)."""
+    """Check the gain fields: finite numbers, positive or non-negative (a boolean is not a
+    gain; None is allowed for the optional *spatial* fields). Stores them as floats."""
     for field in positive + non_negative:
         v = getattr(owner, field)
         if v is None and field in _OPTIONAL:
             continue
-        x = check.finite(f"controller.{field}", v, refuse_nan=True)
-        if (x <= 0) if field in positive else (x < 0):
+        ok = isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+        if not ok or (v <= 0 if field in positive else v < 0):
             kind = "positive" if field in positive else "non-negative"
             raise ValueError(f"controller.{field}: must be a {kind} number, got {v!r}")
-        check.set_field(owner, field, x)
+        check.set_field(owner, field, float(v))
 
 
 _OPTIONAL = ("k_null", "fd_step", "null_damping", "null_stiffness")

@@ -20,7 +20,7 @@ import math
 from typing import Any
 
 from spacerobot import _validate as check
-from spacerobot._arrays import QUATERNION_TOLERANCE
+from spacerobot._arrays import MIN_QUATERNION_NORM
 from spacerobot.control.controllers import Controller
 from spacerobot.disturbances import ActuatorFault, Disturbance
 from spacerobot.planar.model import PlanarRobot
@@ -53,7 +53,7 @@ class InitialCondition:
         Planar robots: ``[x0, y0, theta0, q1..qn]`` (m, rad), default ``[0, 0, 0, pi/4,
         2 pi/3]`` for two joints. Spatial robots: ``[p0 (3), quat0 (x, y, z, w), q_m]``,
         default the base at the origin with identity attitude and the joints at the scenario's
-        ``home`` (else zero); a quaternion within 1e-3 of unit norm is renormalised.
+        ``home`` (else zero); the quaternion is renormalised (a zero one is refused).
     qd_m0 : tuple of float, optional
         Joint rates for "explicit", rad/s (m/s for prismatic joints).
 
@@ -316,10 +316,10 @@ def _validate_spatial(s: Scenario) -> None:
         if len(q0) != s.robot.nq:
             raise ValueError(f"initial_condition.q0: needs {s.robot.nq} values, got {len(q0)}")
         norm = math.sqrt(sum(v * v for v in q0[3:7]))
-        if not abs(norm - 1.0) <= QUATERNION_TOLERANCE:
+        if not norm >= MIN_QUATERNION_NORM:
             raise ValueError(
-                f"initial_condition.q0: the base quaternion q0[3:7] has norm {norm:.6g}; give a "
-                "unit quaternion (x, y, z, w), e.g. [0, 0, 0, 1]"
+                f"initial_condition.q0: the base quaternion q0[3:7] is zero (norm {norm:.3g}); "
+                "give a unit quaternion (x, y, z, w), e.g. [0, 0, 0, 1]"
             )
     if s.log_weights:
         raise ValueError("log_weights: applies to planar robots only; leave it out")

@@ -30,7 +30,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
-from spacerobot._arrays import QUATERNION_TOLERANCE
+from spacerobot._arrays import MIN_QUATERNION_NORM
 from spacerobot.plant import PlantResult, TorqueFunction, sample_steps
 from spacerobot.simulation._shared import vector
 from spacerobot.spatial import _kernels as _k
@@ -158,10 +158,10 @@ def _initial_state(
     """x0 = [q0 (quaternion renormalised), v0]; without qd0 the base is at zero momentum."""
     q = vector("q0", q0, robot.nq)
     norm = float(np.linalg.norm(q[3:7]))
-    if not abs(norm - 1.0) <= QUATERNION_TOLERANCE:
+    if not norm >= MIN_QUATERNION_NORM:
         raise ValueError(
-            f"q0: the base quaternion q0[3:7] has norm {norm:.6g}; give a unit quaternion "
-            "(x, y, z, w), e.g. [0, 0, 0, 1]"
+            f"q0: the base quaternion q0[3:7] is zero (norm {norm:.3g}); give a unit "
+            "quaternion (x, y, z, w), e.g. [0, 0, 0, 1]"
         )
     q[3:7] /= norm
     if qd0 is not None:
@@ -218,7 +218,7 @@ def simulate_plant(
         Joint torques: None for zero, a constant, or ``tau(t, q, v) -> (n,)`` evaluated at
         every Runge-Kutta stage.
     q0 : array_like, shape (7+n,)
-        Initial configuration; its quaternion (norm within 1e-3 of 1) is renormalised.
+        Initial configuration; its quaternion is renormalised (a zero one is refused).
     qd0 : array_like, shape (6+n,), optional
         Initial velocity v (base part in the base frame).
     qd_m0 : array_like, shape (n,), optional
