@@ -47,8 +47,9 @@ EXAMPLES: dict[str, Reference] = {
     "lissajous": Lissajous(centre=(0.1, 0.2), amplitude=(0.5, 0.3), frequency=(1.1, 2.3)),
     "callable": CallableReference(_circle_fn, scale=((0.5, -0.5), 0.3, 0.39)),
     "circle3d": Circle3D(centre=(2.0, 0.1, 0.3), radius=0.2, normal=(1.0, 0.5, 0.5), omega=1.3),
-    "circle3d_axis": Circle3D(centre=(0.0, 0.0, 1.0), normal=(0.0, 0.0, 1.0), axis=(1.0, 1.0, 0.0),
-                              phase=0.7, omega=-0.9),
+    "circle3d_axis": Circle3D(
+        centre=(0.0, 0.0, 1.0), normal=(0.0, 0.0, 1.0), axis=(1.0, 1.0, 0.0), phase=0.7, omega=-0.9
+    ),
     "point3d": Point3D(position=(1.0, -0.5, 0.25), size=0.3),
 }
 

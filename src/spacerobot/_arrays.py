@@ -35,7 +35,10 @@ def as_real(name: str, value: ArrayLike) -> Array:
     if value is None:
         raise ValueError(f"{name}: expected real numbers, got None")
     arr = np.asarray(value)
-    if arr.dtype.kind == "O":
+    if arr.dtype.kind == "O":  # mixed entries: each must be a real number (None is not 0 or NaN)
+        bad = [x for x in arr.ravel() if x is None or isinstance(x, bool | np.bool_ | complex)]
+        if bad:
+            raise ValueError(f"{name}: expected real numbers, got {bad[0]!r}")
         try:
             arr = np.asarray(value, dtype=np.float64)
         except (TypeError, ValueError):

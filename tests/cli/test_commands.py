@@ -55,9 +55,9 @@ def test_list_shows_the_registries(cli):
     assert rows["robots (planar)"] == ["paper2015"]
     assert rows["robots (spatial)"] == ["satellite_7dof", "satellite_two_arms", "urdf = PATH"]
     assert rows["controllers"] == sorted(CONTROLLERS)
-    assert set(rows["references (planar)"]) == {
-        n for n, c in REFERENCES.items() if c.dim == 2
-    } - {"callable"}
+    assert set(rows["references (planar)"]) == {n for n, c in REFERENCES.items() if c.dim == 2} - {
+        "callable"
+    }
     assert rows["references (spatial)"] == ["circle", "point"]
     assert {"paper", "visible", "step", "sinusoid", "noise"} <= set(rows["disturbances"])
     assert rows["uncertainty presets"] == list(UNCERTAINTY_PRESETS)

@@ -118,7 +118,9 @@ def test_backstepping_is_the_law_without_networks():
     its gains are those of ``CNNL2Controller(networks=False)``."""
     b = Backstepping(k1=3.0, k2=7.0)
     assert not b.networks and b.name == "backstepping"
-    assert dataclasses.asdict(b) == dataclasses.asdict(CNNL2Controller(k1=3.0, k2=7.0, networks=False))
+    assert dataclasses.asdict(b) == dataclasses.asdict(
+        CNNL2Controller(k1=3.0, k2=7.0, networks=False)
+    )
     with pytest.raises(ValueError, match=r"controller\.networks"):
         Backstepping(networks=True)
 

@@ -1,0 +1,196 @@
+"""Spatial scenario files through the CLI: one schema for both kinds (the one-front issue).
+
+Acceptance lines tested here: the issue's ``kind = "spatial"`` file passes ``validate`` and
+``simulate FILE --out DIR --plot`` writes ``summary.json`` (status and metrics),
+``timeseries.parquet`` and the figures; the same with ``urdf = PATH`` instead of the preset;
+``k1 = -3.0`` gives exit 2 and one line naming ``controller.k1``; ``list`` names the spatial
+presets and ``schema`` documents both kinds. Fields of the other kind are refused by name.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import spacerobot as sr
+from spacerobot.config import load_scenario
+
+ISSUE_FILE = """\
+kind = "spatial"
+name = "sat7"
+t_final = 1.0
+[robot]
+preset = "satellite_7dof"
+[controller]
+type = "cnn_l2"
+k1 = 10.0
+k2 = 5.0
+[reference]
+type = "circle"
+"""
+
+
+def _urdf_file() -> str:
+    """The issue's file with the shipped URDF named by path (and the preset's home pose)."""
+    home = ", ".join(str(v) for v in sr.ROBOT_PRESETS["satellite_7dof"].home or ())
+    text = ISSUE_FILE.replace("t_final = 1.0", f"t_final = 1.0\nhome = [{home}]")
+    return text.replace(
+        'preset = "satellite_7dof"', f'urdf = "{sr.model_path("satellite_7dof")}"\ntool = "tool"'
+    )
+
+
+@pytest.mark.parametrize("text", [ISSUE_FILE, _urdf_file()], ids=["preset", "urdf"])
+def test_issue_file_validates_and_simulates(text, scenario_file, cli, tmp_path):
+    path = scenario_file(text)
+    run = cli("validate", path)
+    assert run.rc == 0 and "valid (sat7: spatial" in run.out, run.err
+    out = tmp_path / "out"
+    run = cli("simulate", path, "--out", out, "--plot")
+    assert run.rc == 0, run.err
+    names = sorted(p.name for p in out.iterdir())
+    assert {"summary.json", "timeseries.parquet", "overview.png", "animation.gif"} <= set(names)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "success" and summary["metrics"]["iae_z1"] > 0
+    frame = pd.read_parquet(out / "timeseries.parquet")
+    assert len(frame) == 101 and {"xd_0", "xd_2", "tau_6", "base_attitude_angle"} <= set(frame)
+    assert (out / "overview.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert (out / "animation.gif").read_bytes()[:6] == b"GIF89a"
+
+
+def test_preset_and_urdf_files_run_the_same_robot(scenario_file):
+    """The shipped URDF named by path is the preset robot: same scenario, same numbers."""
+    a, _ = load_scenario(scenario_file(ISSUE_FILE, "a.toml"))
+    b, _ = load_scenario(scenario_file(_urdf_file(), "b.toml"))
+    ra, rb = sr.simulate(a), sr.simulate(b)
+    assert np.array_equal(ra.data["q"], rb.data["q"])
+
+
+def test_file_equals_the_api_scenario(scenario_file):
+    """The file and ``circle_scenario`` with the same gains run bit-identically."""
+    s, _ = load_scenario(scenario_file(ISSUE_FILE))
+    api = sr.circle_scenario("satellite_7dof", sr.CNNL2Controller(k1=10.0, k2=5.0), t_final=1.0)
+    ra, rb = sr.simulate(s), sr.simulate(api)
+    for key in ra.data:
+        assert np.array_equal(ra.data[key], rb.data[key]), key
+
+
+def test_negative_gain_names_the_field(scenario_file, cli, assert_bad_input, tmp_path):
+    path = scenario_file(ISSUE_FILE.replace("k1 = 10.0", "k1 = -3.0"))
+    out = tmp_path / "out"
+    run = cli("simulate", path, "--out", out)
+    assert_bad_input(run, file=path, field="controller.k1", folder=tmp_path, keep=[path.name])
+
+
+@pytest.mark.parametrize(
+    ("change", "field"),
+    [
+        (("[robot]", "[robot]\nbase_mass = 40.0"), "robot.base_mass"),
+        (("[robot]", "[robot]\nmount_angle = 0.1"), "robot.mount_angle"),
+        (('preset = "satellite_7dof"', 'preset = "paper2015"'), "robot.preset"),
+        (('type = "circle"', 'type = "line"\nstart = [0, 0]\nend = [1, 1]\nduration = 1.0'),
+         "reference.type"),
+        (('type = "circle"', 'type = "circle"\ncentre = [1.0, 2.0]'), "reference.centre"),
+        (("k2 = 5.0", 'k2 = 5.0\n[controller.input_map]\nkind = "velocity"'),
+         "controller.input_map.kind"),
+        (("t_final = 1.0", "t_final = 1.0\n[outputs]\nlog_weights = true"), "outputs.log_weights"),
+        (("t_final = 1.0", 't_final = 1.0\nframe = "nowhere"'), "frame"),
+        (("t_final = 1.0", "t_final = 1.0\ntask_joints = [0, 1]"), "task_joints"),
+        (("t_final = 1.0", "t_final = 1.0\n[initial_condition]\nq0 = [0, 0, 0, 0, 0, 0, 0]"),
+         "initial_condition.q0"),
+        (("[robot]", "[robot]\nurdf = \"missing.urdf\""), "robot"),
+    ],
+)  # fmt: skip
+def test_bad_spatial_fields(change, field, scenario_file, cli, assert_bad_input, tmp_path):
+    path = scenario_file(ISSUE_FILE.replace(*change))
+    run = cli("validate", path)
+    assert_bad_input(run, file=path, field=field, folder=tmp_path, keep=[path.name])
+
+
+@pytest.mark.parametrize(
+    ("text", "field"),
+    [
+        ('frame = "tool"\n', "frame"),
+        ('task = "pose"\n', "task"),
+        ("[robot]\nurdf = \"x.urdf\"\n", "robot.urdf"),
+        ("[robot]\nlock_joints = { j1 = 0.0 }\n", "robot.lock_joints"),
+        ("[true_robot]\nuncertainty = \"none\"\nmasses = [1.0]\n", "true_robot.masses"),
+        ("[controller]\nk_null = 1.0\n", "controller.k_null"),
+        ("[reference]\ntype = \"point\"\nposition = [1, 0, 0]\n", "reference.type"),
+    ],
+)  # fmt: skip
+def test_spatial_fields_in_a_planar_file(
+    text, field, scenario_file, cli, assert_bad_input, tmp_path
+):
+    path = scenario_file(text)
+    run = cli("validate", path)
+    assert_bad_input(run, file=path, field=field, folder=tmp_path, keep=[path.name])
+
+
+def test_unknown_kind(scenario_file, cli, assert_bad_input, tmp_path):
+    path = scenario_file('kind = "orbital"\n')
+    run = cli("validate", path)
+    assert_bad_input(run, file=path, field="kind", folder=tmp_path, keep=[path.name])
+
+
+def test_list_and_schema_cover_both_kinds(cli):
+    run = cli("list")
+    assert run.rc == 0
+    assert "satellite_7dof" in run.out and "satellite_two_arms" in run.out
+    run = cli("schema")
+    assert run.rc == 0
+    text = run.out
+    assert "kind = 'planar'" in text and "'spatial'" in text
+    for key in ("urdf", "lock_joints", "mimic", "task_joints", "desired_attitude", "k_null"):
+        assert f"{key} = " in text, key
+
+
+def test_validate_compiles_nothing(tmp_path):
+    """``spacerobot validate`` of a spatial file imports neither numba nor the kernels."""
+    import subprocess
+    import sys
+
+    path = tmp_path / "s.toml"
+    path.write_text(ISSUE_FILE)
+    code = (
+        "import sys; from spacerobot.cli import main; rc = main(['validate', sys.argv[1]]); "
+        "print([m for m in ('numba', 'spacerobot.spatial._kernels') if m in sys.modules]); "
+        "sys.exit(rc)"
+    )
+    out = subprocess.run([sys.executable, "-c", code, str(path)], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip().endswith("[]")
+
+
+def test_spatial_study_file_runs(tmp_path):
+    """A study over a spatial base (the studies engine reads the same schema)."""
+    from spacerobot.studies import run_study
+
+    study = tmp_path / "study.toml"
+    study.write_text(
+        'name = "tiny"\nreplicates = 2\n[base]\nkind = "spatial"\nt_final = 0.2\n'
+        '[base.true_robot]\nuncertainty = "random"\n[grid]\n"controller.k1" = [5.0, 10.0]\n'
+    )
+    frame = run_study(study, tmp_path / "out", workers=1, progress=False)
+    assert len(frame) == 4 and set(frame["status"]) == {"success"}
+    assert frame["iae_z1"].notna().all()
+
+
+def test_written_spatial_scenario_is_a_fixed_point(scenario_file, cli, tmp_path):
+    """``scenario.toml`` of a spatial run loads and rewrites to itself, and repeats the run."""
+    path = scenario_file(ISSUE_FILE)
+    first, second = tmp_path / "one", tmp_path / "two"
+    assert cli("simulate", path, "--out", first).rc == 0
+    assert cli("simulate", first / "scenario.toml", "--out", second).rc == 0
+    assert (first / "scenario.toml").read_text() == (second / "scenario.toml").read_text()
+    a = pd.read_parquet(first / "timeseries.parquet")
+    b = pd.read_parquet(second / "timeseries.parquet")
+    pd.testing.assert_frame_equal(a, b, check_exact=True)
+
+
+def test_example_spatial_files_exist():
+    folder = Path(__file__).resolve().parents[2] / "examples"
+    assert (folder / "spatial_sat7.toml").exists()
