@@ -44,7 +44,7 @@ def test_memory_limit_is_the_stated_one():
     assert layout.log_layout(2, 55, True, True)[2] == 106 + 220
     assert MAX_RUN_BYTES == 4 * 1024**3
     replace(s, t_final=3000.0, log_every=1)
-    with pytest.raises(ValueError, match=r"log_every: the run would need 8\.5 GiB"):
+    with pytest.raises(ValueError, match=r"log_every: the run would need 7\.9 GiB"):
         replace(s, t_final=3000.0, log_every=1, log_weights=True)
 
 
