@@ -1,6 +1,6 @@
 """The closed loop of the CNN L2 controller written plainly: numpy per right-hand side.
 
-A readable reference for :mod:`spacerobot.simulation._closed_loop` (and the yardstick of
+A readable reference for :mod:`spacerobot.planar._loop` (and the yardstick of
 ``bench_closed_loop.py``): the same plant, the same control law (16) with the adaptive laws
 (17), (18) and the analytic derivative of the virtual command (option A, spec 2.5), the same
 velocity-free network input (spec 2.3) and the same RK4 on the tabulated stage grid, but
@@ -22,7 +22,8 @@ from numpy.typing import NDArray
 
 import spacerobot as sr
 from spacerobot.control.controllers import CNNL2Controller
-from spacerobot.simulation.closed_loop import Scenario, prepare
+from spacerobot.planar.engine import prepare
+from spacerobot.simulation.scenario import Scenario
 
 Array = NDArray[np.float64]
 
@@ -89,7 +90,7 @@ def chebyshev_basis(X: Array, Xd: Array, order: int) -> tuple[Array, Array]:
 
 class NumpyClosedLoop:
     """A C1-like scenario, prepared once (tables on the stage grid, initial state) by the
-    simulator's own :func:`~spacerobot.simulation.closed_loop.prepare`."""
+    simulator's own :func:`~spacerobot.planar.engine.prepare`."""
 
     def __init__(self, scenario: Scenario) -> None:
         c = scenario.controller

@@ -8,7 +8,7 @@ the 230-state closed loop):
     (``NUMBA_CACHE_DIR``), import and first ``simulate`` timed separately;
 (b) a fresh subprocess with that cache now warm: import + first C1 run;
 (c) in this process, warm: the median of interleaved repeats of the compiled loop
-    ``spacerobot.simulation._closed_loop.run`` alone and of the whole ``simulate``
+    ``spacerobot.planar._loop.run`` alone and of the whole ``simulate``
     (tabulation, loop, metrics);
 (d) the same run by ``_numpy_closed_loop.NumpyClosedLoop`` (numpy per right-hand side) over
     a short horizon, scaled to 20 s, after checking that its right-hand side equals the
@@ -38,15 +38,16 @@ import numpy as np
 
 from _common import machine
 from _numpy_closed_loop import NumpyClosedLoop
+from spacerobot.planar import _loop as _cl
+from spacerobot.planar.engine import prepare
 from spacerobot.scenarios import paper_scenario
-from spacerobot.simulation import _closed_loop as _cl
-from spacerobot.simulation.closed_loop import prepare, simulate
+from spacerobot.simulation.runner import simulate
 
 FIRST_RUN = """
 import json, time
 t0 = time.perf_counter()
 from spacerobot.scenarios import paper_scenario
-from spacerobot.simulation.closed_loop import simulate
+from spacerobot.simulation.runner import simulate
 t1 = time.perf_counter()
 simulate(paper_scenario("C1"))
 t2 = time.perf_counter()

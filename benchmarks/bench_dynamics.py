@@ -24,7 +24,7 @@ import pinocchio as pin
 
 import spacerobot as sr
 from _common import machine, median_rates
-from spacerobot.robot import PlanarRobot
+from spacerobot.planar.model import PlanarRobot
 
 Array = np.ndarray
 

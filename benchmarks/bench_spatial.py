@@ -12,7 +12,7 @@ warm-up that includes numba compilation) for
 * ``pinocchio.aba``, one state per call from a Python loop (the same states);
 * ``pinocchio.abaInParallel`` on the same N states with one thread (Pinocchio's own batched
   C++ loop, the like-for-like comparison for the batched path);
-* for context, a whole 10-s ``simulate_spatial`` run under constant torque (compiled RK4,
+* for context, a whole 10-s ``simulate_plant`` run under constant torque (compiled RK4,
   4 evaluations per step, invariants included), per evaluation.
 """
 
@@ -24,7 +24,7 @@ from collections.abc import Callable
 import numpy as np
 import pinocchio as pin
 
-import spacerobot.spatial as sp
+import spacerobot as sp
 from _common import machine, median_rates
 
 Array = np.ndarray
@@ -115,12 +115,12 @@ def pinocchio_batch_run(
 
 
 def simulation_run(robot: sp.SpatialRobot) -> Callable[[], object]:
-    """A 10-s simulate_spatial run under constant torque: 10,000 RK4 steps, 40,000 ABA calls."""
+    """A 10-s simulate_plant run under constant torque: 10,000 RK4 steps, 40,000 ABA calls."""
     q0 = robot.neutral_configuration()
     q0[7:] = np.linspace(-0.5, 0.5, robot.n_joints)
     tau = np.full(robot.n_joints, 0.1)
-    return lambda: sp.simulate_spatial(
-        robot, tau, q0=q0, v_m0=np.full(robot.n_joints, 0.2), t_final=10.0
+    return lambda: sp.simulate_plant(
+        robot, tau, q0=q0, qd_m0=np.full(robot.n_joints, 0.2), t_final=10.0
     )
 
 
@@ -150,7 +150,7 @@ def main() -> None:
         (f"spacerobot forward_dynamics, batched N = {args.batch}", "batch"),
         ("pinocchio.aba, single-state (Python loop)", "pinocchio"),
         (f"pinocchio.abaInParallel, 1 thread, N = {args.batch}", "pinocchio_batch"),
-        ("simulate_spatial, 10 s RK4 + invariants (per evaluation)", "simulation"),
+        ("simulate_plant, 10 s RK4 + invariants (per evaluation)", "simulation"),
     ]
     print(f"median of {args.repeats} interleaved repeats (satellite_7dof, n = 7, nv = 13)")
     print(f"  {'path':58s} {'evals/s':>12s} {'per state':>11s} {'vs pin.aba':>10s}")

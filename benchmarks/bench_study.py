@@ -45,7 +45,7 @@ import pandas as pd
 import _common as common
 import spacerobot
 from spacerobot.scenarios import paper_scenario
-from spacerobot.simulation.closed_loop import simulate
+from spacerobot.simulation.runner import simulate
 from spacerobot.studies import engine, report, run_study
 
 MiB = 1024 * 1024
@@ -230,15 +230,16 @@ def _cpu_seconds() -> float:
 
 def single_run_stages() -> dict[str, float]:
     """One more warm 20-s C1 run, split into tabulating, the compiled loop and the metrics."""
-    from spacerobot.simulation import closed_loop, metrics
+    from spacerobot.planar import engine as planar_engine
+    from spacerobot.simulation import result
 
     stages = Stages()
-    stages.wrap(closed_loop, "prepare", "tabulate the scenario (prepare)")
-    stages.wrap(closed_loop, "_finish", "metrics, all (_finish)")
-    stages.wrap(metrics, "_gamma", "  of which gamma* (ridge fit)")
+    stages.wrap(planar_engine, "prepare", "tabulate the scenario (prepare)")
+    stages.wrap(planar_engine, "finish", "metrics, all (_finish)")
+    stages.wrap(result, "_gamma", "  of which gamma* (ridge fit)")
     t0 = time.perf_counter()
     try:
-        closed_loop.simulate(paper_scenario("C1"))
+        planar_engine.simulate(paper_scenario("C1"))
     finally:
         total = time.perf_counter() - t0
         stages.restore()

@@ -23,7 +23,7 @@ def test_every_public_name_resolves():
         assert getattr(sr, name) is not None, name
         assert name in dir(sr)
     with pytest.raises(AttributeError, match="no attribute 'simulate_spatial'"):
-        sr.simulate_spatial  # noqa: B018  (the old name is gone)
+        sr.simulate_spatial
 
 
 def test_import_is_light():
@@ -115,7 +115,7 @@ def test_plant_of_either_kind():
         assert np.all(r.qd == 0.0) and r.com_drift == 0.0
     assert spatial.quaternion_drift == 0.0
     with pytest.raises(ValueError, match="quaternion_drift: a planar robot"):
-        planar.quaternion_drift  # noqa: B018
+        planar.quaternion_drift
 
 
 def test_none_is_not_zero_rates():

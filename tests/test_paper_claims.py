@@ -14,10 +14,10 @@ import itertools
 import numpy as np
 import pytest
 
+from spacerobot import SimulationResult, simulate, simulate_batch
 from spacerobot.analysis.metrics import first_crossing, tracking_metrics
 from spacerobot.disturbances import PaperDisturbance
 from spacerobot.scenarios import PAPER_CASES, paper_scenario
-from spacerobot import SimulationResult, simulate, simulate_batch
 
 MM = 1e-3
 K1_CASES = ("C2", "C5", "C1", "C3")  # k1 = 1, 3, 10, 15 (k2 = 5)

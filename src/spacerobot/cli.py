@@ -281,8 +281,8 @@ def _tune(args: argparse.Namespace) -> int:
 
 
 def _list(args: argparse.Namespace) -> int:
-    from spacerobot.control.controllers import CONTROLLERS
     from spacerobot.config.schema import SPATIAL_REFERENCE_TYPES
+    from spacerobot.control.controllers import CONTROLLERS
     from spacerobot.disturbances import DISTURBANCES
     from spacerobot.references import REFERENCES
     from spacerobot.scenarios import PAPER_CASES, ROBOT_PRESETS

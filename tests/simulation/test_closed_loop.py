@@ -16,16 +16,16 @@ import numpy as np
 import pytest
 
 import spacerobot as sr
-from spacerobot.control.controllers import CNNL2Controller, ComputedTorque, TaskSpacePD
-from spacerobot.control.inputs import InputMap
-from spacerobot.disturbances import ActuatorFault
-from spacerobot.scenarios import paper_scenario
 from spacerobot import (
     InitialCondition,
     SimulationResult,
     simulate,
     simulate_batch,
 )
+from spacerobot.control.controllers import CNNL2Controller, ComputedTorque, TaskSpacePD
+from spacerobot.control.inputs import InputMap
+from spacerobot.disturbances import ActuatorFault
+from spacerobot.scenarios import paper_scenario
 
 replace = dataclasses.replace
 

@@ -17,12 +17,12 @@ import pytest
 from scipy.optimize import brentq
 
 import spacerobot as sr
+from spacerobot import InitialCondition, SimulationResult, simulate
 from spacerobot.analysis.metrics import METRIC_KEYS
 from spacerobot.control.controllers import CNNL2Controller
 from spacerobot.disturbances import Step
 from spacerobot.references import Circle
 from spacerobot.scenarios import paper_scenario
-from spacerobot import InitialCondition, SimulationResult, simulate
 
 replace = dataclasses.replace
 STATUSES = {"success", "singularity", "nan", "diverged", "torque_limit"}
