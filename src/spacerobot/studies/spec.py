@@ -38,11 +38,38 @@ from typing import Annotated, Any, Literal
 
 import numpy as np
 import pydantic
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, Strict
 
 from spacerobot.config import InputError, _one_line, scenario_from_dict
 
-__all__ = ["RunSpec", "StudySpec", "expand", "load_study", "scenario_dict_of"]
+__all__ = [
+    "MAX_RUNS",
+    "RunSpec",
+    "StudySpec",
+    "check_scenario_dict",
+    "expand",
+    "load_study",
+    "run_count",
+    "scenario_dict_of",
+]
+
+#: The most runs a study may have (grid points x zip entries x samples x replicates).
+MAX_RUNS = 10_000_000
+
+
+def _moderate(x: float) -> float:
+    if abs(x) > 1e300:
+        raise ValueError(f"{x:g} is too large (at most 1e300 in size)")
+    return x
+
+
+#: A finite number of moderate size. ``Strict`` refuses TOML's ``true``/``false`` (pydantic
+#: would read them as 1/0) and text; ints are accepted. The bound keeps differences and
+#: spreads (``high - low``, ``mean + 10 std``) finite, so sampling and search never overflow.
+Number = Annotated[float, Strict(), Field(allow_inf_nan=False), AfterValidator(_moderate)]
+
+#: A root seed: a whole number (``Strict``: no booleans, no floats) of at most 128 bits.
+Seed = Annotated[int, Strict(), Field(ge=0, le=2**128 - 1)]
 
 
 class _Model(BaseModel):
@@ -53,10 +80,10 @@ class Distribution(_Model):
     """A random field: uniform, log-uniform, normal, or a choice from values."""
 
     dist: Literal["uniform", "loguniform", "normal", "choice"] = Field(description="Distribution.")
-    low: float | None = Field(None, description="Lower bound (uniform, loguniform).")
-    high: float | None = Field(None, description="Upper bound (uniform, loguniform).")
-    mean: float | None = Field(None, description="Mean (normal).")
-    std: Annotated[float, Field(gt=0)] | None = Field(
+    low: Number | None = Field(None, description="Lower bound (uniform, loguniform).")
+    high: Number | None = Field(None, description="Upper bound (uniform, loguniform).")
+    mean: Number | None = Field(None, description="Mean (normal).")
+    std: Annotated[Number, Field(gt=0)] | None = Field(
         None, description="Standard deviation (normal)."
     )
     values: list[Any] | None = Field(None, description="Values (choice).")
@@ -95,7 +122,7 @@ class RandomSpec(_Model):
     """Random sampling: ``samples`` draws of every listed field."""
 
     model_config = ConfigDict(extra="allow", frozen=True)
-    samples: Annotated[int, Field(ge=0, le=10_000_000)] = Field(
+    samples: Annotated[int, Strict(), Field(ge=0, le=MAX_RUNS)] = Field(
         0, description="Number of samples (0: none)."
     )
 
@@ -118,10 +145,8 @@ class StudySpec(_Model):
         "C1",
         description="Scenario file path (relative to the study file), a paper case 'C1'..'C6', or an inline scenario table.",
     )
-    seed: Annotated[int, Field(ge=0)] = Field(
-        0, description="Root seed of SeedSequence(seed).spawn(n)."
-    )
-    replicates: Annotated[int, Field(ge=1, le=1_000_000)] = Field(
+    seed: Seed = Field(0, description="Root seed of SeedSequence(seed).spawn(n).")
+    replicates: Annotated[int, Strict(), Field(ge=1, le=1_000_000)] = Field(
         1, description="Runs per grid point and sample."
     )
     overrides: dict[str, Any] = Field(
@@ -197,18 +222,34 @@ def _base_dict(spec: StudySpec, folder: Path) -> dict[str, Any]:
     elif spec.base in PAPER_CASES:
         base = _paper_base(spec.base)
     else:
-        file = (folder / spec.base).resolve()
-        try:
-            base = tomllib.loads(file.read_text(encoding="utf-8"))
-        except FileNotFoundError:
-            raise InputError(f"base: no scenario file {file} (nor a paper case C1..C6)") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise InputError(f"base: {file}: malformed TOML: {exc}") from None
+        base = _read_base((folder / spec.base).resolve())
     for key, value in spec.overrides.items():
         _set(base, key, value, "overrides")
     if "disturbance" not in base:  # make the default explicit, so dotted paths can reach it
         base["disturbance"] = [{"type": "paper"}]
     return base
+
+
+def _read_base(file: Path) -> dict[str, Any]:
+    """The scenario table of a base scenario file; one-line errors for what cannot be read."""
+    try:
+        return tomllib.loads(file.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise InputError(f"base: no scenario file {file} (nor a paper case C1..C6)") from None
+    except IsADirectoryError:
+        raise InputError(
+            f"base: {file} is a folder; give a scenario TOML file or a paper case C1..C6"
+        ) from None
+    except UnicodeDecodeError:
+        raise InputError(
+            f"base: {file} is not a text file (not UTF-8); give a scenario TOML file"
+        ) from None
+    except OSError as exc:
+        raise InputError(
+            f"base: {file} cannot be read ({exc.strerror or type(exc).__name__}); check it"
+        ) from None
+    except ValueError as exc:  # tomllib.TOMLDecodeError, or an integer of too many digits
+        raise InputError(f"base: {file}: malformed TOML: {exc}") from None
 
 
 def _set(d: dict[str, Any], dotted: str, value: Any, where: str) -> None:
@@ -244,28 +285,55 @@ def _has(d: dict[str, Any], dotted: str) -> bool:
     return dotted in d
 
 
+def run_count(spec: StudySpec) -> int:
+    """The number of runs of a study, from the lengths of its lists (nothing is built).
+
+    Returns
+    -------
+    int
+        Grid points x zip entries x random samples x replicates.
+
+    Raises
+    ------
+    InputError
+        For an empty list, zip lists of different lengths, random fields without samples, or
+        more than :data:`MAX_RUNS` runs.
+    """
+    for table, lists in (("grid", spec.grid), ("zip", spec.zip)):
+        for key, values in lists.items():
+            if not values:
+                raise InputError(f"{table}.{key}: needs at least one value")
+    lengths = {len(v) for v in spec.zip.values()}
+    if len(lengths) > 1:
+        raise InputError(f"zip: all lists need the same length, got {sorted(lengths)}")
+    n_random = len(spec.random.model_extra or {})
+    if n_random and spec.random.samples == 0:
+        raise InputError("random.samples: random fields are listed but samples = 0")
+    n_runs = math.prod(len(v) for v in spec.grid.values())
+    n_runs *= lengths.pop() if lengths else 1
+    n_runs *= spec.random.samples if n_random else 1
+    n_runs *= spec.replicates
+    if n_runs > MAX_RUNS:
+        sizes = " x ".join(str(len(v)) for v in spec.grid.values()) or "1"
+        raise InputError(
+            f"grid: {n_runs:,} runs (grid {sizes}, zip, random.samples and replicates) is too "
+            f"many, the limit is {MAX_RUNS:,}; split the study or use fewer values"
+        )
+    return n_runs
+
+
 def expand(spec: StudySpec, base: dict[str, Any], *, check: bool = False) -> list[RunSpec]:
     """All runs of a study, in a fixed order (grid x zip x samples x replicates).
 
     With ``check``, the first run of each grid point is validated into a Scenario, so a bad
     value fails before anything runs.
     """
+    run_count(spec)  # refuses a study too large before anything is built
     grid_keys = list(spec.grid)
-    for key, values in spec.grid.items():
-        if not values:
-            raise InputError(f"grid.{key}: needs at least one value")
-    lengths = {len(v) for v in spec.zip.values()}
-    if len(lengths) > 1:
-        raise InputError(f"zip: all lists need the same length, got {sorted(lengths)}")
-    n_zip = lengths.pop() if lengths else 1
+    n_zip = len(next(iter(spec.zip.values()))) if spec.zip else 1
     rand = spec.random.fields()
     n_samples = spec.random.samples if rand else 1
-    if rand and spec.random.samples == 0:
-        raise InputError("random.samples: random fields are listed but samples = 0")
     points = list(itertools.product(*(spec.grid[k] for k in grid_keys))) or [()]
-    n_runs = len(points) * n_zip * n_samples * spec.replicates
-    if n_runs > 10_000_000:
-        raise InputError(f"grid: {n_runs} runs is too many (limit 10,000,000)")
     # common random numbers: draw j (sample x replicate) has the same seed at every grid point,
     # so controllers and gains are compared under identical uncertainties and disturbances
     children = np.random.SeedSequence(spec.seed).spawn(n_samples * spec.replicates)
@@ -290,16 +358,17 @@ def expand(spec: StudySpec, base: dict[str, Any], *, check: bool = False) -> lis
 
 
 def scenario_dict_of(
-    base: dict[str, Any], run: RunSpec, *, validate: bool = False
+    base: dict[str, Any], run: RunSpec, *, validate: bool = False, where: str = "grid"
 ) -> dict[str, Any]:
     """The scenario dictionary of one run: base, then the run's fields, then its seeds.
 
     The run's seed goes into ``true_robot.seed`` and each noise term's ``seed`` unless the base
-    scenario, the study's overrides or the run's fields set them.
+    scenario, the study's overrides or the run's fields set them. ``where`` names the table
+    of the run's fields in errors (``grid``; ``parameters`` for tuning).
     """
     d = copy.deepcopy(base)
     for key, value in run.params.items():
-        _set(d, key, value, "grid")
+        _set(d, key, value, where)
     tr = d.setdefault("true_robot", {})
     if isinstance(tr, dict) and "seed" not in tr:
         tr["seed"] = run.seed
@@ -308,15 +377,26 @@ def scenario_dict_of(
             term["seed"] = run.seed
     if validate:
         try:
-            if d.get("kind") == "spatial":
-                from spacerobot.spatial.closed_loop import spatial_scenario_from_dict
-
-                spatial_scenario_from_dict(d)
-            else:
-                scenario_from_dict(d)
+            check_scenario_dict(d)
         except InputError as exc:
             raise InputError(f"run {run.run_id} {run.params}: {exc}") from None
     return d
+
+
+def check_scenario_dict(d: dict[str, Any]) -> None:
+    """Validate a scenario mapping, planar or ``kind = "spatial"``.
+
+    Raises
+    ------
+    InputError
+        One line naming the field.
+    """
+    if d.get("kind") == "spatial":
+        from spacerobot.spatial.closed_loop import spatial_scenario_from_dict
+
+        spatial_scenario_from_dict(d)
+    else:
+        scenario_from_dict(d)
 
 
 def study_hash(spec: StudySpec, base: dict[str, Any]) -> str:
