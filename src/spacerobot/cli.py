@@ -101,9 +101,9 @@ def _parser() -> argparse.ArgumentParser:
               "spacerobot study examples/study_small.toml --out results/small\nspacerobot study examples/study_k1_k2_grid.toml --workers 2 --resume\nspacerobot study STUDY.toml --scheduler tcp://127.0.0.1:8786")  # fmt: skip
     st.add_argument("study", help="study TOML file")
     st.add_argument("--out", help="results folder (default: results/NAME)")
-    st.add_argument(
-        "--workers", type=int, default=None, help="local worker processes (default: all cores)"
-    )
+    st.add_argument("--workers", type=int, default=None,
+                    help="local worker processes (default: all cores; capped at the runs to do "
+                         "and at 4 x the cores)")  # fmt: skip
     st.add_argument("--scheduler", default=None, help="Dask scheduler address tcp://HOST:PORT")
     st.add_argument("--resume", action="store_true", help="carry on an interrupted study in --out")
     st.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -111,9 +111,9 @@ def _parser() -> argparse.ArgumentParser:
               "spacerobot tune examples/tune_k1_k2.toml --out results/tune")  # fmt: skip
     tu.add_argument("tune", help="tuning TOML file")
     tu.add_argument("--out", help="results folder (default: results/NAME)")
-    tu.add_argument(
-        "--workers", type=int, default=None, help="local worker processes (default: all cores)"
-    )
+    tu.add_argument("--workers", type=int, default=None,
+                    help="local worker processes (default: all cores; capped at the candidates "
+                         "of a generation and at 4 x the cores)")  # fmt: skip
     tu.add_argument("--scheduler", default=None, help="Dask scheduler address tcp://HOST:PORT")
     tu.add_argument(
         "--resume", action="store_true", help="carry on an interrupted tuning run in --out"

@@ -6,15 +6,23 @@ runs to an executor: a local process pool (``--workers N``, default all cores) o
 executors. Each chunk comes back as rows that are committed to the SQLite store at once, so
 an interrupted study carries on where it stopped, and every run depends only on its own seed:
 the results do not depend on the number of workers or on interruptions.
+
+One run at a time holds a results folder (an exclusive lock, :mod:`spacerobot.studies._files`).
+Local workers are capped at the number of runs to do and at :data:`WORKERS_PER_CORE` times the
+cores, and exit within about a second of their parent's death (``kill -9`` included): on Linux
+by a parent-death signal, elsewhere by a thread that watches the parent's process id.
 """
 
 from __future__ import annotations
 
 import concurrent.futures as cf
+import ctypes
 import math
 import multiprocessing
 import os
+import signal
 import sys
+import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
@@ -23,10 +31,15 @@ from typing import Any
 import pandas as pd
 
 from spacerobot.config import InputError, scenario_from_dict, scenario_to_dict
+from spacerobot.studies._files import folder_lock, write_atomic
 from spacerobot.studies.spec import RunSpec, expand, load_study, scenario_dict_of, study_hash
-from spacerobot.studies.store import ResultStore
+from spacerobot.studies.store import ResultStore, StoreError
 
-__all__ = ["results_frame", "run_chunk", "run_study"]
+__all__ = ["WORKERS_PER_CORE", "results_frame", "run_chunk", "run_study", "worker_count"]
+
+#: Local workers are capped at this many per core (and at the number of runs to do).
+WORKERS_PER_CORE = 4
+_PR_SET_PDEATHSIG = 1  # <linux/prctl.h>
 
 
 def simulate_dict(d: dict[str, Any]) -> tuple[str, str, dict[str, Any], dict[str, Any]]:
@@ -127,9 +140,57 @@ def _executor(workers: int, scheduler: str | None) -> tuple[cf.Executor, Callabl
         return client.get_executor(), client.close
     method = "fork" if sys.platform.startswith("linux") else "spawn"
     pool = cf.ProcessPoolExecutor(
-        max_workers=workers, mp_context=multiprocessing.get_context(method)
+        max_workers=workers,
+        mp_context=multiprocessing.get_context(method),
+        initializer=_die_with_parent,
+        initargs=(os.getpid(),),
     )
     return pool, lambda: pool.shutdown(wait=True, cancel_futures=True)
+
+
+def worker_count(requested: int | None, n_runs: int) -> int:
+    """The local worker processes for ``n_runs`` runs.
+
+    Parameters
+    ----------
+    requested : int, optional
+        Workers asked for (default: all cores).
+    n_runs : int
+        Runs to do (or, for tuning, candidates per generation).
+
+    Returns
+    -------
+    int
+        ``requested``, capped at ``n_runs`` and at :data:`WORKERS_PER_CORE` x the cores; at
+        least 1.
+    """
+    cores = os.cpu_count() or 1
+    return max(1, min(requested or cores, n_runs, WORKERS_PER_CORE * cores))
+
+
+def _die_with_parent(parent: int) -> None:
+    """Pool-worker initializer: exit when the parent process ``parent`` dies.
+
+    On Linux the kernel sends SIGKILL at the parent's death (``prctl(PR_SET_PDEATHSIG)``);
+    everywhere a daemon thread also polls ``os.getppid()`` and exits when it changes.
+    """
+    if sys.platform.startswith("linux"):
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+        except (OSError, AttributeError):  # no prctl: the thread below still watches
+            pass
+    if os.getppid() != parent:  # the parent died before the signal was armed
+        os._exit(1)
+    threading.Thread(
+        target=_watch_parent, args=(parent,), name="spacerobot-parent-watch", daemon=True
+    ).start()
+
+
+def _watch_parent(parent: int, interval: float = 0.5) -> None:
+    while os.getppid() == parent:
+        time.sleep(interval)
+    os._exit(1)
 
 
 def run_study(
@@ -151,7 +212,8 @@ def run_study(
         The results folder: ``store.sqlite`` while running, then ``results.parquet``,
         ``results.csv``, figures and ``report.html``.
     workers : int, optional
-        Local worker processes (default: all cores); 1 runs in this process.
+        Local worker processes (default: all cores), capped at the number of runs to do and
+        at :data:`WORKERS_PER_CORE` x the cores; 1 runs in this process.
     scheduler : str, optional
         ``tcp://HOST:PORT`` of a Dask scheduler; the runs then execute on its workers.
     resume : bool
@@ -163,34 +225,51 @@ def run_study(
     -------
     pandas.DataFrame
         The results table, one row per run.
+
+    Raises
+    ------
+    InputError
+        For a bad study file, a folder in use by another run, or a store that cannot be
+        carried on (one line each; nothing is then written).
     """
     spec, base = load_study(path)
     out = Path(out)
     runs = expand(spec, base)
-    fingerprint = study_hash(spec, base)
-    db = out / "store.sqlite"
     if scheduler is not None:  # reach the cluster before anything is written
         _executor(1, scheduler)[1]()
-    if db.exists() and not resume:
+    with folder_lock(out):
+        store = _open_store(out, study_hash(spec, base), resume, "a study")
+        try:
+            done = store.done()
+            todo = [r for r in runs if r.run_id not in done]
+            _execute(store, base, runs, todo, workers, scheduler, progress)
+            frame = results_frame(store)
+        finally:
+            store.close()
+        _write_tables(out, frame)
+        from spacerobot.studies.report import write_study_outputs
+
+        write_study_outputs(out, spec, frame)
+    return frame
+
+
+def _open_store(out: Path, fingerprint: str, resume: bool, what: str) -> ResultStore:
+    """The store of a results folder: a new one, or (with ``resume``) the existing one.
+
+    Raises
+    ------
+    InputError
+        When ``out`` holds a store and ``resume`` is false, or the store cannot be carried on.
+    """
+    db = out / "store.sqlite"
+    if (db.exists() or db.is_symlink()) and not resume:
         raise InputError(
-            f"--out: {out} already holds a study; pass --resume to carry on, or choose another folder"
+            f"--out: {out} already holds {what}; pass --resume to carry on, or choose another folder"
         )
     try:
-        store = ResultStore(db, fingerprint)
-    except ValueError as exc:
+        return ResultStore(db, fingerprint)
+    except StoreError as exc:
         raise InputError(f"--out: {exc}") from None
-    try:
-        done = store.done()
-        todo = [r for r in runs if r.run_id not in done]
-        _execute(store, base, runs, todo, workers or os.cpu_count() or 1, scheduler, progress)
-        frame = results_frame(store)
-    finally:
-        store.close()
-    _write_tables(out, frame)
-    from spacerobot.studies.report import write_study_outputs
-
-    write_study_outputs(out, spec, frame)
-    return frame
 
 
 def _execute(
@@ -198,12 +277,13 @@ def _execute(
     base: dict[str, Any],
     runs: list[RunSpec],
     todo: list[RunSpec],
-    workers: int,
+    requested: int | None,
     scheduler: str | None,
     progress: bool,
 ) -> None:
     from tqdm import tqdm
 
+    workers = worker_count(requested, len(todo))
     bar = tqdm(total=len(runs), initial=len(runs) - len(todo), unit="run", disable=not progress,
                file=sys.stderr, dynamic_ncols=True, smoothing=0.1)  # fmt: skip
     failures = sum(1 for r in store.rows() if r["status"] != "success")
@@ -285,9 +365,7 @@ def _cell(v: Any) -> Any:
 
 
 def _write_tables(out: Path, frame: pd.DataFrame) -> None:
-    """results.parquet and results.csv, each written to a temporary name then moved."""
+    """results.parquet and results.csv, each written to a unique temporary name then moved."""
     out.mkdir(parents=True, exist_ok=True)
-    for name, write in (("results.parquet", frame.to_parquet), ("results.csv", frame.to_csv)):
-        tmp = out / f".{name}.tmp"
-        write(tmp, index=False)
-        os.replace(tmp, out / name)
+    write_atomic(out / "results.parquet", lambda tmp: frame.to_parquet(tmp, index=False))
+    write_atomic(out / "results.csv", lambda tmp: frame.to_csv(tmp, index=False))

@@ -45,7 +45,6 @@ import html
 import io
 import json
 import math
-import os
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -53,6 +52,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pandas as pd
 
+from spacerobot.studies._files import write_atomic
 from spacerobot.studies.spec import StudySpec
 
 if TYPE_CHECKING:
@@ -849,10 +849,8 @@ def _html_tables(f: pd.DataFrame, stats: _Stats, layout: _Layout) -> list[str]:
 
 
 def _write(path: Path, data: bytes) -> None:
-    """Write to a temporary name in the same folder, then move it into place."""
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_bytes(data)
-    os.replace(tmp, path)
+    """Write to a unique temporary name in the same folder, then move it into place."""
+    write_atomic(path, lambda tmp: tmp.write_bytes(data))
 
 
 def write_study_outputs(out: Path, spec: StudySpec, frame: pd.DataFrame) -> None:
