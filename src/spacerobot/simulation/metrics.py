@@ -18,7 +18,14 @@ from spacerobot.analysis.metrics import METRIC_KEYS, tracking_metrics
 if TYPE_CHECKING:
     from spacerobot.simulation.closed_loop import SimulationResult
 
-__all__ = ["scenario_metrics"]
+__all__ = ["GAMMA_KEYS", "METRIC_NAMES", "scenario_metrics"]
+
+#: The gamma* estimates of a run (None where it logged no finite weights).
+GAMMA_KEYS = ("gamma_star_ls", "gamma_star_resid", "gamma_star_taud")
+
+#: Every metric name :func:`scenario_metrics` can return (``status`` aside): what a study's
+#: results table can hold and what a tuning file may minimise or bound.
+METRIC_NAMES = (*METRIC_KEYS, *GAMMA_KEYS, "gamma_mu", "W1_ls_fro2", "W2_ls_fro2", "final_time")
 
 
 def scenario_metrics(result: SimulationResult) -> dict[str, Any]:
@@ -39,7 +46,7 @@ def scenario_metrics(result: SimulationResult) -> dict[str, Any]:
     s = result.scenario
     if d["t"].size < 2:
         undefined: dict[str, Any] = dict.fromkeys(METRIC_KEYS)
-        undefined.update(dict.fromkeys(("gamma_star_ls", "gamma_star_resid", "gamma_star_taud")))
+        undefined.update(dict.fromkeys(GAMMA_KEYS))
         undefined["final_time"] = float(d["t"][-1]) if d["t"].size else 0.0
         undefined["status"] = result.status
         return undefined
@@ -59,7 +66,7 @@ def scenario_metrics(result: SimulationResult) -> dict[str, Any]:
 def _gamma(result: SimulationResult) -> dict[str, Any]:
     d = result.data
     if "theta" not in d or not np.all(np.isfinite(d["theta"])):
-        return {"gamma_star_ls": None, "gamma_star_resid": None, "gamma_star_taud": None}
+        return dict.fromkeys(GAMMA_KEYS)
     rep = gamma_star(
         d["t"], d["z1"], d["z2"], d["tau_d"], d["theta"], d["f1"], d["f2"],
         d["f1_hat"], d["f2_hat"],

@@ -38,7 +38,7 @@ from typing import Any, ClassVar, Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from spacerobot.analysis.metrics import tracking_metrics
+from spacerobot.analysis.metrics import METRIC_KEYS, tracking_metrics
 from spacerobot.simulation._shared import stop_message, stop_messages, stop_options, unpack_log
 from spacerobot.spatial import _closed_loop as _cl
 from spacerobot.spatial.control import (
@@ -60,6 +60,7 @@ from spacerobot.spatial.urdf import satellite_7dof, satellite_two_arms
 __all__ = [
     "SATELLITE_7DOF_HOME",
     "SATELLITE_TWO_ARMS_HOME",
+    "SPATIAL_METRIC_NAMES",
     "SPATIAL_REFERENCES",
     "SPATIAL_ROBOTS",
     "SPATIAL_UNCERTAINTY_PRESETS",
@@ -755,6 +756,13 @@ def _series(s: SpatialScenario, log: Array, spans: dict[str, tuple[int, int]]) -
         data["linear_momentum"], data["angular_momentum"] = P, Lm
         data["center_of_mass"] = center_of_mass(s.true_robot, q)
     return data
+
+
+#: Every metric name of a spatial run (``status`` aside), as :func:`_metrics` computes them.
+SPATIAL_METRIC_NAMES = (
+    *METRIC_KEYS, "rms_z1_second_half", "max_base_attitude_deg", "final_base_attitude_deg",
+    "max_tool_attitude_error_deg", "min_sigma_min", "quaternion_norm_drift", "final_time",
+)  # fmt: skip
 
 
 def _metrics(s: SpatialScenario, d: dict[str, Array], status: str) -> dict[str, Any]:

@@ -28,10 +28,10 @@ A tuning file:
 
 from __future__ import annotations
 
+import difflib
 import hashlib
 import json
 import math
-import os
 import sys
 import tomllib
 from collections.abc import Callable
@@ -41,14 +41,27 @@ from typing import Annotated, Any, Literal
 import numpy as np
 import pandas as pd
 import pydantic
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, Strict, StrictBool
 
 from spacerobot.config import InputError, _one_line
-from spacerobot.studies.spec import RunSpec, StudySpec, _base_dict
+from spacerobot.studies.spec import (
+    Number,
+    RunSpec,
+    StudySpec,
+    _base_dict,
+    check_scenario_dict,
+    scenario_dict_of,
+)
 
-__all__ = ["TuneSpec", "load_tune", "run_tune"]
+__all__ = ["MAX_EVALUATIONS", "MAX_PARAMETERS", "TuneSpec", "load_tune", "metric_names", "run_tune"]
 
 PENALTY = 1e6
+#: The most tuned fields, and the most evaluations (population x fields x (generations + 1)).
+MAX_PARAMETERS = 64
+MAX_EVALUATIONS = 1_000_000
+
+#: An angle in degrees, within one turn either way.
+Degrees = Annotated[float, Strict(), Field(allow_inf_nan=False, ge=-360.0, le=360.0)]
 
 
 class _Model(BaseModel):
@@ -58,9 +71,9 @@ class _Model(BaseModel):
 class Parameter(_Model):
     """A tuned scenario field and its search interval."""
 
-    low: float = Field(description="Lower bound.")
-    high: float = Field(description="Upper bound.")
-    log: bool = Field(False, description="Search on a log scale (needs low > 0).")
+    low: Number = Field(description="Lower bound.")
+    high: Number = Field(description="Upper bound.")
+    log: StrictBool = Field(False, description="Search on a log scale (needs low > 0).")
 
     @pydantic.model_validator(mode="after")
     def _check(self) -> Parameter:
@@ -70,6 +83,12 @@ class Parameter(_Model):
             raise ValueError("log = true needs low > 0")
         return self
 
+    def midpoint(self) -> float:
+        """The middle of the interval (geometric with ``log``)."""
+        if self.log:
+            return float(math.exp(0.5 * (math.log(self.low) + math.log(self.high))))
+        return 0.5 * self.low + 0.5 * self.high
+
 
 class Constraints(_Model):
     """Constraints: metric upper bounds and Theorem 4 feasibility of the gains."""
@@ -78,9 +97,16 @@ class Constraints(_Model):
     theorem4: Literal["none", "printed", "corrected"] = Field(
         "none", description="Require Theorem 4's (19) and (20) to be feasible."
     )
-    q2_range_deg: tuple[float, float] = Field(
+    q2_range_deg: tuple[Degrees, Degrees] = Field(
         (70.0, 146.0), description="Region of q2 for Theorem 4's bounds, degrees."
     )
+
+    @pydantic.model_validator(mode="after")
+    def _check(self) -> Constraints:
+        lo, hi = self.q2_range_deg
+        if not lo < hi:
+            raise ValueError(f"q2_range_deg: needs low < high in degrees, got [{lo:g}, {hi:g}]")
+        return self
 
     def metric_bounds(self) -> dict[str, float]:
         out = {}
@@ -105,11 +131,13 @@ class TuneSpec(_Model):
         "C1", description="Scenario file, paper case or inline table."
     )
     objective: str = Field("iae_z1", description="Metric to minimise.")
-    seed: Annotated[int, Field(ge=0)] = Field(0, description="Seed of the optimiser.")
-    generations: Annotated[int, Field(ge=1, le=1000)] = Field(
+    seed: Annotated[int, Strict(), Field(ge=0, le=2**32 - 1)] = Field(
+        0, description="Seed of the optimiser."
+    )
+    generations: Annotated[int, Strict(), Field(ge=1, le=1000)] = Field(
         8, description="Differential-evolution generations."
     )
-    population: Annotated[int, Field(ge=2, le=100)] = Field(
+    population: Annotated[int, Strict(), Field(ge=2, le=100)] = Field(
         6, description="Candidates per parameter and generation."
     )
     overrides: dict[str, Any] = Field(
@@ -118,26 +146,103 @@ class TuneSpec(_Model):
     parameters: dict[str, Parameter] = Field(description="Tuned fields and their bounds.")
     constraints: Constraints = Field(default_factory=Constraints, description="Constraints.")
 
+    def evaluations(self) -> int:
+        """The most evaluations the search makes: population x fields x (generations + 1)."""
+        return self.population * len(self.parameters) * (self.generations + 1)
+
 
 def load_tune(path: str | Path) -> tuple[TuneSpec, dict[str, Any]]:
-    """Read a tuning file; returns the spec and the base scenario dictionary."""
+    """Read a tuning file; returns the spec and the base scenario dictionary.
+
+    Every field is checked before anything runs: the search size, the objective and the
+    constrained metrics (names the simulator produces), and the tuned fields (the scenario at
+    the middle and at each end of every interval must be valid).
+
+    Raises
+    ------
+    InputError
+        One line naming the file and the field.
+    """
     p = Path(path)
     try:
         raw = tomllib.loads(p.read_text(encoding="utf-8"))
-        spec = TuneSpec.model_validate(raw)
-        if not spec.parameters:
-            raise InputError("parameters: list at least one field to tune")
-        spec.constraints.metric_bounds()
-        base = _base_dict(StudySpec(base=spec.base, overrides=spec.overrides), p.parent)
     except FileNotFoundError:
         raise InputError(f"{p}: no such file; check the path") from None
-    except tomllib.TOMLDecodeError as exc:
+    except ValueError as exc:  # tomllib.TOMLDecodeError, or an integer of too many digits
+        if isinstance(exc, UnicodeDecodeError):
+            raise InputError(f"{p}: cannot be read (not UTF-8 text)") from None
         raise InputError(f"{p}: malformed TOML: {exc}") from None
+    except OSError as exc:
+        raise InputError(f"{p}: cannot be read ({exc.strerror or type(exc).__name__})") from None
+    try:
+        spec = TuneSpec.model_validate(raw)
+        _check_size(spec)
+        base = _base_dict(StudySpec(base=spec.base, overrides=spec.overrides), p.parent)
+        _check_metrics(spec, metric_names(base))
+        _check_parameters(spec, base)
     except pydantic.ValidationError as exc:
-        raise InputError(f"{p}: {_one_line(exc)}") from None
+        raise InputError(f"{p}: {_one_line(exc, TuneSpec)}") from None
     except InputError as exc:
         raise InputError(f"{p}: {exc}") from None
     return spec, base
+
+
+def metric_names(base: dict[str, Any]) -> tuple[str, ...]:
+    """The metrics a run of this base scenario produces (planar or ``kind = "spatial"``)."""
+    if base.get("kind") == "spatial":
+        from spacerobot.spatial.closed_loop import SPATIAL_METRIC_NAMES
+
+        return SPATIAL_METRIC_NAMES
+    from spacerobot.simulation.metrics import METRIC_NAMES
+
+    return METRIC_NAMES
+
+
+def _check_size(spec: TuneSpec) -> None:
+    n = len(spec.parameters)
+    if n == 0:
+        raise InputError("parameters: list at least one field to tune")
+    if n > MAX_PARAMETERS:
+        raise InputError(f"parameters: {n} fields is too many (at most {MAX_PARAMETERS})")
+    if spec.evaluations() > MAX_EVALUATIONS:
+        raise InputError(
+            f"generations: population {spec.population} x {n} fields x (generations "
+            f"{spec.generations} + 1) = {spec.evaluations():,} evaluations is too many (at most "
+            f"{MAX_EVALUATIONS:,}); lower generations or population"
+        )
+
+
+def _check_metrics(spec: TuneSpec, names: tuple[str, ...]) -> None:
+    """Refuse an objective or a constraint that names no metric of the simulator."""
+    if spec.objective not in names:
+        raise _unknown_metric("objective", spec.objective, names, ())
+    for key in spec.constraints.model_extra or {}:
+        if key not in names:
+            raise _unknown_metric(f"constraints.{key}", key, names, tuple(Constraints.model_fields))
+    spec.constraints.metric_bounds()
+
+
+def _unknown_metric(
+    field: str, name: str, names: tuple[str, ...], others: tuple[str, ...]
+) -> InputError:
+    match = difflib.get_close_matches(name, [*names, *others], n=1, cutoff=0.6)
+    hint = f"did you mean {match[0]!r}? " if match else ""
+    return InputError(f"{field}: unknown metric {name!r}; {hint}the metrics are {', '.join(names)}")
+
+
+def _check_parameters(spec: TuneSpec, base: dict[str, Any]) -> None:
+    """The scenario at the middle of every interval, and at each end, must be valid."""
+    middle = {key: par.midpoint() for key, par in spec.parameters.items()}
+    points = [("at the middle of every interval", middle)]
+    for key, par in spec.parameters.items():
+        points += [(f"{key}.{end} = {getattr(par, end)!r}", {**middle, key: getattr(par, end)})
+                   for end in ("low", "high")]  # fmt: skip
+    for label, params in points:
+        d = scenario_dict_of(base, _run_of(params, 0, spec.seed), where="parameters")
+        try:
+            check_scenario_dict(d)
+        except InputError as exc:
+            raise InputError(f"parameters ({label}): {exc}") from None
 
 
 def _decode(spec: TuneSpec, u: np.ndarray) -> dict[str, float]:
@@ -195,38 +300,79 @@ def run_tune(
     progress: bool = True,
 ) -> dict[str, Any]:
     """Tune gains; writes ``results.parquet``/``results.csv`` (every evaluation), ``best.json``
-    and ``store.sqlite`` into ``out``; returns the best evaluation."""
-    from scipy.optimize import differential_evolution
+    and ``store.sqlite`` into ``out``; returns the best evaluation.
 
-    from spacerobot.analysis import model_bounds
-    from spacerobot.robot import paper2015
-    from spacerobot.studies.engine import _executor, _pump, _warm_up, _write_tables, results_frame
-    from spacerobot.studies.store import ResultStore
+    Parameters
+    ----------
+    path : path
+        The tuning TOML file.
+    out : path
+        The results folder (locked against other runs while this one works in it).
+    workers : int, optional
+        Local worker processes (default: all cores), capped at the candidates of a generation
+        and at ``WORKERS_PER_CORE`` x the cores; 1 evaluates in this process.
+    scheduler : str, optional
+        ``tcp://HOST:PORT`` of a Dask scheduler.
+    resume : bool
+        Carry on a tuning run whose store exists (required when it does).
+    progress : bool
+        Show a progress line on stderr.
+
+    Raises
+    ------
+    InputError
+        For a bad tuning file, a folder in use by another run, or a store that cannot be
+        carried on (one line each; nothing is then written).
+    """
+    from spacerobot.studies._files import folder_lock, write_atomic
+    from spacerobot.studies.engine import _executor, _open_store, _write_tables
 
     spec, base = load_tune(path)
-    if spec.objective not in _METRICS:
-        raise InputError(
-            f"objective: unknown metric {spec.objective!r}; choose one of {', '.join(_METRICS)}"
-        )
     out = Path(out)
-    db = out / "store.sqlite"
-    if db.exists() and not resume:
-        raise InputError(
-            f"--out: {out} already holds a tuning run; pass --resume to carry on, or choose another folder"
-        )
+    if scheduler is not None:  # reach the cluster before anything is written
+        _executor(1, scheduler)[1]()
     fingerprint = hashlib.sha256(
         json.dumps(
             {"tune": spec.model_dump(mode="json"), "base": base}, sort_keys=True, default=str
         ).encode()
     ).hexdigest()[:16]
-    try:
-        store = ResultStore(db, fingerprint)
-    except ValueError as exc:
-        raise InputError(f"--out: {exc}") from None
-    lo, hi = spec.constraints.q2_range_deg
-    bounds_t4 = model_bounds(paper2015(), q2_range=(math.radians(lo), math.radians(hi)))
+    with folder_lock(out):
+        store = _open_store(out, fingerprint, resume, "a tuning run")
+        try:
+            frame, cache = _search(spec, base, store, workers, scheduler, progress)
+        finally:
+            store.close()
+        frame["objective"] = [_score(spec, r) for r in cache_rows(frame, cache)]
+        _write_tables(out, frame)
+        best = _best(spec, frame, metric_names(base))
+        text = json.dumps(best, indent=2) + "\n"
+        write_atomic(out / "best.json", lambda tmp: tmp.write_text(text, encoding="utf-8"))
+    return best
+
+
+def _search(
+    spec: TuneSpec,
+    base: dict[str, Any],
+    store: Any,
+    workers: int | None,
+    scheduler: str | None,
+    progress: bool,
+) -> tuple[pd.DataFrame, dict[str, dict[str, Any]]]:
+    """Run the seeded differential evolution; returns the results table and every evaluation."""
+    from scipy.optimize import differential_evolution
+
+    from spacerobot.studies.engine import (
+        _executor,
+        _pump,
+        _warm_up,
+        results_frame,
+        run_chunk,
+        worker_count,
+    )
+
+    bounds_t4 = _theorem4_bounds(spec)
     cache = {r["run_id"]: r for r in store.rows()}
-    n_workers = workers or os.cpu_count() or 1
+    n_workers = worker_count(workers, spec.population * len(spec.parameters))
     executor: Any = None
     close: Callable[[], None] = lambda: None
     counter = [len(cache)]
@@ -254,8 +400,6 @@ def run_tune(
 
             chunks = [[r.model_dump()] for r in todo]
             if executor is None:
-                from spacerobot.studies.engine import run_chunk
-
                 for c in chunks:
                     commit(run_chunk(base, c))
             else:
@@ -267,11 +411,9 @@ def run_tune(
             if rid in cache:
                 scores[j] = _score(spec, cache[rid])
         if progress:
-            print(
-                f"\r{spec.name}: {len(cache)} evaluations, best {min((_score(spec, r) for r in cache.values()), default=math.inf):.6g}",
-                end="",
-                file=sys.stderr,
-            )
+            best = min((_score(spec, r) for r in cache.values()), default=math.inf)
+            print(f"\r{spec.name}: {len(cache)} evaluations, best {best:.6g}", end="",
+                  file=sys.stderr)  # fmt: skip
         return scores
 
     bounds = [
@@ -286,33 +428,39 @@ def run_tune(
         frame = results_frame(store)
     finally:
         close()
-        store.close()
         if progress:
             print(file=sys.stderr)
-    frame["objective"] = [_score(spec, r) for r in cache_rows(frame, cache)]
-    _write_tables(out, frame)
-    ok = frame[frame["objective"] < PENALTY]
+    return frame, cache
+
+
+def _theorem4_bounds(spec: TuneSpec) -> Any:
+    """Theorem 4's model bounds over the constraint's q2 region (None without that constraint)."""
+    if spec.constraints.theorem4 == "none":
+        return None
+    from spacerobot.analysis import model_bounds
+    from spacerobot.robot import paper2015
+
+    lo, hi = spec.constraints.q2_range_deg
+    return model_bounds(paper2015(), q2_range=(math.radians(lo), math.radians(hi)))
+
+
+def _best(spec: TuneSpec, frame: pd.DataFrame, names: tuple[str, ...]) -> dict[str, Any]:
+    """``best.json``: the feasible evaluation of least objective, or why there is none."""
+    ok = frame[frame["objective"] < PENALTY] if len(frame) else frame
     if ok.empty:
-        best: dict[str, Any] = {
-            "feasible": False,
-            "objective": spec.objective,
-            "message": "no feasible evaluation",
-        }
-    else:
-        row = ok.loc[ok["objective"].idxmin()]
-        best = {
-            "feasible": True, "objective": spec.objective, "value": float(row[spec.objective]),
-            "params": {k: float(row[k]) for k in spec.parameters}, "run_id": str(row["run_id"]),
-            "metrics": {k: _plain(row[k]) for k in _METRICS if k in row.index},
-        }  # fmt: skip
-    tmp = out / ".best.json.tmp"
-    tmp.write_text(json.dumps(best, indent=2) + "\n")
-    os.replace(tmp, out / "best.json")
-    return best
+        return {"feasible": False, "objective": spec.objective, "message": "no feasible evaluation"}
+    row = ok.loc[ok["objective"].idxmin()]
+    return {
+        "feasible": True, "objective": spec.objective, "value": float(row[spec.objective]),
+        "params": {k: float(row[k]) for k in spec.parameters}, "run_id": str(row["run_id"]),
+        "metrics": {k: _plain(row[k]) for k in names if k in row.index},
+    }  # fmt: skip
 
 
 def cache_rows(frame: pd.DataFrame, cache: dict[str, dict[str, Any]]) -> list[dict[str, Any]]:
     """The stored rows in the order of the results table."""
+    if not len(frame):
+        return []
     return [cache[rid] for rid in frame["run_id"]]
 
 
@@ -322,10 +470,3 @@ def _plain(v: Any) -> Any:
     if isinstance(v, float) and not math.isfinite(v):
         return None
     return v
-
-
-_METRICS = (
-    "rms_z1_5_10", "max_abs_z1_after_5", "settling_time_5mm", "convergence_time_10pct", "iae_z1",
-    "overshoot", "rms_tau", "max_abs_tau", "max_W1_fro", "max_W2_fro", "gamma_star_ls",
-    "gamma_star_resid", "gamma_star_taud", "momentum_drift", "com_drift",
-)  # fmt: skip
