@@ -5,6 +5,8 @@ a new process group (so a signal to the group reaches the worker processes too, 
 terminal does), waits until some but not all of the 24 runs are in ``DIR/store.sqlite``, kills
 the group with SIGKILL or SIGINT, then runs the same command with ``--resume`` and compares the
 results table with an uninterrupted run's: identical apart from ``elapsed_s``, every run once.
+Two more tests (issue 10) kill the study process alone, so that its workers must exit by
+themselves, and start a second run on the folder of a running one, which must be refused.
 """
 
 from __future__ import annotations
@@ -151,3 +153,64 @@ def test_resume_after_sigint(study, stored_rows, assert_same_results, tmp_path):
     _resume_and_check(
         path, out, stored_rows(out / "store.sqlite"), expected, stored_rows, assert_same_results
     )
+
+
+@pytest.mark.slow
+def test_workers_die_with_their_killed_parent(
+    study, stored_rows, alive_in_group, assert_same_results, tmp_path
+):
+    """Issue 10: ``kill -9`` of the study process alone (not of its group, as a user's
+    ``kill -9 PID`` does): its pool workers exit by themselves, no process of the study is
+    alive 5 s later, and ``--resume`` then gives the uninterrupted results."""
+    path, expected = study
+    out = tmp_path / "out"
+    log = tmp_path / "log.txt"
+    proc, stream = _start(path, out, log)
+    with stream:
+        _wait_partial(proc, out / "store.sqlite", stored_rows, log)
+        workers = [pid for pid in alive_in_group(proc.pid) if pid != proc.pid]
+        assert workers, "the study runs no worker processes to orphan"
+        os.kill(proc.pid, signal.SIGKILL)
+        assert proc.wait(timeout=60) == -signal.SIGKILL
+    deadline = time.monotonic() + 5.0
+    while alive_in_group(proc.pid) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    left = alive_in_group(proc.pid)
+    for pid in left:  # leave nothing behind, even when the test fails
+        os.kill(pid, signal.SIGKILL)
+    assert not left, f"processes of the killed study alive 5 s later: {left}"
+    _resume_and_check(
+        path, out, stored_rows(out / "store.sqlite"), expected, stored_rows, assert_same_results
+    )
+
+
+@pytest.mark.slow
+def test_a_second_run_on_the_folder_is_refused_and_the_first_finishes(
+    study, stored_rows, assert_same_results, cli, one_line_error, tmp_path
+):
+    """Issue 10: two runs on one results folder. The second (``--resume``, here from this
+    process) is refused naming the first one's pid, and the first finishes untouched: its
+    results are the uninterrupted ones, and no lock or temporary file is left."""
+    path, expected = study
+    out = tmp_path / "out"
+    log = tmp_path / "log.txt"
+    proc, stream = _start(path, out, log)
+    with stream:
+        _wait_partial(proc, out / "store.sqlite", stored_rows, log)
+        second = cli("study", path, "--out", out, "--workers", "2", "--no-progress", "--resume")
+        if proc.poll() is not None:
+            pytest.fail("the first run ended before the second started: make the study longer")
+        try:
+            rc = proc.wait(timeout=TIMEOUT)
+        finally:
+            if proc.poll() is None:
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.wait()
+    line = one_line_error(second, f"--out: {out} is in use by another spacerobot run "
+                                  f"(pid {proc.pid}); wait for it to finish")  # fmt: skip
+    assert line.startswith("spacerobot study: ")
+    assert rc == 0, log.read_text()
+    assert_same_results(pd.read_parquet(out / "results.parquet"), expected)
+    assert len(stored_rows(out / "store.sqlite")) == N_RUNS
+    left = sorted(p.name for p in out.iterdir() if p.name.startswith("."))
+    assert left == [], f"left behind: {left}"
