@@ -3,7 +3,7 @@
 Issue 10, defect classes of the studies: a study too large is refused from the lengths of its
 lists before anything is built (1); fields of the wrong type, booleans where numbers belong,
 bases that are folders or binary files, random ranges that overflow the sampler, tuned fields
-through a number (4); and objectives or constraints that name no metric (5). Every file is
+through a number or 1500 tables deep (4); and objectives or constraints that name no metric (5). Every file is
 written here; each is run through the CLI in-process (``spacerobot study|tune FILE --out DIR``).
 """
 
@@ -23,6 +23,8 @@ from spacerobot.studies.spec import MAX_RUNS, load_study, run_count
 from spacerobot.studies.tune import MAX_EVALUATIONS, MAX_PARAMETERS, load_tune, metric_names
 
 HUGE = 1.7e308  # near the largest double: high - low overflows
+DEEP = ".".join(["a"] * 1500)  # a dotted field 1500 tables deep (RecursionError once)
+TOO_DEEP = "a field of 1500 dotted parts is too deep (at most 32)"
 
 
 @pytest.fixture(name="files")
@@ -122,6 +124,8 @@ BAD_STUDIES = {
     "std false": ({"random": {"samples": 2, "controller.k1": {"dist": "normal", "mean": 1.0, "std": False}}}, "std"),
     "grid value true": ({"grid": {"controller.k1": [10.0, True]}}, "controller.k1"),
     "seed of 200 bits": ({"seed": 2**200}, "seed"),
+    "override 1500 parts deep": ({"overrides": {DEEP: 1.0}}, f"overrides.{DEEP[:57]}...: {TOO_DEEP}"),
+    "grid field 1500 parts deep": ({"grid": {DEEP: [1.0]}}, f"grid.{DEEP[:57]}...: {TOO_DEEP}"),
 }  # fmt: skip
 
 
@@ -150,6 +154,7 @@ BAD_TUNES = {
     "constraint bound true": (_tune({"controller.k1": K1}, constraints={"max_abs_tau": True}), "constraints.max_abs_tau"),
     "base a folder": (_tune({"controller.k1": K1}, base="a_folder"), "is a folder"),
     "base a binary file": (_tune({"controller.k1": K1}, base="binary.toml"), "not a text file"),
+    "parameter 1500 parts deep": (_tune({DEEP: K1}), f"parameters.{DEEP[:57]}...: {TOO_DEEP}"),
 }  # fmt: skip
 
 

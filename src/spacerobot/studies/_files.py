@@ -61,8 +61,17 @@ def folder_lock(folder: Path) -> Iterator[None]:
 
 def _make_folder(folder: Path) -> list[Path]:
     """Create ``folder`` and its missing parents; returns the folders created, deepest first."""
+    if folder.exists() and not folder.is_dir():
+        raise InputError(f"--out: {folder} exists and is not a folder; choose another path")
     missing = [p for p in (folder, *folder.parents) if not p.exists()]
-    folder.mkdir(parents=True, exist_ok=True)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        _remove_empty(missing)
+        raise InputError(
+            f"--out: cannot create {folder} ({exc.strerror or type(exc).__name__}); choose "
+            "another path"
+        ) from None
     return missing
 
 

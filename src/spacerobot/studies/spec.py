@@ -252,9 +252,19 @@ def _read_base(file: Path) -> dict[str, Any]:
         raise InputError(f"base: {file}: malformed TOML: {exc}") from None
 
 
+#: The most parts of a dotted field (``disturbance.0.amplitude`` has 3).
+MAX_PATH_PARTS = 32
+
+
 def _set(d: dict[str, Any], dotted: str, value: Any, where: str) -> None:
     """Set a dotted field (``controller.k1``, ``disturbance.0.amplitude``) in a nested dict."""
     parts = dotted.split(".")
+    if len(parts) > MAX_PATH_PARTS:
+        shown = dotted if len(dotted) <= 60 else dotted[:57] + "..."
+        raise InputError(
+            f"{where}.{shown}: a field of {len(parts)} dotted parts is too deep (at most "
+            f"{MAX_PATH_PARTS}); check the key"
+        )
     node: Any = d
     for i, part in enumerate(parts[:-1]):
         nxt_is_index = parts[i + 1].isdigit()
