@@ -25,6 +25,7 @@ import tomli_w
 from spacerobot.config import InputError
 from spacerobot.studies import run_study
 from spacerobot.studies._files import LOCK_NAME, folder_lock, write_atomic
+from spacerobot.studies.store import ResultStore, StoreError
 from spacerobot.studies.tune import run_tune
 
 STUDY = {"name": "store", "base": "C1", "replicates": 3, "overrides": {"t_final": 0.2}}
@@ -232,3 +233,37 @@ def test_temporary_files_have_unique_names_and_never_stay(tmp_path):
         write_atomic(target, half_then_fail)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["results.csv"]
     assert target.read_text() == "two"
+
+
+def test_a_store_that_cannot_be_written_is_one_line(tmp_path):
+    """A full disk while a study commits its runs: one line naming the store and the fix."""
+    store = ResultStore(tmp_path / "store.sqlite", "f" * 16)
+
+    class FullDisk:
+        def __init__(self, db):
+            self.db = db
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            return False
+
+        def executemany(self, *args):
+            raise sqlite3.OperationalError("database or disk is full")
+
+        def close(self):
+            self.db.close()
+
+    store._db = FullDisk(store._db)
+    row = {"run_id": "r0000000", "index": 0, "seed": 1, "params": {}, "scenario": {},
+           "status": "success", "message": "", "metrics": {}, "elapsed": 0.1}  # fmt: skip
+    try:
+        with pytest.raises(StoreError) as info:
+            store.add([row])
+    finally:
+        store.close()
+    message = str(info.value)
+    assert "\n" not in message
+    assert message.startswith(f"{tmp_path / 'store.sqlite'} cannot be written (database or disk")
+    assert "free some disk space and carry on with --resume" in message
