@@ -123,7 +123,7 @@ BAD_STUDIES = {
     "low true": ({"random": {"samples": 2, "controller.k1": {**DIST, "low": True}}}, "random.controller.k1: low"),
     "std false": ({"random": {"samples": 2, "controller.k1": {"dist": "normal", "mean": 1.0, "std": False}}}, "std"),
     "grid value true": ({"grid": {"controller.k1": [10.0, True]}}, "controller.k1"),
-    "seed of 200 bits": ({"seed": 2**200}, "seed"),
+    "seed 3.0": ({"seed": 3.0}, "seed"),
     "override 1500 parts deep": ({"overrides": {DEEP: 1.0}}, f"overrides.{DEEP[:57]}...: {TOO_DEEP}"),
     "grid field 1500 parts deep": ({"grid": {DEEP: [1.0]}}, f"grid.{DEEP[:57]}...: {TOO_DEEP}"),
 }  # fmt: skip

@@ -68,8 +68,8 @@ def _moderate(x: float) -> float:
 #: spreads (``high - low``, ``mean + 10 std``) finite, so sampling and search never overflow.
 Number = Annotated[float, Strict(), Field(allow_inf_nan=False), AfterValidator(_moderate)]
 
-#: A root seed: a whole number (``Strict``: no booleans, no floats) of at most 128 bits.
-Seed = Annotated[int, Strict(), Field(ge=0, le=2**128 - 1)]
+#: A root seed: a whole number >= 0 (``Strict``: no booleans, no floats).
+Seed = Annotated[int, Strict(), Field(ge=0)]
 
 
 class _Model(BaseModel):
