@@ -70,6 +70,18 @@ def positive(field: str, value: Any, *, refuse_nan: bool = False) -> float:
     return x
 
 
+def numbers(field: str, value: Any, count: int) -> tuple[float, ...]:
+    """Exactly ``count`` finite numbers (booleans and None refused), naming ``field``."""
+    words = {2: "two", 3: "3"}.get(count, str(count))
+    try:
+        items = list(value)
+    except TypeError:
+        raise ValueError(f"{field}: expected {words} numbers, got {value!r}") from None
+    if len(items) != count:
+        raise ValueError(f"{field}: expected {words} numbers, got {len(items)}")
+    return tuple(finite(field, v) for v in items)
+
+
 def index(field: str, value: Any) -> int:
     """A non-negative integer (a boolean or a float such as 1.5 is refused), naming ``field``."""
     if isinstance(value, bool | np.bool_) or not isinstance(value, int | np.integer):

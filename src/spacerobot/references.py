@@ -33,7 +33,17 @@ from typing import Any, ClassVar, final
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from spacerobot._validate import called, finite, plain, positive, result, set_field, times
+from spacerobot._timelaw import blend
+from spacerobot._validate import (
+    called,
+    finite,
+    numbers,
+    plain,
+    positive,
+    result,
+    set_field,
+    times,
+)
 from spacerobot.planar.closed_form import center_of_mass, end_effector
 from spacerobot.planar.model import PlanarRobot, paper2015
 
@@ -224,7 +234,7 @@ class Line(Reference):
         ts, scalar = times(t)
         p0 = np.broadcast_to(np.asarray(self.start), (ts.size, 2))
         p1 = np.broadcast_to(np.asarray(self.end), (ts.size, 2))
-        out = _blend(p0, p1, (ts - self.t_start) / self.duration, self.duration)
+        out = blend(p0, p1, (ts - self.t_start) / self.duration, self.duration)
         return result(out, scalar)
 
     @property
@@ -280,7 +290,7 @@ class PointToPoint(Reference):
         period = self.segment_time + self.dwell
         k = np.clip(np.floor(ts / period), 0, len(P) - 2).astype(np.intp)
         tau = (ts - k * period) / self.segment_time
-        out = _blend(P[k], P[k + 1], tau, self.segment_time)
+        out = blend(P[k], P[k + 1], tau, self.segment_time)
         return result(out, scalar)
 
     @property
@@ -424,16 +434,6 @@ class CallableReference(Reference):
 # --------------------------------------------------------------------------- 3-D references
 
 
-def _vec3(field: str, value: Any) -> tuple[float, float, float]:
-    try:
-        items = [finite(field, v) for v in value]
-    except TypeError:
-        raise ValueError(f"{field}: expected 3 finite numbers, got {value!r}") from None
-    if len(items) != 3:
-        raise ValueError(f"{field}: expected 3 finite numbers, got {value!r}")
-    return items[0], items[1], items[2]
-
-
 @final
 @dataclasses.dataclass(frozen=True)
 class Circle3D(Reference):
@@ -571,25 +571,6 @@ REFERENCES: dict[str, type[Reference]] = {
 }
 
 
-def _quintic(tau: Array, duration: float) -> Array:
-    """s(tau) and its first three time derivatives, shape (T, 4); held outside [0, 1)."""
-    u = np.clip(tau, 0.0, 1.0)
-    moving = (tau >= 0.0) & (tau < 1.0)
-    s = u**3 * (10.0 - 15.0 * u + 6.0 * u**2)
-    sd = 30.0 * u**2 * (1.0 - u) ** 2 / duration
-    sdd = 60.0 * u * (1.0 - u) * (1.0 - 2.0 * u) / duration**2
-    sddd = np.where(moving, 60.0 * (1.0 - 6.0 * u + 6.0 * u**2), 0.0) / duration**3
-    return np.stack([s, sd, sdd, sddd], axis=-1)
-
-
-def _blend(p0: Array, p1: Array, tau: Array, duration: float) -> Array:
-    """``(1 - s) p0 + s p1`` (exact at both ends) and its derivatives, shape (T, 4, 2)."""
-    s = _quintic(tau, duration)
-    out = s[:, :, None] * (p1 - p0)[:, None, :]
-    out[:, 0] = (1.0 - s[:, :1]) * p0 + s[:, :1] * p1
-    return out
-
-
 def _polyline_scale(points: Array, segment_time: float) -> Scale:
     """Scale of quintic moves between ``points`` (K, 2), each lasting ``segment_time``."""
     lo, hi = points.min(axis=0), points.max(axis=0)
@@ -600,13 +581,13 @@ def _polyline_scale(points: Array, segment_time: float) -> Scale:
 
 
 def _point(field: str, value: Any) -> tuple[float, float]:
-    try:
-        items = list(value)
-    except TypeError:
-        raise ValueError(f"{field}: expected two numbers, got {value!r}") from None
-    if len(items) != 2:
-        raise ValueError(f"{field}: expected two numbers, got {len(items)}")
-    return finite(field, items[0]), finite(field, items[1])
+    x, y = numbers(field, value, 2)
+    return x, y
+
+
+def _vec3(field: str, value: Any) -> tuple[float, float, float]:
+    x, y, z = numbers(field, value, 3)
+    return x, y, z
 
 
 def _waypoints(value: Any) -> tuple[tuple[float, float], ...]:

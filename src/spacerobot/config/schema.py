@@ -26,14 +26,27 @@ Example
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from typing import Annotated, Any, Literal
 
 import pydantic
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
 
-from spacerobot.config.errors import models_in
+from spacerobot.config._fields import (
+    Coordinate,
+    Factor,
+    FiniteFloat,
+    Length,
+    Mass,
+    NonNegative,
+    Point,
+    Point3,
+    PositiveFloat,
+    Rate,
+    Size,
+)
+from spacerobot.config._fields import Model as _Model
+from spacerobot.config._fields import default as _default
 from spacerobot.control.controllers import CNNL2Controller, ComputedTorque, TaskSpacePD
 from spacerobot.control.inputs import InputMap
 
@@ -42,68 +55,6 @@ __all__ = ["KINDS", "ScenarioFile"]
 KINDS = ("planar", "spatial")
 PLANAR_PRESETS = ("paper2015",)
 SPATIAL_PRESETS = ("satellite_7dof", "satellite_two_arms")
-#: Deepest nesting of lists inside one field of a file.
-MAX_NESTING = 16
-
-
-def _default(cls: type, field: str) -> Any:
-    """The default of a dataclass field (the one place it is written)."""
-    for f in dataclasses.fields(cls):
-        if f.name == field:
-            if f.default is not dataclasses.MISSING:
-                return f.default
-            if f.default_factory is not dataclasses.MISSING:
-                return f.default_factory()
-    raise KeyError(field)
-
-
-def _has_bool(value: Any, depth: int = 0) -> bool:
-    """Whether a boolean hides anywhere in nested lists and tables."""
-    if depth > MAX_NESTING:
-        raise ValueError(f"nested more than {MAX_NESTING} levels deep")
-    if isinstance(value, bool):
-        return True
-    if isinstance(value, list | tuple):
-        return any(_has_bool(v, depth + 1) for v in value)
-    if isinstance(value, dict):
-        return any(_has_bool(v, depth + 1) for v in value.values())
-    return False
-
-
-class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False, strict=False)
-
-    @pydantic.model_validator(mode="before")
-    @classmethod
-    def _no_bool_numbers(cls, data: Any) -> Any:
-        """TOML's true/false is not a number (pydantic would read it as 1/0), at any depth."""
-        if not isinstance(data, dict):
-            return data
-        for name, value in data.items():
-            field = cls.model_fields.get(name)
-            if field is None or name == "type" or "bool" in str(field.annotation):
-                continue
-            if models_in(field.annotation):  # a nested table checks its own fields
-                continue
-            if _has_bool(value):
-                raise ValueError(f"{name}: expected a number or text, got a boolean")
-        return data
-
-
-FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
-PositiveFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
-NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
-# sanity bounds on physical sizes: beyond them the arithmetic overflows, not the physics
-Mass = Annotated[float, Field(gt=0, le=1e9, allow_inf_nan=False)]
-Length = Annotated[float, Field(ge=0, le=1e4, allow_inf_nan=False)]
-Rate = Annotated[float, Field(ge=-1e4, le=1e4, allow_inf_nan=False)]
-Size = Annotated[float, Field(gt=0, le=1e4, allow_inf_nan=False)]
-Coordinate = Annotated[float, Field(ge=-1e4, le=1e4, allow_inf_nan=False)]
-Point = tuple[Coordinate, Coordinate]
-Point3 = tuple[Coordinate, Coordinate, Coordinate]
-Factor = Annotated[float, Field(gt=0, le=1e6, allow_inf_nan=False)]
-
-
 # --------------------------------------------------------------------------- robots
 
 
