@@ -133,7 +133,9 @@ def test_end_effector_jacobian_matches_finite_differences(robot, batch, assert_c
             "tau: expected shape (6,)",
         ),
         (
-            lambda r: sp.forward_dynamics(r, np.zeros((2, 13)), np.zeros((3, 12)), np.zeros(6)),
+            lambda r: sp.forward_dynamics(
+                r, np.tile(r.neutral_configuration(), (2, 1)), np.zeros((3, 12)), np.zeros(6)
+            ),
             "v: expected shape (12,) or (2, 12)",
         ),
         (
@@ -204,7 +206,12 @@ def test_spatial_robot_from_numbers() -> None:
             {"joint_origins": [np.eye(4), np.diag([1.0, 1.0, -1.0, 1.0])]},
             "joint_origins[1]: the rotation block",
         ),
-        ({"masses": [100.0, 0.0, 3.0]}, "masses[1]: must be positive, got 0.0"),
+        ({"masses": [100.0, -1.0, 3.0]}, "masses[1]: must be non-negative, got -1.0"),
+        (
+            {"masses": [100.0, 5.0, 0.0], "inertias": [np.eye(3), np.eye(3), np.zeros((3, 3))]},
+            "masses: the mass matrix is singular: joint 'joint2' (moving body 'body2') moves "
+            "no mass or inertia",
+        ),
         ({"masses": [100.0, 5.0]}, "masses: expected shape (3,)"),
         ({"masses": [100.0, np.nan, 1.0]}, "masses: must be finite"),
         (

@@ -11,7 +11,7 @@ import pytest
 import spacerobot.spatial as sp
 
 
-def inertial(mass: float = 2.0, xyz: str = "0 0 0.1", inertia: str | None = None) -> str:
+def inertial(mass: float | str = 2.0, xyz: str = "0 0 0.1", inertia: str | None = None) -> str:
     inertia = inertia or 'ixx="0.02" iyy="0.03" izz="0.04" ixy="0" ixz="0" iyz="0"'
     return (
         f'<inertial><origin xyz="{xyz}" rpy="0 0 0"/><mass value="{mass}"/>'
@@ -36,6 +36,8 @@ def write(tmp_path: Path, *parts: str, name: str = "test") -> Path:
     return path
 
 
+ZERO_INERTIA = 'ixx="0" iyy="0" izz="0" ixy="0" ixz="0" iyz="0"'
+UNIT_INERTIA = 'ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"'
 GOOD = (
     link("base", inertial(100.0)),
     link("a"),
@@ -117,29 +119,45 @@ def test_end_effector_option(tmp_path) -> None:
 
 
 BAD = {
-    "no inertial": (
+    "moving link without inertial": (
         (link("base", inertial(100.0)), '<link name="a"/>', joint("j", "base", "a")),
-        "urdf: link 'a' has no <inertial>",
+        "urdf: the mass matrix is singular: joint 'j' (moving body 'a') moves no mass or "
+        "inertia; give those links an <inertial>, or fix or lock the joint",
     ),
-    "base without inertial": (
+    "moving link with zero inertia": (
+        (
+            link("base", inertial(100.0)),
+            link("a", inertial(0.0, inertia=ZERO_INERTIA)),
+            link("b"),
+            joint("j1", "base", "b"),
+            joint("j2", "b", "a"),
+        ),
+        "urdf: the mass matrix is singular: joint 'j2' (moving body 'a') moves no mass or inertia",
+    ),
+    "point mass on its own axis": (
+        (
+            link("base", inertial(100.0)),
+            link("a", inertial(1.0, "0 0 0", ZERO_INERTIA)),
+            joint("j", "base", "a"),
+        ),
+        "urdf: the mass matrix is singular: joint 'j' (moving body 'a') moves no mass or inertia",
+    ),
+    "massless base carrying one body": (
         ('<link name="base"/>', link("a"), joint("j", "base", "a")),
-        "urdf: link 'base' has no <inertial>",
-    ),
-    "zero mass": (
-        (link("base", inertial(100.0)), link("a", inertial(0.0)), joint("j", "base", "a")),
-        "urdf: link 'a' has mass 0.0; masses must be positive",
+        "urdf: the mass matrix is singular: the base (with the links fixed to it) and joint 'j' "
+        "(moving body 'a') move together without inertia",
     ),
     "negative mass": (
         (link("base", inertial(100.0)), link("a", inertial(-1.0)), joint("j", "base", "a")),
-        "urdf: link 'a' has mass -1.0",
+        "urdf: line 1: link 'a' has mass -1.0; masses must be >= 0",
     ),
     "no mass element": (
         (
             link("base", inertial(100.0)),
-            link("a", '<inertial><inertia ixx="1" iyy="1" izz="1"/></inertial>'),
+            link("a", f"<inertial><inertia {UNIT_INERTIA}/></inertial>"),
             joint("j", "base", "a"),
         ),
-        "urdf: link 'a' has an <inertial> without <mass>",
+        "urdf: line 1: link 'a' has an <inertial> without <mass>",
     ),
     "no inertia element": (
         (
@@ -147,15 +165,63 @@ BAD = {
             link("a", '<inertial><mass value="1"/></inertial>'),
             joint("j", "base", "a"),
         ),
-        "urdf: link 'a' has an <inertial> without <inertia>",
+        "urdf: line 1: link 'a' has an <inertial> without <inertia>",
+    ),
+    "missing inertia attributes": (
+        (
+            link("base", inertial(100.0)),
+            link("a", '<inertial><mass value="1"/><inertia ixx="1" iyy="1" izz="1"/></inertial>'),
+            joint("j", "base", "a"),
+        ),
+        "urdf: line 1: link 'a' <inertia> lacks ixy, ixz, iyz (give all of",
     ),
     "indefinite inertia": (
         (
             link("base", inertial(100.0)),
-            link("a", inertial(1.0, inertia='ixx="1" iyy="1" izz="-1"')),
+            link("a", inertial(1.0, inertia='ixx="1" iyy="1" izz="-1" ixy="0" ixz="0" iyz="0"')),
             joint("j", "base", "a"),
         ),
         "urdf: link 'a' has an inertia that is not positive semi-definite",
+    ),
+    "inertia violating nothing but PSD": (
+        (
+            link("base", inertial(100.0)),
+            link("a", inertial(1.0, inertia='ixx="1" iyy="1" izz="1" ixy="2" ixz="0" iyz="0"')),
+            joint("j", "base", "a"),
+        ),
+        "urdf: link 'a' has an inertia that is not positive semi-definite",
+    ),
+    "not a number": (
+        (link("base", inertial(100.0)), link("a", inertial("2kg")), joint("j", "base", "a")),
+        'urdf: line 1: <mass value="2kg"> needs 1 plain number(s)',
+    ),
+    "underscore digits": (
+        (link("base", inertial(100.0)), link("a", inertial("1_0")), joint("j", "base", "a")),
+        'urdf: line 1: <mass value="1_0"> needs 1 plain number(s)',
+    ),
+    "nan": (
+        (link("base", inertial(100.0)), link("a", inertial("nan")), joint("j", "base", "a")),
+        'urdf: line 1: <mass value="nan"> needs 1 plain number(s)',
+    ),
+    "overflow": (
+        (link("base", inertial(100.0)), link("a", inertial("1e400")), joint("j", "base", "a")),
+        'urdf: line 1: <mass value="1e400"> is not finite',
+    ),
+    "short origin": (
+        (
+            link("base", inertial(100.0)),
+            link("a"),
+            joint("j", "base", "a").replace('"0 0 0.2"', '"0 0"'),
+        ),
+        'urdf: line 1: <origin xyz="0 0"> needs 3 plain number(s)',
+    ),
+    "two origins": (
+        (
+            link("base", inertial(100.0)),
+            link("a"),
+            joint("j", "base", "a", extra='<origin xyz="1 0 0"/>'),
+        ),
+        "urdf: line 1: joint 'j' has 2 <origin> elements; give one",
     ),
     "cycle without root": (
         (link("a"), link("b"), joint("j1", "a", "b"), joint("j2", "b", "a")),
@@ -193,10 +259,6 @@ BAD = {
         (*GOOD, link("c")),
         "urdf: several root links ('base', 'c')",
     ),
-    "mimic": (
-        (*GOOD[:3], joint("j1", "base", "a"), joint("j2", "a", "b", extra='<mimic joint="j1"/>')),
-        "urdf: joint 'j2' is a mimic joint",
-    ),
     "zero axis": (
         (
             link("base", inertial(100.0)),
@@ -207,11 +269,19 @@ BAD = {
     ),
     "nothing moves": (
         (link("base", inertial(100.0)), link("a"), joint("j", "base", "a", "fixed")),
-        "urdf: no revolute, continuous or prismatic joint",
+        "urdf: no revolute, continuous or prismatic joint (after locking): nothing moves",
     ),
     "no parent element": (
         (*GOOD, link("c"), '<joint name="j3" type="revolute"><child link="c"/></joint>'),
-        "urdf: cannot parse",
+        "urdf: line 1: joint 'j3' needs <parent link=\"...\"/>",
+    ),
+    "joint without a name": (
+        (*GOOD, link("c"), '<joint type="fixed"><parent link="b"/><child link="c"/></joint>'),
+        "urdf: line 1: a <joint> without a name",
+    ),
+    "xacro": (
+        (*GOOD, '<xacro:include xmlns:xacro="http://www.ros.org/wiki/xacro" filename="x"/>'),
+        "urdf: line 1: xacro elements; expand the file first",
     ),
 }
 
@@ -227,7 +297,217 @@ def test_bad_paths_and_base_links(tmp_path) -> None:
         sp.load_urdf(tmp_path / "missing.urdf")
     with pytest.raises(ValueError, match="base_link: no link named 'x'"):
         sp.load_urdf(write(tmp_path, *GOOD), base_link="x")
-    with pytest.raises(ValueError, match="base_link: 'a' is not the floating base"):
+    with pytest.raises(ValueError, match="base_link: 'a' is not part of the base body"):
         sp.load_urdf(write(tmp_path, *GOOD), base_link="a")
     with pytest.raises(ValueError, match="name: no shipped model 'nope'"):
         sp.model_path("nope")
+
+
+# --------------------------------------------------------------------------- as shipped
+
+
+def test_zero_mass_inertial_is_the_same_as_none(tmp_path) -> None:
+    """A sensor link on a fixed joint with a zero-mass, zero-inertia <inertial> loads exactly
+    as the same link without <inertial> (bit for bit), and the report says it was ignored."""
+    zero = link("cam", inertial(0.0, inertia=ZERO_INERTIA)) + joint("camj", "b", "cam", "fixed")
+    none = '<link name="cam"/>' + joint("camj", "b", "cam", "fixed")
+    a = sp.load_urdf(write(tmp_path, *GOOD, zero, name="zero"))
+    b = sp.load_urdf(write(tmp_path, *GOOD, none, name="none"))
+    for field in ("masses", "coms", "inertias", "joint_origins", "frame_placements"):
+        np.testing.assert_array_equal(getattr(a, field), getattr(b, field))
+    assert a.load_report is not None and "zero-mass <inertial> of cam" in a.load_report.summary()
+    assert a.load_report.merged == (("cam", "b"),)
+
+
+def test_massless_root_and_massless_moving_links_are_accepted(tmp_path) -> None:
+    """A world root without <inertial> fixed to a massive body, and a massless link between two
+    joints (z, then x) that carries a massive one: the mass matrix is regular, so both load.
+    With both axes along z the two joints would move the same body the same way: refused."""
+    world = '<link name="world"/>' + joint("fix", "world", "base", "fixed")
+    j3 = joint("j3", "mid", "c").replace('"0 0 1"', '"1 0 0"')
+    mid = '<link name="mid"/>' + link("c") + joint("j2", "a", "mid") + j3
+    robot = sp.load_urdf(write(tmp_path, world, link("base", inertial(100.0)), link("a"), mid,
+                               joint("j1", "base", "a")))  # fmt: skip
+    assert robot.body_names == ("world", "a", "mid", "c")
+    assert robot.masses[0] == 100.0 and robot.masses[2] == 0.0
+    H = sp.mass_matrix(robot, robot.neutral_configuration())
+    assert np.linalg.eigvalsh(H).min() > 0
+    mid = mid.replace(j3, joint("j3", "mid", "c"))
+    with pytest.raises(ValueError, match=re.escape(
+        "urdf: the mass matrix is singular: joint 'j2' (moving body 'mid') and joint 'j3' "
+        "(moving body 'c') move together without inertia"
+    )):  # fmt: skip
+        sp.load_urdf(write(tmp_path, world, link("base", inertial(100.0)), link("a"), mid,
+                           joint("j1", "base", "a")))  # fmt: skip
+
+
+def test_report_summary_is_one_line(tmp_path) -> None:
+    robot = sp.load_urdf(sp.model_path("satellite_two_arms"))
+    report = robot.load_report
+    assert report is not None and report.source == sp.model_path("satellite_two_arms")
+    line = report.summary()
+    assert "\n" not in line and line.startswith(report.source + ": merged ")
+    assert {m for m, _ in report.merged} == set(robot.frame_names)
+
+
+def test_truncated_file_is_an_error_naming_the_line(tmp_path) -> None:
+    """A URDF of 7 joints cut at 60 % is not well-formed: an error naming the last line, not
+    a smaller robot (lxml's recovery mode is off)."""
+    text = Path(sp.model_path("satellite_7dof")).read_text()
+    cut = text[: int(0.6 * len(text))]
+    path = tmp_path / "cut.urdf"
+    path.write_text(cut)
+    with pytest.raises(ValueError, match=r"is not well-formed XML: line (\d+), column \d+") as info:
+        sp.load_urdf(path)
+    line = int(re.search(r"line (\d+)", str(info.value)).group(1))  # type: ignore[union-attr]
+    assert line == cut.count("\n") + 1
+    assert "\n" not in str(info.value)
+
+
+@pytest.mark.parametrize(
+    "doctype",
+    [
+        '<!DOCTYPE robot [<!ENTITY a "aaaaaaaaaa"><!ENTITY b "&a;&a;&a;&a;&a;&a;&a;&a;&a;&a;">'
+        '<!ENTITY c "&b;&b;&b;&b;&b;&b;&b;&b;&b;&b;"><!ENTITY d "&c;&c;&c;&c;&c;&c;&c;&c;">]>',
+        '<!DOCTYPE robot [<!ENTITY x SYSTEM "file:///etc/passwd">]>',
+        '<!DOCTYPE robot SYSTEM "http://127.0.0.1:9/robot.dtd">',
+    ],
+    ids=["billion-laughs", "xxe-file", "external-dtd"],
+)
+def test_entities_and_dtds_are_refused(tmp_path, doctype) -> None:
+    """Entity expansion, external entities and DTDs are never resolved; a DOCTYPE is refused
+    (entity references in names are not expanded either)."""
+    path = tmp_path / "evil.urdf"
+    path.write_text(f'<?xml version="1.0"?>{doctype}<robot name="&d;">{"".join(GOOD)}</robot>'
+                    if "ENTITY a" in doctype else
+                    f'<?xml version="1.0"?>{doctype}<robot name="r">{"".join(GOOD)}</robot>')  # fmt: skip
+    with pytest.raises(ValueError, match=r"^urdf: .*(DOCTYPE|not well-formed)"):
+        sp.load_urdf(path)
+
+
+def _chain(n: int) -> str:
+    parts = [link("l0", inertial(100.0))]
+    for i in range(1, n + 1):
+        parts.append(link(f"l{i}"))
+        parts.append(joint(f"j{i}", f"l{i - 1}", f"l{i}", "revolute" if i % 2 else "continuous"))
+    return "".join(parts)
+
+
+def test_a_3000_link_chain_loads(tmp_path) -> None:
+    """The loader walks the tree with an explicit stack: a 3,000-link chain (no recursion
+    limit) loads with 3,000 bodies numbered along the chain, and its dynamics are finite."""
+    path = tmp_path / "chain.urdf"
+    path.write_text(f'<robot name="chain">{_chain(3000)}</robot>')
+    robot = sp.load_urdf(path)
+    assert robot.n_joints == 3000 and robot.parents == tuple(range(3000))
+    q = robot.neutral_configuration()
+    a = sp.forward_dynamics(robot, q, np.zeros(robot.nv), np.ones(robot.n_joints))
+    assert np.isfinite(a).all()
+
+
+def test_too_many_links_are_refused_before_building(tmp_path, monkeypatch) -> None:
+    from spacerobot.spatial import _urdf_xml
+
+    monkeypatch.setattr(_urdf_xml, "MAX_LINKS", 50)
+    path = tmp_path / "chain.urdf"
+    path.write_text(f'<robot name="chain">{_chain(60)}</robot>')
+    with pytest.raises(ValueError, match="urdf: more than 50 links; not supported"):
+        sp.load_urdf(path)
+    monkeypatch.setattr(_urdf_xml, "MAX_BYTES", 100)
+    with pytest.raises(ValueError, match=r"urdf: .* at most 0 MB is read"):
+        sp.load_urdf(path)
+
+
+# --------------------------------------------------------------------------- options
+
+GRIPPER = (
+    link("base", inertial(100.0)),
+    link("a"),
+    link("f1"),
+    link("f2"),
+    link("f3"),
+    joint("j", "base", "a"),
+    joint("m", "a", "f1"),
+    joint("s", "a", "f2", extra='<mimic joint="m" multiplier="2" offset="0.1"/>'),
+    joint("t", "f2", "f3", extra='<mimic joint="s" multiplier="-1" offset="0.3"/>'),
+)
+
+
+def test_mimic_chain_composes(tmp_path) -> None:
+    """A mimic of a mimic follows the first master: q_t = -(2 q_m + 0.1) + 0.3."""
+    robot = sp.load_urdf(write(tmp_path, *GRIPPER), mimic="follow")
+    assert robot.coordinate_names == ("j", "m")
+    assert [m[:2] for m in robot.mimic] == [("s", "m"), ("t", "m")]
+    assert [m[2:] for m in robot.mimic] == [(2.0, 0.1), pytest.approx((-2.0, 0.2), abs=1e-15)]
+    lock = sp.load_urdf(write(tmp_path, *GRIPPER), mimic="lock")
+    assert lock.load_report is not None
+    assert dict(lock.load_report.locked) == pytest.approx({"s": 0.1, "t": 0.2})
+
+
+@pytest.mark.parametrize(
+    "parts, options, message",
+    [
+        (
+            GRIPPER,
+            {"mimic": "copy"},
+            "mimic: expected one of independent, follow, lock, got 'copy'",
+        ),
+        (GRIPPER, {"lock_joints": {"x": 1.0, "y": 2.0}}, "lock_joints: no joint named 'x', 'y'"),
+        (GRIPPER, {"lock_joints": [("j", 1.0)]}, "lock_joints: expected a mapping"),
+        (
+            GRIPPER,
+            {"lock_joints": {"j": True}},
+            "lock_joints: 'j' needs a number (rad or m), got True",
+        ),
+        (GRIPPER, {"lock_joints": {"j": float("nan")}}, "lock_joints: 'j' needs a finite position"),
+        (
+            (*GOOD, '<link name="tip"/>', joint("tipj", "b", "tip", "fixed")),
+            {"lock_joints": {"tipj": 0.0}},
+            "lock_joints: joint 'tipj' is fixed; only revolute, continuous and prismatic",
+        ),
+        (
+            GRIPPER,
+            {"mimic": "follow", "lock_joints": {"s": 0.0}},
+            "lock_joints: 's' mimics 'm'; with mimic='follow' lock its master instead",
+        ),
+        (
+            (*GRIPPER[:-1], joint("t", "f2", "f3", extra='<mimic joint="ghost"/>')),
+            {"mimic": "follow"},
+            "urdf: joint 't' mimics 'ghost', which does not exist",
+        ),
+        (
+            (
+                link("base", inertial(100.0)),
+                link("a"),
+                link("b"),
+                joint("p", "base", "a", extra='<mimic joint="q"/>'),
+                joint("q", "a", "b", extra='<mimic joint="p"/>'),
+            ),
+            {"mimic": "lock"},
+            "urdf: mimic joints 'p', 'q' mimic each other in a cycle",
+        ),
+        (
+            GOOD,
+            {"lock_joints": {"j1": 0.1, "j2": 0.2}},
+            "urdf: no revolute, continuous or prismatic joint (after locking)",
+        ),
+        (GOOD, {"tool": "nope"}, "tool: no link named 'nope'"),
+        (GOOD, {"end_effectors": "b"}, "end_effectors: expected a sequence of link names"),
+    ],
+)
+def test_bad_options_are_one_line_errors(tmp_path, parts, options, message) -> None:
+    with pytest.raises(ValueError, match=re.escape(message)) as info:
+        sp.load_urdf(write(tmp_path, *parts), **options)
+    assert "\n" not in str(info.value)
+
+
+def test_lock_joints_merge_the_subtree(tmp_path) -> None:
+    """Locking j2 at 0.5 rad merges b into a: a's mass doubles, b stays a frame at the joint
+    rotated by 0.5 rad."""
+    robot = sp.load_urdf(write(tmp_path, *GOOD), lock_joints={"j2": 0.5})
+    assert robot.body_names == ("base", "a") and robot.frame_names == ("b",)
+    assert robot.masses[1] == pytest.approx(4.0)
+    T = sp.end_effector_pose(robot, robot.neutral_configuration(), frame="b")
+    c, s = np.cos(0.5), np.sin(0.5)
+    assert np.allclose(T[:3, :3], [[c, -s, 0], [s, c, 0], [0, 0, 1]])
+    assert np.allclose(T[:3, 3], [0, 0, 0.4])

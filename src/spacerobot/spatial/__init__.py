@@ -40,16 +40,27 @@ from spacerobot.spatial.dynamics import (
 )
 from spacerobot.spatial.model import (
     JOINT_TYPES,
+    LoadReport,
+    SingularMassMatrixError,
     SpatialRobot,
     from_planar,
     random_spatial_robot,
     spatial_robot,
 )
 from spacerobot.spatial.simulation import SpatialResult, SpatialTorqueFunction, simulate_spatial
-from spacerobot.spatial.urdf import load_urdf, model_path, satellite_7dof, satellite_two_arms
+from spacerobot.spatial.urdf import (
+    MIMIC_MODES,
+    load_urdf,
+    model_path,
+    satellite_7dof,
+    satellite_two_arms,
+)
 
 __all__ = [
     "JOINT_TYPES",
+    "MIMIC_MODES",
+    "LoadReport",
+    "SingularMassMatrixError",
     "SpatialCNNL2Controller",
     "SpatialCircle",
     "SpatialClosedLoopResult",

@@ -9,8 +9,10 @@ row 2k+1, stage 4 row 2k+2), so they are exact.
 
 Packed inputs (built by :mod:`spacerobot.spatial.closed_loop`):
 
-* ``pt``, ``pn``: ``(tree, geom, frames)`` of the true and the nominal robot
-  (:attr:`SpatialRobot.packed`).
+* ``pt``, ``pn``: ``(tree, geom, frames, coupling)`` of the true and the nominal robot
+  (:attr:`SpatialRobot.packed` and :attr:`SpatialRobot.coupling`, the table of joints that
+  follow others: empty for most robots; with followers, q and v are the robot's coordinates
+  and the kernels project the tree's quantities on them, see :mod:`spacerobot.spatial._kernels`).
 * ``tk``: the task, offsets ``TK_*``: frame row, task dimension m (3: position, 6: position and
   attitude), the desired tool attitude R_d (9, row-major), then the task-joint mask (n) and the
   home configuration q_home (n).
@@ -187,12 +189,21 @@ def _generalized_jacobian(tree, geom, frames, f, q, ws, H):  # type: ignore[no-u
 @njit(**_OPTS)
 def task_jacobian(pn, tk, q):  # type: ignore[no-untyped-def]
     """(x (m,), J0 (m, n), X, H) at q: the task value and the masked nominal task Jacobian."""
-    tree, geom, frames = pn
-    n = tree.shape[0] - 1
+    tree, geom, frames, cpl = pn
+    n = _k.n_coordinates(tree, cpl)
     m = int(tk[TK_DIM])
     ws = _k.workspace(tree)
-    H = np.empty((n + 6, n + 6))
-    JS, T, X = _generalized_jacobian(tree, geom, frames, int(tk[TK_FRAME]), q, ws, H)
+    H = np.empty((tree.shape[0] + 5, tree.shape[0] + 5))
+    if cpl.shape[0] == 0:
+        JS, T, X = _generalized_jacobian(tree, geom, frames, int(tk[TK_FRAME]), q, ws, H)
+    else:  # followers: J* G_m, X G_m and G^T H G of the tree's
+        qt = _k.tree_state(cpl, q, np.zeros(n + 6))[0]
+        JS, T, X = _generalized_jacobian(tree, geom, frames, int(tk[TK_FRAME]), qt, ws, H)
+        JS, X, H = (
+            _k.couple_columns(cpl, JS, n),
+            _k.couple_columns(cpl, X, n),
+            _k.couple_inertia(cpl, H, n),
+        )
     x = np.empty(m)
     J = np.empty((m, n))
     for r in range(3):
@@ -214,8 +225,8 @@ def task_jacobian(pn, tk, q):  # type: ignore[no-untyped-def]
 @njit(**_OPTS)
 def nominal_model(pn, tk, q, v):  # type: ignore[no-untyped-def]
     """(J0 (m, n), M0 = H* (n, n), c0 = c* (n,)) of the nominal model at (q, qd_m)."""
-    tree, geom, _ = pn
-    n = tree.shape[0] - 1
+    tree, geom, _, cpl = pn
+    n = _k.n_coordinates(tree, cpl)
     _, J, X, H, ws = task_jacobian(pn, tk, q)
     M0 = np.empty((n, n))
     for i in range(n):
@@ -232,8 +243,14 @@ def nominal_model(pn, tk, q, v):  # type: ignore[no-untyped-def]
         vel[r] = s
     for j in range(n):
         vel[6 + j] = v[6 + j]
-    c = np.empty(n + 6)
-    _k.bias_into(tree, geom, q, vel, c, ws)
+    if cpl.shape[0] == 0:
+        c = np.empty(n + 6)
+        _k.bias_into(tree, geom, q, vel, c, ws)
+    else:
+        qt, vt = _k.tree_state(cpl, q, vel)
+        ct = np.empty(tree.shape[0] + 5)
+        _k.bias_into(tree, geom, qt, vt, ct, ws)
+        c = _k.couple_force(cpl, ct, n)
     c0 = np.empty(n)
     for j in range(n):
         s = c[6 + j]
@@ -259,7 +276,9 @@ def task_jacobian_rate(pn, tk, q, v, h):  # type: ignore[no-untyped-def]
 @njit(**_OPTS)
 def measure(pt, tk, q, v):  # type: ignore[no-untyped-def]
     """Measured (x (m,), xdot (m,), tool position (3,), e_R (3,)) from the TRUE kinematics."""
-    tree, geom, frames = pt
+    tree, geom, frames, cpl = pt
+    if cpl.shape[0] > 0:
+        q, v = _k.tree_state(cpl, q, v)
     m = int(tk[TK_DIM])
     nv = v.shape[0]
     ws = _k.workspace(tree)
@@ -465,9 +484,13 @@ def _saturate(tau, lim):  # type: ignore[no-untyped-def]
 
 @njit(**_OPTS)
 def _plant_rate(pt, q, v, tau, dq, dv):  # type: ignore[no-untyped-def]
-    """The TRUE robot's dq/dt (configuration rate) and dv/dt (articulated-body algorithm)."""
+    """The TRUE robot's dq/dt (configuration rate) and dv/dt (articulated-body algorithm, or
+    the projected solve for a robot with followers)."""
     ws = _k.workspace(pt[0])
-    _k.aba_into(pt[0], pt[1], q, v, tau, dv, ws)
+    if pt[3].shape[0] == 0:
+        _k.aba_into(pt[0], pt[1], q, v, tau, dv, ws)
+    else:
+        _k.coupled_aba_into(pt[0], pt[1], pt[3], q, v, tau, dv, ws)
     _k.configuration_rate_into(q, v, dq, ws[0])
 
 
@@ -479,7 +502,7 @@ def rhs(pt, pn, tk, cp, ip, so, ref, taud, t, x, dx, L, lo, log, want_log):  # t
     sigma_min is NaN for a non-finite state and 0.0 below the singularity threshold; dx is
     then not filled (the run stops there).
     """
-    n = pt[0].shape[0] - 1
+    n = _k.n_coordinates(pt[0], pt[3])
     m = int(tk[TK_DIM])
     if not _all_finite(x):
         return np.nan, np.nan, False

@@ -628,12 +628,44 @@ def configuration_rate_into(q, v, out, w):  # type: ignore[no-untyped-def]
 
 
 @njit(**_OPTS)
+def _finite(x):  # type: ignore[no-untyped-def]
+    for i in range(x.shape[0]):
+        if not np.isfinite(x[i]):
+            return False
+    return True
+
+
+@njit(**_OPTS)
+def all_finite(x):  # type: ignore[no-untyped-def]
+    """Whether every entry of the 1-D array x is finite (no NaN, no infinity)."""
+    return _finite(x)
+
+
+@njit(**_OPTS)
+def configuration_problem(Q):  # type: ignore[no-untyped-def]
+    """0 if every row of Q (N, 7+n) is finite with a base quaternion of norm >= 1e-12;
+    1 for a non-finite entry; 2 for a zero quaternion."""
+    for k in range(Q.shape[0]):
+        if not _finite(Q[k]):
+            return 1
+        s = Q[k, 3] * Q[k, 3] + Q[k, 4] * Q[k, 4] + Q[k, 5] * Q[k, 5] + Q[k, 6] * Q[k, 6]
+        if s < 1e-24:
+            return 2
+    return 0
+
+
+@njit(**_OPTS)
 def aba_one(tree, geom, q, v, tau, out):  # type: ignore[no-untyped-def]
-    """dv/dt for one state (one compiled call from Python); False if a length is wrong."""
+    """dv/dt for one state (one compiled call from Python); False if a length is wrong, a
+    value is not finite or the base quaternion is zero (norm below 1e-12)."""
     nb = tree.shape[0]
     if q.shape[0] != nb + 6 or v.shape[0] != nb + 5 or tau.shape[0] != nb - 1:
         return False
     if out.shape[0] != nb + 5:
+        return False
+    if not (_finite(q) and _finite(v) and _finite(tau)):
+        return False
+    if q[3] * q[3] + q[4] * q[4] + q[5] * q[5] + q[6] * q[6] < 1e-24:
         return False
     aba_into(tree, geom, q, v, tau, out, np.empty((nb, W_WIDTH)))
     return True
@@ -751,3 +783,112 @@ def batch_reduced(tree, geom, frames, f, Q, VM, JS, HS, CS, VB, want_c):  # type
                 for b in range(6):
                     s -= X[b, j] * c[b]
                 CS[k, j] = s
+
+
+# --------------------------------------------------------------------------- coupled trees
+#
+# A robot whose tree joints follow others (mimic joints) has the coordinates q (7+n), v (6+n)
+# and the coupling table ``cpl`` (n_t, 3): per tree joint j its coordinate index k_j, the
+# multiplier m_j and the offset o_j, so ``q_tree[7+j] = m_j q[7+k_j] + o_j`` and
+# ``v_tree[6+j] = m_j v[6+k_j]``; G = d v_tree / d v (identity on the base). An uncoupled robot
+# has an empty table (0, 3) and never reaches these kernels.
+
+
+@njit(**_OPTS)
+def n_coordinates(tree, cpl):  # type: ignore[no-untyped-def]
+    """n, the number of joint coordinates: n_t for an empty table."""
+    if cpl.shape[0] == 0:
+        return tree.shape[0] - 1
+    n = 0
+    for j in range(cpl.shape[0]):
+        n = max(n, int(cpl[j, 0]) + 1)
+    return n
+
+
+@njit(**_OPTS)
+def tree_state(cpl, q, v):  # type: ignore[no-untyped-def]
+    """(q_tree (7+n_t), v_tree (6+n_t)) of the coordinates (q, v)."""
+    nt = cpl.shape[0]
+    qt = np.empty(7 + nt)
+    vt = np.empty(6 + nt)
+    for r in range(7):
+        qt[r] = q[r]
+    for r in range(6):
+        vt[r] = v[r]
+    for j in range(nt):
+        k = int(cpl[j, 0])
+        qt[7 + j] = cpl[j, 1] * q[7 + k] + cpl[j, 2]
+        vt[6 + j] = cpl[j, 1] * v[6 + k]
+    return qt, vt
+
+
+@njit(**_OPTS)
+def couple_columns(cpl, A, n):  # type: ignore[no-untyped-def]
+    """``A G_m`` for A (r, n_t) whose columns are tree joints: (r, n)."""
+    out = np.zeros((A.shape[0], n))
+    for j in range(cpl.shape[0]):
+        k = int(cpl[j, 0])
+        for r in range(A.shape[0]):
+            out[r, k] += cpl[j, 1] * A[r, j]
+    return out
+
+
+@njit(**_OPTS)
+def couple_force(cpl, f, n):  # type: ignore[no-untyped-def]
+    """``G^T f`` for a generalized force f (6+n_t): (6+n)."""
+    out = np.zeros(6 + n)
+    for r in range(6):
+        out[r] = f[r]
+    for j in range(cpl.shape[0]):
+        out[6 + int(cpl[j, 0])] += cpl[j, 1] * f[6 + j]
+    return out
+
+
+@njit(**_OPTS)
+def couple_inertia(cpl, H, n):  # type: ignore[no-untyped-def]
+    """``G^T H G`` for a tree mass matrix H (6+n_t, 6+n_t): (6+n, 6+n)."""
+    nt = cpl.shape[0]
+    HG = np.zeros((6 + nt, 6 + n))  # H G
+    for r in range(6 + nt):
+        for c in range(6):
+            HG[r, c] = H[r, c]
+        for j in range(nt):
+            HG[r, 6 + int(cpl[j, 0])] += cpl[j, 1] * H[r, 6 + j]
+    out = np.zeros((6 + n, 6 + n))
+    for c in range(6 + n):
+        for r in range(6):
+            out[r, c] = HG[r, c]
+        for j in range(nt):
+            out[6 + int(cpl[j, 0]), c] += cpl[j, 1] * HG[6 + j, c]
+    return out
+
+
+@njit(**_OPTS)
+def coupled_aba_into(tree, geom, cpl, q, v, tau, out, ws):  # type: ignore[no-untyped-def]
+    """Forward dynamics of a coupled tree in its coordinates, by the projected solve:
+    ``(G^T H G) dv/dt = [0 (6), tau] - G^T c`` with H (CRBA) and c (RNEA) of the tree at the
+    tree state; tau (n) is conjugate to the coordinates. O(n_t^2 + n^3)."""
+    n = tau.shape[0]
+    d = 6 + n
+    qt, vt = tree_state(cpl, q, v)
+    H = np.empty((tree.shape[0] + 5, tree.shape[0] + 5))
+    crba_into(tree, geom, qt, H, ws)
+    c = np.empty(tree.shape[0] + 5)
+    bias_into(tree, geom, qt, vt, c, ws)
+    Hc = couple_inertia(cpl, H, n)
+    b = couple_force(cpl, c, n)
+    L = np.empty(d * d)
+    for r in range(d):
+        for k in range(d):
+            L[d * r + k] = Hc[r, k]
+    for r in range(d):
+        out[r] = -b[r] + (tau[r - 6] if r >= 6 else 0.0)
+    cholesky_flat(L, 0, d)
+    cholesky_solve_flat(L, 0, d, out, 0)
+
+
+@njit(**_OPTS)
+def batch_coupled_aba(tree, geom, cpl, Q, V, TAU, OUT):  # type: ignore[no-untyped-def]
+    ws = np.empty((tree.shape[0], W_WIDTH))
+    for k in range(Q.shape[0]):
+        coupled_aba_into(tree, geom, cpl, Q[k], V[k], TAU[k], OUT[k], ws)

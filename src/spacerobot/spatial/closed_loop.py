@@ -452,8 +452,12 @@ class SpatialScenario:
 
 def _validate(s: SpatialScenario) -> None:
     n = s.robot.n_joints
-    if s.true_robot.n_joints != n or s.true_robot.parents != s.robot.parents:
-        raise ValueError("true_robot: must have the nominal robot's tree")
+    if (
+        s.true_robot.n_joints != n
+        or s.true_robot.parents != s.robot.parents
+        or s.true_robot.mimic != s.robot.mimic
+    ):
+        raise ValueError("true_robot: must have the nominal robot's tree (and its mimic joints)")
     s.robot.frame_id(s.frame)
     if s.task not in TASKS:
         raise ValueError(f"task: unknown {s.task!r}; choose one of {tuple(TASKS)}")
@@ -544,13 +548,14 @@ def task_jacobian(scenario: SpatialScenario, q: ArrayLike) -> tuple[Array, Array
         At zero momentum ``dx/dt = J0 qdot_m`` when only task joints move.
     """
     tk = _task_vector(scenario, _q0(scenario))
-    x, J, _, _, _ = _cl.task_jacobian(scenario.robot.packed, tk, np.array(q, dtype=np.float64))
+    pn = _packed(scenario.robot)
+    x, J, _, _, _ = _cl.task_jacobian(pn, tk, np.array(q, dtype=np.float64))
     return x, J
 
 
 def _matched_rates(s: SpatialScenario, q0: Array, tk: Array, ref0: Array) -> Array:
     """q_bar(0) with W = 0: J0^+ (-k1 z1 + xdot_d) + N q_null(0)."""
-    x, J, _, _, _ = _cl.task_jacobian(s.robot.packed, tk, q0)
+    x, J, _, _, _ = _cl.task_jacobian(_packed(s.robot), tk, q0)
     m = s.task_dim
     xd0, xd1 = np.zeros(m), np.zeros(m)
     xd0[:3], xd1[:3] = ref0[0], ref0[1]
@@ -607,10 +612,15 @@ def _log_layout(n: int, m: int) -> tuple[NDArray[np.int64], dict[str, tuple[int,
     return offsets, spans, o
 
 
+def _packed(robot: SpatialRobot) -> tuple[Any, Any, Any, Any]:
+    """The loop's robot input ``(tree, geom, frames, coupling)``."""
+    return (*robot.packed, robot.coupling)
+
+
 @dataclasses.dataclass(frozen=True)
 class _Prepared:
-    pt: tuple[Any, Any, Any]
-    pn: tuple[Any, Any, Any]
+    pt: tuple[Any, Any, Any, Any]
+    pn: tuple[Any, Any, Any, Any]
     tk: Array
     cp: Array
     ip: Array
@@ -644,7 +654,7 @@ def _prepare(s: SpatialScenario, *, tables: bool = True) -> _Prepared:
     offsets, spans, width = _log_layout(n, m)
     q0 = _q0(s)
     return _Prepared(
-        pt=s.true_robot.packed, pn=s.robot.packed, tk=_task_vector(s, q0), cp=c.pack(), ip=ip,
+        pt=_packed(s.true_robot), pn=_packed(s.robot), tk=_task_vector(s, q0), cp=c.pack(), ip=ip,
         so=so, ref=ref, taud=taud, x0=initial_state(s), L=c.network_size(n, m),
         offsets=offsets, spans=spans, width=width,
     )  # fmt: skip

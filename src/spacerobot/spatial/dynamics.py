@@ -9,7 +9,13 @@ planar functions of :mod:`spacerobot.dynamics`; the work is done by the compiled
 Conventions (Pinocchio's free-flyer, see :mod:`spacerobot.spatial.model`): ``q = [p0, quat0
 (x, y, z, w), q_m]`` (the quaternion is renormalised wherever it is used), ``v = [v0, w0,
 qd_m]`` with the base velocity in the BASE frame. Generalized forces are conjugate to ``v``:
-the base rows of H and c are the base-frame wrench about the base origin.
+the base rows of H and c are the base-frame wrench about the base origin. For a robot with
+followers (mimic joints), q_m and qd_m are its joint coordinates and everything is projected
+on them (see :mod:`spacerobot.spatial.model`).
+
+Arguments: real numbers of any integer or floating dtype and byte order, converted to native
+float64. Booleans, complex numbers, None and other objects, NaN and infinities are refused with
+a ValueError naming the argument; so is a base quaternion of zero norm (below 1e-12).
 
 Glossary
 --------
@@ -34,7 +40,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from spacerobot.dynamics.planar import _out, as_states
 from spacerobot.spatial import _kernels as _k
-from spacerobot.spatial.model import SpatialRobot
+from spacerobot.spatial.model import SpatialRobot, full_coupling, tree_states
 
 __all__ = [
     "center_of_mass",
@@ -55,6 +61,7 @@ __all__ = [
 
 Array = NDArray[np.float64]
 _ND = np.ndarray
+_F8 = np.dtype(np.float64)
 Reference = Literal["local_world_aligned", "local", "world"]
 _REFERENCES = {
     "local_world_aligned": _k.LOCAL_WORLD_ALIGNED,
@@ -63,20 +70,65 @@ _REFERENCES = {
 }
 
 
+def _real(name: str, x: ArrayLike, finite: bool = True) -> Array:
+    """x as a native float64 array (checked finite), or a ValueError naming the argument."""
+    if x is None:
+        raise ValueError(f"{name}: expected real numbers, got None")
+    arr = x if isinstance(x, np.ndarray) else np.asarray(x)
+    if arr.dtype.kind not in "iuf":
+        what = {"b": "booleans", "c": "complex numbers", "O": "objects (None?)"}.get(
+            arr.dtype.kind, f"dtype {arr.dtype}"
+        )
+        raise ValueError(f"{name}: expected real numbers, got {what}")
+    arr = np.ascontiguousarray(arr, dtype=np.float64)
+    if finite and not _k.all_finite(arr.reshape(-1)):
+        raise ValueError(f"{name}: must be finite (no NaN or infinity)")
+    return arr
+
+
+def _given(name: str, x: ArrayLike | None) -> ArrayLike:
+    """x itself; None (read as zeros elsewhere) is an error naming the argument."""
+    if x is None:
+        raise ValueError(f"{name}: expected real numbers, got None")
+    return x
+
+
 def _states(robot: SpatialRobot, q: ArrayLike) -> tuple[Array, bool]:
     """q as a C-contiguous (N, 7+n) array, and whether the caller gave a single state."""
-    return as_states(q, robot.nq)
+    Q, single = as_states(_real("q", q, finite=False), robot.nq)
+    problem = _k.configuration_problem(Q)
+    if problem == 1:
+        raise ValueError("q: must be finite (no NaN or infinity)")
+    if problem == 2:
+        raise ValueError(
+            "q: the base quaternion q[3:7] (x, y, z, w) is zero; give a unit quaternion, "
+            "e.g. [0, 0, 0, 1] for the identity attitude"
+        )
+    return Q, single
 
 
 def _rows(name: str, x: ArrayLike, n_rows: int, width: int) -> Array:
     """x broadcast to a C-contiguous (n_rows, width) array (from (width,), (1, width), or a
     scalar when width is 1)."""
-    arr = np.ascontiguousarray(x, dtype=np.float64)
+    arr = _real(name, x)
     if arr.shape == (n_rows, width):
         return arr
     if arr.shape in ((width,), (1, width)) or (arr.ndim == 0 and width == 1):
         return np.ascontiguousarray(np.broadcast_to(arr.reshape(-1), (n_rows, width)))
     raise ValueError(f"{name}: expected shape ({width},) or ({n_rows}, {width}), got {arr.shape}")
+
+
+def _tree_q(robot: SpatialRobot, Q: Array) -> Array:
+    """Tree configurations of coordinate states (Q itself without followers)."""
+    return np.ascontiguousarray(tree_states(robot, Q, Q[:, :0])[0]) if robot.mimic else Q
+
+
+def _tree(robot: SpatialRobot, Q: Array, V: Array) -> tuple[Array, Array]:
+    """Tree configurations and velocities (Q and V themselves without followers)."""
+    if not robot.mimic:
+        return Q, V
+    QT, VT = tree_states(robot, Q, V)
+    return np.ascontiguousarray(QT), np.ascontiguousarray(VT)
 
 
 def mass_matrix(robot: SpatialRobot, q: ArrayLike) -> Array:
@@ -97,8 +149,12 @@ def mass_matrix(robot: SpatialRobot, q: ArrayLike) -> Array:
     """
     Q, single = _states(robot, q)
     tree, geom, _ = robot.packed
-    H = np.empty((Q.shape[0], robot.nv, robot.nv))
-    _k.batch_crba(tree, geom, Q, H)
+    QT = _tree_q(robot, Q)
+    H = np.empty((Q.shape[0], QT.shape[1] - 1, QT.shape[1] - 1))
+    _k.batch_crba(tree, geom, QT, H)
+    if robot.coupled:
+        G = full_coupling(robot)
+        H = np.ascontiguousarray(G.T @ H @ G)
     return _out(H, single)
 
 
@@ -119,16 +175,19 @@ def nonlinear_terms(robot: SpatialRobot, q: ArrayLike, v: ArrayLike) -> Array:
     """
     Q, single = _states(robot, q)
     tree, geom, _ = robot.packed
-    V = _rows("v", v, Q.shape[0], robot.nv)
-    C = np.empty((Q.shape[0], robot.nv))
-    _k.batch_bias(tree, geom, Q, V, C)
+    QT, VT = _tree(robot, Q, _rows("v", v, Q.shape[0], robot.nv))
+    C = np.empty(VT.shape)
+    _k.batch_bias(tree, geom, QT, VT, C)
+    if robot.coupled:
+        C = np.ascontiguousarray(C @ full_coupling(robot))
     return _out(C, single)
 
 
 def forward_dynamics(robot: SpatialRobot, q: ArrayLike, v: ArrayLike, tau: ArrayLike) -> Array:
     """Accelerations dv/dt of the free-floating robot under joint forces, base unactuated.
 
-    Solves ``H(q) dv/dt + c(q, v) = [0 (6), tau]`` with the articulated-body algorithm, O(n).
+    Solves ``H(q) dv/dt + c(q, v) = [0 (6), tau]`` with the articulated-body algorithm, O(n);
+    for a robot with followers, by a dense solve of the projected equations.
 
     Parameters
     ----------
@@ -146,16 +205,23 @@ def forward_dynamics(robot: SpatialRobot, q: ArrayLike, v: ArrayLike, tau: Array
     ----------
     Featherstone (2008), table 7.1; Zhang et al. (2015), eq. (1) in 3-D.
     """
-    if type(q) is _ND and type(v) is _ND and type(tau) is _ND and q.ndim == v.ndim == tau.ndim == 1:
-        out = np.empty(v.shape[0])  # single-state fast path: one compiled call, which
+    if (
+        type(q) is _ND and type(v) is _ND and type(tau) is _ND
+        and q.dtype is _F8 and v.dtype is _F8 and tau.dtype is _F8
+        and q.ndim == v.ndim == tau.ndim == 1 and not robot.mimic
+    ):  # fmt: skip
+        out = np.empty(v.shape[0])  # single-state fast path: one compiled call, which checks
         if _k.aba_one(robot._tree, robot._geom, q, v, tau, out):  # type: ignore[attr-defined]
-            return out  # checks the lengths (else the general path raises)
+            return out  # the lengths and values (else the general path says what is wrong)
     tree, geom, _ = robot.packed
     Q, single = _states(robot, q)
     V = _rows("v", v, Q.shape[0], robot.nv)
     TAU = _rows("tau", tau, Q.shape[0], robot.n_joints)
     OUT = np.empty((Q.shape[0], robot.nv))
-    _k.batch_aba(tree, geom, Q, V, TAU, OUT)
+    if robot.coupled:
+        _k.batch_coupled_aba(tree, geom, robot.coupling, Q, V, TAU, OUT)
+    else:
+        _k.batch_aba(tree, geom, Q, V, TAU, OUT)
     return _out(OUT, single)
 
 
@@ -175,7 +241,7 @@ def end_effector_pose(robot: SpatialRobot, q: ArrayLike, *, frame: str | None = 
     tree, geom, frames = robot.packed
     T = np.empty((Q.shape[0], 4, 4))
     f = robot.frame_id(frame)
-    _k.batch_frame(tree, geom, frames, f, 0, Q, T, np.empty((1, 6, 1)), False)
+    _k.batch_frame(tree, geom, frames, f, 0, _tree_q(robot, Q), T, np.empty((1, 6, 1)), False)
     return _out(T, single)
 
 
@@ -216,23 +282,38 @@ def end_effector_jacobian(
         raise ValueError(f"reference: expected one of {tuple(_REFERENCES)}, got {reference!r}")
     Q, single = _states(robot, q)
     tree, geom, frames = robot.packed
-    J = np.empty((Q.shape[0], 6, robot.nv))
+    QT = _tree_q(robot, Q)
+    J = np.empty((Q.shape[0], 6, QT.shape[1] - 1))
     T = np.empty((Q.shape[0], 4, 4))
     f = robot.frame_id(frame)
-    _k.batch_frame(tree, geom, frames, f, _REFERENCES[reference], Q, T, J, True)
+    _k.batch_frame(tree, geom, frames, f, _REFERENCES[reference], QT, T, J, True)
+    if robot.coupled:
+        J = np.ascontiguousarray(J @ full_coupling(robot))
     return _out(J, single)
 
 
 def _reduced(
     robot: SpatialRobot, q: ArrayLike, v_m: ArrayLike | None, frame: str | None, want_c: bool
 ) -> tuple[Array, ...]:
+    """(J*, H*, c*, v_b); v_m None means zero joint rates (for the functions without v_m)."""
     Q, single = _states(robot, q)
     tree, geom, frames = robot.packed
-    n, N = robot.n_joints, Q.shape[0]
+    n, N, nt = robot.n_joints, Q.shape[0], robot.n_tree_joints
     VM = np.zeros((N, n)) if v_m is None else _rows("v_m", v_m, N, n)
-    JS, HS, CS, VB = np.empty((N, 6, n)), np.empty((N, n, n)), np.empty((N, n)), np.empty((N, 6))
-    _k.batch_reduced(tree, geom, frames, robot.frame_id(frame), Q, VM, JS, HS, CS, VB, want_c)
-    return tuple(_out(a, single) for a in (JS, HS, CS, VB))
+    QT, VMT = Q, VM
+    if robot.coupled:
+        Gm = robot.coupling_matrix
+        QT, VMT = _tree_q(robot, Q), np.ascontiguousarray(VM @ Gm.T)
+    JS, HS, CS, VB = (
+        np.empty((N, 6, nt)),
+        np.empty((N, nt, nt)),
+        np.empty((N, nt)),
+        np.empty((N, 6)),
+    )
+    _k.batch_reduced(tree, geom, frames, robot.frame_id(frame), QT, VMT, JS, HS, CS, VB, want_c)
+    if robot.coupled:
+        JS, HS, CS = JS @ Gm, Gm.T @ HS @ Gm, CS @ Gm
+    return tuple(_out(np.ascontiguousarray(a), single) for a in (JS, HS, CS, VB))
 
 
 def generalized_jacobian(
@@ -294,7 +375,7 @@ def reduced_nonlinear_terms(robot: SpatialRobot, q: ArrayLike, v_m: ArrayLike) -
     ----------
     Spec section 1.8; the paper's C q_m-dot, eq. (4).
     """
-    return _reduced(robot, q, v_m, None, True)[2]
+    return _reduced(robot, q, _given("v_m", v_m), None, True)[2]
 
 
 def zero_momentum_base_velocity(robot: SpatialRobot, q: ArrayLike, v_m: ArrayLike) -> Array:
@@ -309,15 +390,16 @@ def zero_momentum_base_velocity(robot: SpatialRobot, q: ArrayLike, v_m: ArrayLik
     ----------
     Spec section 1.6.
     """
-    return _reduced(robot, q, v_m, None, False)[3]
+    return _reduced(robot, q, _given("v_m", v_m), None, False)[3]
 
 
 def _invariants(robot: SpatialRobot, q: ArrayLike, v: ArrayLike | None) -> tuple[Array, bool]:
     Q, single = _states(robot, q)
     tree, geom, _ = robot.packed
     V = np.zeros((Q.shape[0], robot.nv)) if v is None else _rows("v", v, Q.shape[0], robot.nv)
+    QT, VT = _tree(robot, Q, V)
     OUT = np.empty((Q.shape[0], 10))
-    _k.batch_invariants(tree, geom, Q, V, OUT)
+    _k.batch_invariants(tree, geom, QT, VT, OUT)
     return OUT, single
 
 
@@ -335,7 +417,7 @@ def momentum(robot: SpatialRobot, q: ArrayLike, v: ArrayLike) -> tuple[Array, Ar
     ----------
     Spec section 1.6 (planar form).
     """
-    OUT, single = _invariants(robot, q, v)
+    OUT, single = _invariants(robot, q, _given("v", v))
     res = _out(OUT, single)
     return res[..., 0:3].copy(), res[..., 3:6].copy()
 
@@ -358,7 +440,7 @@ def kinetic_energy(robot: SpatialRobot, q: ArrayLike, v: ArrayLike) -> Array:
     -------
     float ndarray, shape () or (N,)
     """
-    OUT, single = _invariants(robot, q, v)
+    OUT, single = _invariants(robot, q, _given("v", v))
     return _out(OUT, single)[..., 9].copy()
 
 

@@ -1,15 +1,23 @@
 """Spatial free-floating robot model: a kinematic tree of rigid bodies as frozen data.
 
-Body 0 is the free-floating base; bodies 1..n each hang from one single-dof joint (revolute,
+Body 0 is the free-floating base; bodies 1..n_t each hang from one single-dof joint (revolute,
 continuous or prismatic) on a parent body with a smaller index, so any tree is allowed (several
 arms, a branch in the middle of a chain). Fixed joints do not appear: :func:`load_urdf` merges
 them into their parent body and keeps the merged links as frames.
 
+A tree joint may follow another one (a URDF mimic joint loaded with ``mimic="follow"``):
+``q_j = multiplier * q_master + offset``. Such a robot has n = n_t - (number of followers)
+joint coordinates, and every public function takes and returns quantities in those
+coordinates: with the constant coupling ``q_tree = G q + offset`` (G of shape (6+n_t, 6+n),
+the identity on the base), ``H = G^T H_tree G``, ``c = G^T c_tree``, frame Jacobians
+``J_tree G``, and the generalized forces ``tau`` are conjugate to the coordinates
+(``tau = G^T tau_tree``: the torque at a master joint with its followers unactuated).
+
 Conventions (those of Pinocchio's free-flyer root joint, so numbers compare directly):
 
 * ``q = [p0 (3), quat0 (4: x, y, z, w), q_1..q_n]``: the base frame's origin in the world, the
-  base attitude as a unit quaternion (renormalised wherever it is used), the joint positions
-  (rad or m; continuous joints are plain angles, nq = 1).
+  base attitude as a unit quaternion (renormalised wherever it is used; a zero or non-finite
+  one is an error), the joint positions (rad or m; continuous joints are plain angles, nq = 1).
 * ``v = [v0 (3), w0 (3), qd_1..qd_n]``: the linear velocity of the base frame's origin and the
   base angular velocity, both in the BASE frame, then the joint rates. ``dq/dt`` follows from
   :func:`~spacerobot.spatial.configuration_derivative`.
@@ -17,7 +25,11 @@ Conventions (those of Pinocchio's free-flyer root joint, so numbers compare dire
 Glossary
 --------
 m_i, c_i, I_i : mass (kg), CoM in the body frame (m) and inertia about the CoM in body axes
-                (kg m^2) of body i = 0 (base) .. n.
+                (kg m^2) of body i = 0 (base) .. n_t; a body may be massless if the mass matrix
+                stays regular (it carries bodies that have mass).
+n_t, n        : number of tree joints, and of joint coordinates (n_t less the followers).
+G             : constant coupling of the coordinates to the tree joints (identity without
+                followers).
 lambda(i)     : parent body of body i (``parents[i - 1]``), ``lambda(i) < i``.
 X_i(q_i)      : placement of body i in its parent: the joint origin (``joint_origins[i - 1]``,
                 parent frame to joint frame at q_i = 0), then the joint motion along or about
@@ -41,7 +53,15 @@ from numpy.typing import ArrayLike, NDArray
 from spacerobot.robot import PlanarRobot
 from spacerobot.spatial import _kernels as _k
 
-__all__ = ["JOINT_TYPES", "SpatialRobot", "from_planar", "random_spatial_robot", "spatial_robot"]
+__all__ = [
+    "JOINT_TYPES",
+    "LoadReport",
+    "SingularMassMatrixError",
+    "SpatialRobot",
+    "from_planar",
+    "random_spatial_robot",
+    "spatial_robot",
+]
 
 Array = NDArray[np.float64]
 JOINT_TYPES = ("revolute", "continuous", "prismatic")
@@ -49,34 +69,85 @@ JOINT_TYPES = ("revolute", "continuous", "prismatic")
 
 _ROT_TOL = 1e-9  # orthonormality of joint origins and frame placements
 _PSD_TOL = 1e-12  # relative tolerance on inertia eigenvalues and symmetry
+_SINGULAR_TOL = 1e-12  # relative tolerance of the mass-matrix regularity check
+
+
+class SingularMassMatrixError(ValueError):
+    """The mass matrix of a robot is singular; ``detail`` names the coordinates at fault."""
+
+    def __init__(self, detail: str) -> None:
+        super().__init__(f"masses: the mass matrix is singular: {detail}")
+        self.detail = detail
+
+
+@dataclasses.dataclass(frozen=True)
+class LoadReport:
+    """What :func:`~spacerobot.spatial.load_urdf` did with a file: merged, locked, mimic, ignored.
+
+    Parameters
+    ----------
+    source : str
+        The file's path.
+    merged : tuple of (str, str)
+        ``(link, body)``: each link joined to a body by fixed (or locked) joints, whose inertia
+        was merged into that body; the link stays a frame.
+    locked : tuple of (str, float)
+        ``(joint, position)``: each moving joint fixed at that position (``lock_joints``, or a
+        mimic joint with ``mimic="lock"``) and merged like a fixed joint.
+    mimic : tuple of (str, str, float, float, str)
+        ``(joint, master, multiplier, offset, handling)`` for every mimic joint, handling
+        ``"independent"``, ``"follow"`` or ``"lock"``.
+    ignored : tuple of str
+        What was read but has no effect (zero-mass ``<inertial>`` blocks, visuals, collisions,
+        limits, ...), one phrase each.
+    """
+
+    source: str
+    merged: tuple[tuple[str, str], ...] = ()
+    locked: tuple[tuple[str, float], ...] = ()
+    mimic: tuple[tuple[str, str, float, float, str], ...] = ()
+    ignored: tuple[str, ...] = ()
+
+    def summary(self) -> str:
+        """One line for a log or the CLI."""
+        parts = [f"merged {len(self.merged)} link(s) into their bodies"]
+        if self.locked:
+            parts.append("locked " + ", ".join(f"{j} = {v:g}" for j, v in self.locked))
+        if self.mimic:
+            parts.append("mimic " + ", ".join(f"{j} ({how})" for j, _, _, _, how in self.mimic))
+        if self.ignored:
+            parts.append("ignored " + "; ".join(self.ignored))
+        return f"{self.source}: " + "; ".join(parts)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class SpatialRobot:
-    """Parameters of a spatial free-floating robot: a tree of n + 1 rigid bodies (SI units).
+    """Parameters of a spatial free-floating robot: a tree of n_t + 1 rigid bodies (SI units).
+
+    Without followers (``mimic``) the number of joint coordinates n equals n_t.
 
     Use :func:`spatial_robot` or :func:`~spacerobot.spatial.load_urdf` to build one; arrays are
     stored read-only.
 
     Parameters
     ----------
-    body_names : tuple of str, length n + 1
+    body_names : tuple of str, length n_t + 1
         Body 0 is the base. Each body is also a frame (identity placement).
-    parents : tuple of int, length n
-        lambda(i) for bodies i = 1..n; ``parents[i - 1] < i``.
-    joint_names : tuple of str, length n
+    parents : tuple of int, length n_t
+        lambda(i) for bodies i = 1..n_t; ``parents[i - 1] < i``.
+    joint_names : tuple of str, length n_t
         Joint i connects body lambda(i) to body i.
-    joint_types : tuple of str, length n
+    joint_types : tuple of str, length n_t
         Each one of :data:`JOINT_TYPES`.
-    joint_axes : ndarray, shape (n, 3)
+    joint_axes : ndarray, shape (n_t, 3)
         Unit joint axes in the joint frame.
-    joint_origins : ndarray, shape (n, 4, 4)
+    joint_origins : ndarray, shape (n_t, 4, 4)
         Homogeneous placement of joint frame i in the parent body frame at q_i = 0.
-    masses : ndarray, shape (n + 1,)
-        m_i in kg, positive.
-    coms : ndarray, shape (n + 1, 3)
+    masses : ndarray, shape (n_t + 1,)
+        m_i in kg, non-negative (a massless body must carry bodies with mass).
+    coms : ndarray, shape (n_t + 1, 3)
         c_i, the CoM in the body frame, in m.
-    inertias : ndarray, shape (n + 1, 3, 3)
+    inertias : ndarray, shape (n_t + 1, 3, 3)
         I_i about the CoM in body axes, in kg m^2; symmetric positive semi-definite.
     frame_names : tuple of str, optional
         Extra frames (for example links merged by fixed joints, tool points).
@@ -89,14 +160,22 @@ class SpatialRobot:
         the kinematics functions. Default: the leaf bodies.
     name : str, optional
         A label used in reports.
+    mimic : tuple of (str, str, float, float), optional
+        Followers: ``(joint, master, multiplier, offset)`` makes tree joint ``joint`` follow
+        ``master`` (``q = multiplier * q_master + offset``); a master is not a follower.
+        Default none.
+    load_report : LoadReport, optional
+        What the URDF loader did (None for robots built otherwise).
 
     Raises
     ------
     ValueError
         For inconsistent lengths, a parent index that is not smaller than its child, an unknown
-        joint type, a zero axis, a non-rigid placement, a non-positive mass, an inertia that is
-        not symmetric positive semi-definite, duplicate names or an unknown end-effector; the
-        message names the field.
+        joint type, a zero axis, a non-rigid placement, a negative mass, an inertia that is
+        not symmetric positive semi-definite, duplicate names, an unknown end-effector or an
+        invalid follower; the message names the field. :class:`SingularMassMatrixError` (a
+        ValueError) if massless or inertia-free bodies make the mass matrix singular (checked
+        at the neutral and at a random configuration).
     """
 
     body_names: tuple[str, ...]
@@ -113,6 +192,8 @@ class SpatialRobot:
     frame_placements: Array = dataclasses.field(default_factory=lambda: np.zeros((0, 4, 4)))
     end_effectors: tuple[str, ...] = ()
     name: str = "spatial"
+    mimic: tuple[tuple[str, str, float, float], ...] = ()
+    load_report: LoadReport | None = None
 
     def __post_init__(self) -> None:
         _normalise_fields(self)
@@ -123,26 +204,68 @@ class SpatialRobot:
         object.__setattr__(self, "_frames", frames)
         names = {name: i for i, name in enumerate(self.body_names + self.frame_names)}
         object.__setattr__(self, "_frame_index", names)
+        coordinates, coupling, G, offset = _coupling(self)
+        object.__setattr__(self, "_coordinates", coordinates)
+        object.__setattr__(self, "_coupling", coupling)
+        object.__setattr__(self, "_G", G)
+        object.__setattr__(self, "_offset", offset)
+        _check_regular(self)
 
     @property
     def n_joints(self) -> int:
-        """n, the number of joint dofs (= bodies after the base)."""
+        """n, the number of joint coordinates (tree joints less the followers)."""
+        return len(self.parents) - len(self.mimic)
+
+    @property
+    def n_tree_joints(self) -> int:
+        """n_t, the number of tree joints (= bodies after the base)."""
         return len(self.parents)
 
     @property
     def n_bodies(self) -> int:
-        """n + 1, the number of rigid bodies (base included)."""
+        """n_t + 1, the number of rigid bodies (base included)."""
         return len(self.parents) + 1
 
     @property
     def nq(self) -> int:
         """7 + n, the length of the configuration ``q``."""
-        return 7 + len(self.parents)
+        return 7 + self.n_joints
 
     @property
     def nv(self) -> int:
         """6 + n, the length of the velocity ``v``."""
-        return 6 + len(self.parents)
+        return 6 + self.n_joints
+
+    @property
+    def coordinate_names(self) -> tuple[str, ...]:
+        """The joints whose positions are ``q[7:]`` (and rates ``v[6:]``): every tree joint but
+        the followers, in tree order."""
+        names: tuple[str, ...] = self._coordinates  # type: ignore[attr-defined]
+        return names
+
+    @property
+    def coupled(self) -> bool:
+        """Whether some tree joints follow others (``mimic`` is not empty)."""
+        return bool(self.mimic)
+
+    @property
+    def coupling(self) -> Array:
+        """The compiled kernels' coupling table, (n_t, 3) read-only: per tree joint its
+        coordinate index, multiplier and offset; shape (0, 3) for a robot without followers."""
+        table: Array = self._coupling  # type: ignore[attr-defined]
+        return table
+
+    @property
+    def coupling_matrix(self) -> Array:
+        """G_m, (n_t, n) read-only: tree joint positions ``G_m q[7:] + coupling_offset``."""
+        G: Array = self._G  # type: ignore[attr-defined]
+        return G
+
+    @property
+    def coupling_offset(self) -> Array:
+        """The tree joint positions at zero coordinates, (n_t,) read-only."""
+        offset: Array = self._offset  # type: ignore[attr-defined]
+        return offset
 
     @property
     def total_mass(self) -> float:
@@ -207,6 +330,7 @@ def _normalise_fields(robot: SpatialRobot) -> None:
     set_ = lambda f, v: object.__setattr__(robot, f, v)
     for field in ("body_names", "joint_names", "joint_types", "frame_names", "end_effectors"):
         set_(field, tuple(str(s) for s in getattr(robot, field)))
+    set_("mimic", _normalise_mimic(robot.mimic))
     for field in ("parents", "frame_bodies"):
         values = getattr(robot, field)
         if not all(isinstance(p, int | np.integer) and not isinstance(p, bool) for p in values):
@@ -234,6 +358,24 @@ def _normalise_fields(robot: SpatialRobot) -> None:
         set_(
             "end_effectors", tuple(b for i, b in enumerate(robot.body_names) if i not in has_child)
         )
+
+
+def _normalise_mimic(mimic: Any) -> tuple[tuple[str, str, float, float], ...]:
+    out = []
+    for k, entry in enumerate(mimic):
+        try:
+            joint, master, multiplier, offset = entry
+            values = (float(multiplier), float(offset))
+        except (TypeError, ValueError):
+            raise ValueError(
+                f"mimic[{k}]: expected (joint, master, multiplier, offset), got {entry!r}"
+            ) from None
+        if isinstance(multiplier, bool) or isinstance(offset, bool):
+            raise ValueError(f"mimic[{k}]: multiplier and offset must be numbers, not booleans")
+        if not all(np.isfinite(values)):
+            raise ValueError(f"mimic[{k}]: multiplier and offset must be finite")
+        out.append((str(joint), str(master), *values))
+    return tuple(out)
 
 
 def _check_placement(field: str, T: Array) -> None:
@@ -279,8 +421,8 @@ def _validate(robot: SpatialRobot) -> None:
             raise ValueError(f"frame_bodies[{f}]: no body {b} (bodies 0..{n})")
         _check_placement(f"frame_placements[{f}]", robot.frame_placements[f])
     for i in range(n + 1):
-        if robot.masses[i] <= 0:
-            raise ValueError(f"masses[{i}]: must be positive, got {robot.masses[i]}")
+        if robot.masses[i] < 0:
+            raise ValueError(f"masses[{i}]: must be non-negative, got {robot.masses[i]}")
         _check_inertia(f"inertias[{i}]", robot.inertias[i])
     names = robot.body_names + robot.frame_names
     if len(set(names)) != len(names):
@@ -290,6 +432,158 @@ def _validate(robot: SpatialRobot) -> None:
     for e in robot.end_effectors:
         if e not in names:
             raise ValueError(f"end_effectors: no body or frame named {e!r}")
+    _validate_mimic(robot)
+
+
+def _validate_mimic(robot: SpatialRobot) -> None:
+    followers = [m[0] for m in robot.mimic]
+    if len(set(followers)) != len(followers):
+        raise ValueError("mimic: a joint follows two masters")
+    for k, (joint, master, _, _) in enumerate(robot.mimic):
+        for role, name in (("joint", joint), ("master", master)):
+            if name not in robot.joint_names:
+                raise ValueError(f"mimic[{k}]: no tree joint named {name!r} ({role})")
+        if master in followers:
+            raise ValueError(
+                f"mimic[{k}]: master {master!r} of {joint!r} is itself a follower; "
+                "give the first master of the chain with the multipliers and offsets composed"
+            )
+
+
+# --------------------------------------------------------------------------- coupling
+
+
+def _coupling(robot: SpatialRobot) -> tuple[tuple[str, ...], Array, Array, Array]:
+    """(coordinate joint names, kernel table (n_t, 3) or (0, 3), G_m (n_t, n), offset (n_t,))."""
+    n_t = len(robot.parents)
+    follow = {joint: (master, mul, off) for joint, master, mul, off in robot.mimic}
+    coordinates = tuple(j for j in robot.joint_names if j not in follow)
+    index = {name: k for k, name in enumerate(coordinates)}
+    G, offset = np.zeros((n_t, len(coordinates))), np.zeros(n_t)
+    table = np.zeros((n_t, 3))
+    for j, name in enumerate(robot.joint_names):
+        master, mul, off = follow.get(name, (name, 1.0, 0.0))
+        G[j, index[master]] = mul
+        offset[j] = off
+        table[j] = (index[master], mul, off)
+    if not follow:
+        table = np.zeros((0, 3))
+    for arr in (table, G, offset):
+        arr.setflags(write=False)
+    return coordinates, table, G, offset
+
+
+def tree_states(robot: SpatialRobot, Q: Array, V: Array | None = None) -> tuple[Array, Array]:
+    """Tree configurations and velocities of coordinate states (the same arrays if uncoupled).
+
+    Parameters
+    ----------
+    robot : SpatialRobot
+    Q : ndarray, shape (N, 7+n)
+    V : ndarray, shape (N, 6+n), optional
+        Default zeros; a (N, 0) array comes back as it is (configurations only).
+
+    Returns
+    -------
+    QT : ndarray, shape (N, 7+n_t)
+    VT : ndarray, shape (N, 6+n_t)
+    """
+    if V is None:
+        V = np.zeros((Q.shape[0], robot.nv))
+    if not robot.coupled:
+        return Q, V
+    G, off = robot.coupling_matrix, robot.coupling_offset
+    QT = np.concatenate([Q[:, :7], Q[:, 7:] @ G.T + off], axis=1)
+    VT = np.concatenate([V[:, :6], V[:, 6:] @ G.T], axis=1) if V.shape[1] else V
+    return QT, VT
+
+
+def full_coupling(robot: SpatialRobot) -> Array:
+    """G, (6+n_t, 6+n): the identity on the base block, G_m on the joints."""
+    n_t, n = robot.n_tree_joints, robot.n_joints
+    G = np.zeros((6 + n_t, 6 + n))
+    G[:6, :6] = np.eye(6)
+    G[6:, 6:] = robot.coupling_matrix
+    return G
+
+
+# --------------------------------------------------------------------------- regularity
+
+
+def _degenerate(robot: SpatialRobot) -> bool:
+    """Whether some body has no mass or a singular rotational inertia (else H is regular)."""
+    for i in range(robot.n_bodies):
+        I = robot.inertias[i]
+        scale = max(1.0, float(np.abs(I).max()))
+        if robot.masses[i] <= 0 or np.linalg.eigvalsh(I).min() <= _PSD_TOL * scale:
+            return True
+    return False
+
+
+def _test_configurations(robot: SpatialRobot) -> Array:
+    """The neutral and one seeded random coordinate configuration, (2, 7+n)."""
+    rng = np.random.default_rng(0)
+    Q = np.tile(robot.neutral_configuration(), (2, 1))
+    quat = rng.standard_normal(4)
+    Q[1, 3:7] = quat / np.linalg.norm(quat)
+    Q[1, 7:] = rng.uniform(-np.pi, np.pi, robot.n_joints)
+    return Q
+
+
+def _coordinate_label(robot: SpatialRobot, k: int) -> str:
+    if k < 6:
+        return "the base (with the links fixed to it)"
+    name = robot.coordinate_names[k - 6]
+    body = robot.body_names[robot.joint_names.index(name) + 1]
+    return f"joint {name!r} (moving body {body!r})"
+
+
+def _singular_detail(robot: SpatialRobot, H: Array) -> str | None:
+    """None for a regular H, else the coordinates that move no mass or inertia.
+
+    Scale-free: H is regular when its diagonal is positive (relative to the largest entry)
+    and the correlation matrix ``D^-1/2 H D^-1/2`` has a Cholesky factor with pivots above
+    the tolerance; otherwise the eigenvector of its least eigenvalue names the culprits."""
+    d = np.diag(H).copy()
+    top = float(d.max())
+    if not top > 0 or robot.total_mass <= 0:
+        return "the robot has no mass"
+    weak = [k for k in range(d.size) if d[k] <= _SINGULAR_TOL * top]
+    if weak:
+        names = list(dict.fromkeys(_coordinate_label(robot, k) for k in weak))
+        return (
+            " and ".join(names) + (" moves" if len(names) == 1 else " move") + " no mass or inertia"
+        )
+    C = H / np.sqrt(np.outer(d, d))
+    try:
+        if np.diag(np.linalg.cholesky(C)).min() ** 2 > _SINGULAR_TOL * d.size:
+            return None
+    except np.linalg.LinAlgError:
+        pass
+    w, U = np.linalg.eigh(C)
+    if w[0] > _SINGULAR_TOL * d.size:
+        return None
+    u = np.abs(U[:, 0])
+    names = list(
+        dict.fromkeys(_coordinate_label(robot, k) for k in range(d.size) if u[k] >= 0.25 * u.max())
+    )
+    return f"{' and '.join(names)} move together without inertia"
+
+
+def _check_regular(robot: SpatialRobot) -> None:
+    """Refuse a singular mass matrix, checked where it can happen (massless or inertia-free
+    bodies), at the neutral and at a random configuration."""
+    if not _degenerate(robot):
+        return
+    tree, geom, _ = robot.packed
+    QT, _ = tree_states(robot, _test_configurations(robot))
+    H = np.empty((QT.shape[0], 6 + robot.n_tree_joints, 6 + robot.n_tree_joints))
+    _k.batch_crba(tree, geom, np.ascontiguousarray(QT), H)
+    G = full_coupling(robot)
+    for Hk in H:
+        detail = _singular_detail(robot, G.T @ Hk @ G)
+        if detail is not None:
+            raise SingularMassMatrixError(detail)
 
 
 # --------------------------------------------------------------------------- packing
@@ -297,7 +591,7 @@ def _validate(robot: SpatialRobot) -> None:
 
 def _pack(robot: SpatialRobot) -> tuple[NDArray[np.int64], Array, Array]:
     """The kernels' (tree, geom, frames) arrays; see the layout in ``_kernels``."""
-    n = robot.n_joints
+    n = robot.n_tree_joints
     tree = np.zeros((n + 1, 2), dtype=np.int64)
     tree[0] = (-1, _k.BASE)
     geom = np.zeros((n + 1, _k.G_WIDTH))
@@ -344,6 +638,7 @@ def spatial_robot(
     frames: Mapping[str, tuple[int, ArrayLike]] | None = None,
     end_effectors: Sequence[str] | None = None,
     name: str = "spatial",
+    mimic: Sequence[tuple[str, str, float, float]] = (),
 ) -> SpatialRobot:
     """Build a spatial free-floating robot from plain numbers (SI units).
 
@@ -358,7 +653,7 @@ def spatial_robot(
     joint_origins : array_like, shape (n, 4, 4)
         Joint frame placements in the parent body frames at zero joint position.
     masses : array_like, shape (n + 1,)
-        Body masses in kg, base first.
+        Body masses in kg, base first; zero is allowed where the mass matrix stays regular.
     coms : array_like, shape (n + 1, 3)
         CoMs in the body frames (m).
     inertias : array_like, shape (n + 1, 3, 3)
@@ -371,6 +666,8 @@ def spatial_robot(
         End-effector frame names; default the leaf bodies.
     name : str, optional
         A label.
+    mimic : sequence of (str, str, float, float), optional
+        Followers ``(joint, master, multiplier, offset)``; see :class:`SpatialRobot`.
 
     Returns
     -------
@@ -395,6 +692,7 @@ def spatial_robot(
         ),
         end_effectors=tuple(end_effectors or ()),
         name=name,
+        mimic=tuple(mimic),
     )
 
 

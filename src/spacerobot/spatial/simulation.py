@@ -37,7 +37,7 @@ from numpy.typing import ArrayLike, NDArray
 from spacerobot.simulation._shared import freeze, vector
 from spacerobot.spatial import _kernels as _k
 from spacerobot.spatial.dynamics import zero_momentum_base_velocity
-from spacerobot.spatial.model import SpatialRobot
+from spacerobot.spatial.model import SpatialRobot, tree_states
 
 __all__ = ["SpatialResult", "SpatialTorqueFunction", "simulate_spatial"]
 
@@ -129,16 +129,20 @@ class SpatialResult:
 
 
 @_jit
-def _derivative_into(tree, geom, x, tau, dx, ws):  # type: ignore[no-untyped-def]
-    """dx = [dq/dt, dv/dt] of the state x under torque tau."""
-    nq = tree.shape[0] + 6
-    _k.aba_into(tree, geom, x[:nq], x[nq:], tau, dx[nq:], ws)
+def _derivative_into(tree, geom, cpl, x, tau, dx, ws):  # type: ignore[no-untyped-def]
+    """dx = [dq/dt, dv/dt] of the state x under torque tau (cpl: the coupling table, empty
+    for a robot without followers)."""
+    nq = _k.n_coordinates(tree, cpl) + 7
+    if cpl.shape[0] == 0:
+        _k.aba_into(tree, geom, x[:nq], x[nq:], tau, dx[nq:], ws)
+    else:
+        _k.coupled_aba_into(tree, geom, cpl, x[:nq], x[nq:], tau, dx[nq:], ws)
     _k.configuration_rate_into(x[:nq], x[nq:], dx[:nq], ws[0])
 
 
 @_jit
-def _derivative(tree, geom, x, tau, dx):  # type: ignore[no-untyped-def]
-    _derivative_into(tree, geom, x, tau, dx, _k.workspace(tree))
+def _derivative(tree, geom, cpl, x, tau, dx):  # type: ignore[no-untyped-def]
+    _derivative_into(tree, geom, cpl, x, tau, dx, _k.workspace(tree))
 
 
 @_jit
@@ -163,7 +167,7 @@ def _combine(x, h, k1, k2, k3, k4, out, renorm):  # type: ignore[no-untyped-def]
 
 
 @_jit
-def _rk4_constant(tree, geom, x0, tau, h, steps, X, renorm):  # type: ignore[no-untyped-def]
+def _rk4_constant(tree, geom, cpl, x0, tau, h, steps, X, renorm):  # type: ignore[no-untyped-def]
     """RK4 under a constant torque; logs x at ``steps`` into X; returns the steps done."""
     ws = _k.workspace(tree)
     m = x0.shape[0]
@@ -175,13 +179,13 @@ def _rk4_constant(tree, geom, x0, tau, h, steps, X, renorm):  # type: ignore[no-
         if k == steps[j]:
             X[j] = x
             j += 1
-        _derivative_into(tree, geom, x, tau, k1, ws)
+        _derivative_into(tree, geom, cpl, x, tau, k1, ws)
         _axpy(x, 0.5 * h, k1, xs)
-        _derivative_into(tree, geom, xs, tau, k2, ws)
+        _derivative_into(tree, geom, cpl, xs, tau, k2, ws)
         _axpy(x, 0.5 * h, k2, xs)
-        _derivative_into(tree, geom, xs, tau, k3, ws)
+        _derivative_into(tree, geom, cpl, xs, tau, k3, ws)
         _axpy(x, h, k3, xs)
-        _derivative_into(tree, geom, xs, tau, k4, ws)
+        _derivative_into(tree, geom, cpl, xs, tau, k4, ws)
         if not _combine(x, h, k1, k2, k3, k4, xn, renorm):
             return k
         x[:] = xn
@@ -209,6 +213,7 @@ def _rk4_python(
 ) -> tuple[Array, Array, int]:
     """RK4 under a torque function; returns logged states, torques and the steps done."""
     tree, geom, _ = robot.packed
+    cpl = robot.coupling
     nq, n = robot.nq, robot.n_joints
     X = np.empty((steps.shape[0], x0.shape[0]))
     U = np.empty((steps.shape[0], n))
@@ -220,10 +225,10 @@ def _rk4_python(
         u = _torque_at(fn, t, x, nq, n)
         if k == steps[j]:
             X[j], U[j], j = x, u, j + 1
-        _derivative(tree, geom, x, u, ks[0])
+        _derivative(tree, geom, cpl, x, u, ks[0])
         for s, (a, dt) in enumerate(((0.5 * h, 0.5 * h), (0.5 * h, 0.5 * h), (h, h)), start=1):
             _axpy(x, a, ks[s - 1], xs)
-            _derivative(tree, geom, xs, _torque_at(fn, t + dt, xs, nq, n), ks[s])
+            _derivative(tree, geom, cpl, xs, _torque_at(fn, t + dt, xs, nq, n), ks[s])
         if not _combine(x, h, ks[0], ks[1], ks[2], ks[3], xn, renorm):
             return X[:j], U[:j], k
         x[:] = xn
@@ -271,8 +276,9 @@ def _result(
     """Split the logged states, compute the invariants and freeze everything."""
     tree, geom, _ = robot.packed
     q, v = np.ascontiguousarray(X[:, : robot.nq]), np.ascontiguousarray(X[:, robot.nq :])
+    qt, vt = (np.ascontiguousarray(a) for a in tree_states(robot, q, v))
     inv = np.empty((q.shape[0], 10))
-    _k.batch_invariants(tree, geom, q, v, inv)
+    _k.batch_invariants(tree, geom, qt, vt, inv)
     res = SpatialResult(
         t=t,
         q=q,
@@ -347,7 +353,7 @@ def simulate_spatial(
     else:
         u = np.zeros(robot.n_joints) if tau is None else vector("tau", tau, robot.n_joints)
         X = np.empty((steps.shape[0], x0.shape[0]))
-        done = int(_rk4_constant(tree, geom, x0, u, h, steps, X, renormalize))
+        done = int(_rk4_constant(tree, geom, robot.coupling, x0, u, h, steps, X, renormalize))
         X = X[: np.searchsorted(steps, done, side="right")]
         U = np.broadcast_to(u, (X.shape[0], robot.n_joints)).copy()
     if done < steps[-1]:

@@ -1,95 +1,111 @@
-"""URDF import: a URDF kinematic tree (parsed by yourdfpy) as a :class:`SpatialRobot`.
+"""URDF import: a URDF kinematic tree, as shipped, as a :class:`SpatialRobot`.
 
-The URDF's root link is the free-floating base (a massless root link whose only joint is
-``floating`` is dropped, and its child becomes the base). Revolute, continuous and prismatic
-joints become bodies; fixed joints are merged into their parent body (masses added, CoMs and
-inertias combined by the parallel-axis theorem) and the merged links stay available as frames.
-Every link is a frame by its name; the end-effectors default to the leaf links.
+The file is read strictly (:mod:`spacerobot.spatial._urdf_xml`: malformed XML is an error
+naming its line). The model is the one ``pinocchio.buildModelFromUrdf(path,
+JointModelFreeFlyer())`` builds:
+
+* The URDF's root link is the free-floating base (a massless root link whose only joint is
+  ``floating`` is dropped, and its child becomes the base). ``base_link`` may name any link of
+  the base's rigid body instead (for example ``base_link`` under a ``world`` or
+  ``base_footprint`` root): the base frame, and so ``q[0:7]``, is then that link's frame.
+* Links joined by fixed joints form one rigid body: masses added, CoMs and inertias combined by
+  the parallel-axis theorem; every merged link stays a frame by its name. A link without
+  ``<inertial>`` and one with a zero-mass, zero-inertia ``<inertial>`` are the same (massless).
+  A massless body is fine while the mass matrix is regular (a massless root whose body has
+  mass, a massless link between two joints of a wrist).
+* Revolute, continuous and prismatic joints become bodies; ``lock_joints`` fixes named joints
+  at given positions and merges them like fixed joints.
+* Mimic joints: ``mimic="independent"`` (default, as Pinocchio's default parser) loads them as
+  ordinary joints; ``"follow"`` makes each follow its master, ``q = multiplier * q_master +
+  offset`` (one coordinate fewer per mimic joint; see :mod:`spacerobot.spatial.model`);
+  ``"lock"`` fixes each at its position for the master's zero (or locked) position.
 
 Bodies are numbered depth-first from the base, children in the file's joint order, so each
-parent precedes its children. Joint limits, damping, visuals and collisions are ignored.
+parent precedes its children. Visuals, collisions, joint limits and dynamics, transmissions,
+materials and gazebo tags are ignored (and counted in the report). Every robot from
+:func:`load_urdf` carries a :class:`~spacerobot.spatial.LoadReport` (``robot.load_report``).
 
-A link without ``<inertial>`` is accepted only if a fixed joint attaches it (a massless frame,
-such as a tool point); the base and every moving link need an ``<inertial>`` with a positive
-mass and an ``<inertia>``.
+Refused, with one line naming the link or joint: malformed XML, a DOCTYPE, a negative mass or
+an inertia that is not positive semi-definite, a mass matrix that is singular (checked at the
+neutral and at a random configuration: a moving body that carries no mass or inertia), nothing
+that moves, cycles, several roots, unknown joint types.
 
 References
 ----------
-ROS URDF specification, http://wiki.ros.org/urdf/XML; yourdfpy (Clemens Eppner).
+ROS URDF specification, http://wiki.ros.org/urdf/XML; Pinocchio's URDF parser
+(``pinocchio/parsers/urdf``: fixed joints merged into the parent joint's body, zero inertias
+skipped, mimic joints optional).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.resources
+import math
 import os
-from collections.abc import Sequence
-from dataclasses import dataclass, field
-from typing import Any
+from collections.abc import Mapping, Sequence
+from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
-from spacerobot.spatial.model import SpatialRobot
+from spacerobot.spatial import _urdf_xml as _x
+from spacerobot.spatial._urdf_xml import Joint, fail
+from spacerobot.spatial.model import LoadReport, SingularMassMatrixError, SpatialRobot
 
-__all__ = ["load_urdf", "model_path", "satellite_7dof", "satellite_two_arms"]
+__all__ = ["MIMIC_MODES", "load_urdf", "model_path", "satellite_7dof", "satellite_two_arms"]
 
 Array = NDArray[np.float64]
+MimicMode = Literal["independent", "follow", "lock"]
+MIMIC_MODES = ("independent", "follow", "lock")
+"""The ways :func:`load_urdf` treats URDF mimic joints."""
 _MOVING = ("revolute", "continuous", "prismatic")
 _SUPPORTED = (*_MOVING, "fixed")
 
 
-@dataclass
+@dataclasses.dataclass
 class _Body:
     """A body under construction: its links' merged inertial data, in the body frame."""
 
     name: str
     parent: int
-    joint: Any = None
-    origin: Array = field(default_factory=lambda: np.eye(4))
+    joint: Joint | None = None
+    origin: Array = dataclasses.field(default_factory=lambda: np.eye(4))
     mass: float = 0.0
-    first_moment: Array = field(default_factory=lambda: np.zeros(3))
-    inertia_origin: Array = field(default_factory=lambda: np.zeros((3, 3)))  # about body origin
+    first_moment: Array = dataclasses.field(default_factory=lambda: np.zeros(3))
+    inertia_origin: Array = dataclasses.field(default_factory=lambda: np.zeros((3, 3)))
 
 
-def _fail(message: str) -> ValueError:
-    return ValueError(f"urdf: {message}")
+@dataclasses.dataclass
+class _Notes:
+    """What the loader did, collected for the report."""
+
+    locked: list[tuple[str, float]] = dataclasses.field(default_factory=list)
+    mimic: list[tuple[str, str, float, float, str]] = dataclasses.field(default_factory=list)
+    zero_inertials: list[str] = dataclasses.field(default_factory=list)
 
 
-def _parse(path: str | os.PathLike[str]) -> Any:
-    """The yourdfpy URDF object, without scene graph or meshes."""
-    import yourdfpy
-
-    path = os.fspath(path)
-    if not os.path.isfile(path):
-        raise ValueError(f"path: no URDF file at {path!r}")
-    try:
-        return yourdfpy.URDF.load(path, build_scene_graph=False, load_meshes=False)
-    except (KeyError, AttributeError, TypeError, ValueError) as exc:
-        raise _fail(f"cannot parse {path!r} ({type(exc).__name__}: {exc})") from exc
-    except Exception as exc:  # lxml.etree.XMLSyntaxError and other parser errors
-        raise _fail(f"cannot parse {path!r} ({type(exc).__name__}: {exc})") from exc
+# --------------------------------------------------------------------------- structure
 
 
-def _check_joints(links: dict[str, Any], joints: list[Any]) -> dict[str, Any]:
+def _check_joints(links: Mapping[str, _x.Link], joints: list[Joint]) -> dict[str, Joint]:
     """Validate types, names and parents; return child link -> joint."""
-    parent_of: dict[str, Any] = {}
+    parent_of: dict[str, Joint] = {}
     seen: set[str] = set()
     for j in joints:
         if j.name in seen:
-            raise _fail(f"two joints are named {j.name!r}")
+            raise fail(f"two joints are named {j.name!r}")
         seen.add(j.name)
         if j.type not in (*_SUPPORTED, "floating"):
-            raise _fail(
+            raise fail(
                 f"joint {j.name!r} has unknown or unsupported type {j.type!r}; "
                 f"supported: {', '.join(_SUPPORTED)} (and floating from the root)"
             )
-        if j.mimic is not None:
-            raise _fail(f"joint {j.name!r} is a mimic joint; mimic joints are not supported")
         for role, link in (("parent", j.parent), ("child", j.child)):
             if link not in links:
-                raise _fail(f"joint {j.name!r} names {role} link {link!r}, which does not exist")
+                raise fail(f"joint {j.name!r} names {role} link {link!r}, which does not exist")
         if j.child in parent_of:
-            raise _fail(
+            raise fail(
                 f"link {j.child!r} is the child of joints {parent_of[j.child].name!r} and "
                 f"{j.name!r}; a kinematic tree needs one parent per link"
             )
@@ -97,13 +113,16 @@ def _check_joints(links: dict[str, Any], joints: list[Any]) -> dict[str, Any]:
     return parent_of
 
 
-def _root(links: dict[str, Any], parent_of: dict[str, Any], children: dict[str, list[Any]]) -> str:
+def _root(
+    links: Mapping[str, _x.Link], parent_of: dict[str, Joint], children: dict[str, list[Joint]]
+) -> str:
     """The root link; cycles and disconnected parts are errors."""
     roots = [name for name in links if name not in parent_of]
     if not roots:
-        raise _fail("the joints form a cycle: every link has a parent, so there is no root")
+        raise fail("the joints form a cycle: every link has a parent, so there is no root")
     if len(roots) > 1:
-        raise _fail(f"several root links ({', '.join(map(repr, roots))}); expected one tree")
+        shown = ", ".join(map(repr, roots[:10])) + (", ..." if len(roots) > 10 else "")
+        raise fail(f"several root links ({shown}); expected one tree")
     reached, stack = {roots[0]}, [roots[0]]
     while stack:
         for j in children[stack.pop()]:
@@ -111,52 +130,121 @@ def _root(links: dict[str, Any], parent_of: dict[str, Any], children: dict[str, 
             stack.append(j.child)
     if len(reached) < len(links):
         cyc = sorted(set(links) - reached)
-        raise _fail(f"links {', '.join(map(repr, cyc))} form a cycle, not reachable from the root")
+        raise fail(
+            f"links {', '.join(map(repr, cyc[:10]))} form a cycle, not reachable from the root"
+        )
     return roots[0]
 
 
-def _base(
-    root: str, base_link: str | None, links: dict[str, Any], children: dict[str, list[Any]]
+def _floating_base(
+    root: str, links: Mapping[str, _x.Link], children: dict[str, list[Joint]]
 ) -> str:
-    """The floating base: the root, or the child of a massless root's floating joint."""
+    """The root, or the child of a massless root's floating joint."""
     kids = children[root]
-    base = root
-    if any(j.type == "floating" for j in kids):
-        if len(kids) != 1:
-            raise _fail(f"root link {root!r} has a floating joint and other joints")
-        inertial = links[root].inertial
-        if inertial is not None and (inertial.mass or 0.0) > 0:
-            raise _fail(f"root link {root!r} has mass, so its floating joint cannot be dropped")
-        base = kids[0].child
-    if base_link is not None and base_link != base:
-        if base_link not in links:
-            raise ValueError(f"base_link: no link named {base_link!r}")
+    if not any(j.type == "floating" for j in kids):
+        return root
+    if len(kids) != 1:
+        raise fail(f"root link {root!r} has a floating joint and other joints")
+    inertial = links[root].inertial
+    if inertial is not None and not inertial.is_zero:
+        raise fail(f"root link {root!r} has mass, so its floating joint cannot be dropped")
+    return kids[0].child
+
+
+# --------------------------------------------------------------------------- options
+
+
+def _lock_values(
+    lock_joints: Mapping[str, float] | None, joints: Mapping[str, Joint]
+) -> dict[str, float]:
+    if lock_joints is None:
+        return {}
+    if not isinstance(lock_joints, Mapping):
         raise ValueError(
-            f"base_link: {base_link!r} is not the floating base of this tree ({base!r} is); "
-            "re-rooting a URDF is not supported"
+            f"lock_joints: expected a mapping of joint names to positions, got {lock_joints!r}"
         )
-    return base
+    unknown = [str(k) for k in lock_joints if k not in joints]
+    if unknown:
+        raise ValueError(f"lock_joints: no joint named {', '.join(map(repr, unknown))}")
+    out: dict[str, float] = {}
+    for name, value in lock_joints.items():
+        if joints[name].type not in _MOVING:
+            raise ValueError(
+                f"lock_joints: joint {name!r} is {joints[name].type}; only revolute, continuous "
+                "and prismatic joints can be locked"
+            )
+        if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+            raise ValueError(f"lock_joints: {name!r} needs a number (rad or m), got {value!r}")
+        if not math.isfinite(float(value)):
+            raise ValueError(f"lock_joints: {name!r} needs a finite position, got {value!r}")
+        out[str(name)] = float(value)
+    return out
 
 
-def _inertial(link: Any, required: bool) -> tuple[float, Array, Array] | None:
-    """(mass, CoM placement (4, 4), inertia about the CoM) in the link frame, validated."""
+def _resolve_mimic(
+    j: Joint, joints: Mapping[str, Joint], locks: Mapping[str, float]
+) -> tuple[str, float, float]:
+    """(the first master up the chain that is not itself a mimic joint, or is locked or
+    fixed; the composed multiplier and offset): ``q_j = multiplier * q_master + offset``."""
+    mul, off, seen, cur = 1.0, 0.0, [j.name], j
+    while cur.mimic is not None and cur.type in _MOVING and (cur is j or cur.name not in locks):
+        m = cur.mimic
+        if m.master not in joints:
+            raise fail(f"joint {cur.name!r} mimics {m.master!r}, which does not exist")
+        if m.master in seen:
+            raise fail(f"mimic joints {', '.join(map(repr, seen))} mimic each other in a cycle")
+        mul, off = mul * m.multiplier, off + mul * m.offset
+        cur = joints[m.master]
+        seen.append(cur.name)
+    return cur.name, mul, off
+
+
+def _joint_plan(
+    doc: _x.Document, mimic: str, locks: dict[str, float], notes: _Notes
+) -> tuple[dict[str, float], dict[str, tuple[str, float, float]]]:
+    """Positions of the joints that become fixed (locked) and the followers (follow mode).
+
+    A mimic joint whose master is locked (or fixed, position 0) is locked where the master's
+    position puts it, in both the follow and the lock mode."""
+    joints = {j.name: j for j in doc.joints}
+    fixed_at = dict(locks)
+    follow: dict[str, tuple[str, float, float]] = {}
+    for j in doc.joints:
+        if j.mimic is None or j.type not in _MOVING:
+            continue
+        m = j.mimic
+        notes.mimic.append((j.name, m.master, m.multiplier, m.offset, mimic))
+        if mimic == "independent":
+            continue
+        if j.name in locks:
+            if mimic == "follow":
+                raise ValueError(
+                    f"lock_joints: {j.name!r} mimics {m.master!r}; with mimic='follow' lock "
+                    "its master instead (or use mimic='independent')"
+                )
+            continue
+        master, mul, off = _resolve_mimic(j, joints, locks)
+        pinned = master in locks or joints[master].type not in _MOVING
+        if mimic == "lock" or pinned:
+            fixed_at[j.name] = mul * locks.get(master, 0.0) + off
+        else:
+            follow[j.name] = (master, mul, off)
+    notes.locked.extend(fixed_at.items())
+    return fixed_at, follow
+
+
+# --------------------------------------------------------------------------- inertia
+
+
+def _inertial(link: _x.Link, notes: _Notes) -> tuple[float, Array, Array] | None:
+    """(mass, CoM placement (4, 4), inertia about the CoM) in the link frame, or None."""
     inertial = link.inertial
     if inertial is None:
-        if required:
-            raise _fail(f"link {link.name!r} has no <inertial>")
         return None
-    if inertial.mass is None:
-        raise _fail(f"link {link.name!r} has an <inertial> without <mass>")
-    mass = float(inertial.mass)
-    if not np.isfinite(mass) or mass <= 0:
-        raise _fail(f"link {link.name!r} has mass {mass}; masses must be positive")
-    if inertial.inertia is None:
-        raise _fail(f"link {link.name!r} has an <inertial> without <inertia>")
-    I = np.asarray(inertial.inertia, dtype=np.float64)
-    if not np.isfinite(I).all() or np.linalg.eigvalsh(I).min() < -1e-12 * max(1.0, abs(I).max()):
-        raise _fail(f"link {link.name!r} has an inertia that is not positive semi-definite")
-    T = np.eye(4) if inertial.origin is None else np.asarray(inertial.origin, dtype=np.float64)
-    return mass, T, I
+    if inertial.is_zero:
+        notes.zero_inertials.append(link.name)
+        return None
+    return inertial.mass, inertial.origin, inertial.inertia
 
 
 def _add_link(body: _Body, placement: Array, data: tuple[float, Array, Array] | None) -> None:
@@ -171,54 +259,84 @@ def _add_link(body: _Body, placement: Array, data: tuple[float, Array, Array] | 
     body.inertia_origin += R @ I @ R.T + mass * (c @ c * np.eye(3) - np.outer(c, c))
 
 
-def _unit_axis(joint: Any) -> Array:
-    axis = np.asarray(joint.axis if joint.axis is not None else [1.0, 0.0, 0.0], dtype=float)
+def _unit_axis(joint: Joint) -> Array:
+    axis = joint.axis
     norm = float(np.linalg.norm(axis))
-    if axis.shape != (3,) or not np.isfinite(norm) or norm < 1e-12:
-        raise _fail(f"joint {joint.name!r} has a zero or invalid <axis>")
+    if norm < 1e-12:
+        raise fail(f"joint {joint.name!r} has a zero or invalid <axis>")
     return axis / norm
 
 
-class _Builder:
-    """Depth-first walk that numbers bodies and collects frames."""
+def _locked_origin(joint: Joint, position: float) -> Array:
+    """The joint origin times the joint motion at ``position`` (a fixed placement)."""
+    a = _unit_axis(joint)
+    M = np.eye(4)
+    if joint.type == "prismatic":
+        M[:3, 3] = position * a
+    else:
+        K = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+        M[:3, :3] = np.eye(3) + np.sin(position) * K + (1.0 - np.cos(position)) * (K @ K)
+    return joint.origin @ M
 
-    def __init__(self, links: dict[str, Any], children: dict[str, list[Any]]) -> None:
-        self.links, self.children = links, children
+
+# --------------------------------------------------------------------------- the walk
+
+
+class _Builder:
+    """Depth-first walk (an explicit stack: any depth) that numbers bodies and collects
+    frames."""
+
+    def __init__(
+        self,
+        doc: _x.Document,
+        children: dict[str, list[Joint]],
+        fixed_at: Mapping[str, float],
+        notes: _Notes,
+    ) -> None:
+        self.doc, self.children, self.fixed_at, self.notes = doc, children, fixed_at, notes
         self.bodies: list[_Body] = []
         self.frames: dict[str, tuple[int, Array]] = {}
         self.leaves: list[str] = []
 
-    def visit(self, link: str, body: int, placement: Array) -> None:
-        self.frames[link] = (body, placement)
-        if not self.children[link]:
-            self.leaves.append(link)
-        for j in self.children[link]:
-            origin = np.eye(4) if j.origin is None else np.asarray(j.origin, dtype=np.float64)
-            child = self.links[j.child]
-            if j.type == "fixed":
-                _add_link(self.bodies[body], placement @ origin, _inertial(child, False))
-                self.visit(j.child, body, placement @ origin)
-                continue
-            if j.type not in _MOVING:
-                raise _fail(
+    def run(self, base: str) -> None:
+        self.bodies.append(_Body(name=base, parent=-1))
+        _add_link(self.bodies[0], np.eye(4), _inertial(self.doc.links[base], self.notes))
+        self._enter(base, 0, np.eye(4))
+        stack = [(j, 0, np.eye(4)) for j in reversed(self.children[base])]
+        while stack:
+            j, body, placement = stack.pop()
+            child = self.doc.links[j.child]
+            if j.type == "fixed" or j.name in self.fixed_at:
+                origin = j.origin if j.type == "fixed" else _locked_origin(j, self.fixed_at[j.name])
+                placement = placement @ origin
+                _add_link(self.bodies[body], placement, _inertial(child, self.notes))
+            elif j.type in _MOVING:
+                self.bodies.append(
+                    _Body(name=j.child, parent=body, joint=j, origin=placement @ j.origin)
+                )
+                body, placement = len(self.bodies) - 1, np.eye(4)
+                _add_link(self.bodies[body], placement, _inertial(child, self.notes))
+            else:
+                raise fail(
                     f"joint {j.name!r} of type {j.type!r} is inside the tree; only a massless "
                     "root link may have a floating joint"
                 )
-            new = _Body(name=j.child, parent=body, joint=j, origin=placement @ origin)
-            self.bodies.append(new)
-            _add_link(new, np.eye(4), _inertial(child, True))
-            self.visit(j.child, len(self.bodies) - 1, np.eye(4))
+            self._enter(j.child, body, placement)
+            stack.extend((k, body, placement) for k in reversed(self.children[j.child]))
+
+    def _enter(self, link: str, body: int, placement: Array) -> None:
+        self.frames[link] = (body, placement)
+        if not self.children[link]:
+            self.leaves.append(link)
 
 
-def _robot(builder: _Builder, end_effectors: Sequence[str] | None, name: str) -> SpatialRobot:
-    bodies = builder.bodies
-    for b in bodies:
-        if b.mass <= 0:
-            raise _fail(f"body {b.name!r} (with the links fixed to it) has no mass")
-    if len(bodies) < 2:
-        raise _fail("no revolute, continuous or prismatic joint: nothing moves")
+# --------------------------------------------------------------------------- assembly
+
+
+def _inertial_arrays(bodies: list[_Body]) -> tuple[Array, Array, Array]:
+    """Masses (nb,), CoMs (nb, 3) and inertias about the CoMs (nb, 3, 3)."""
     masses = np.array([b.mass for b in bodies])
-    coms = np.array([b.first_moment / b.mass for b in bodies])
+    coms = np.array([b.first_moment / b.mass if b.mass > 0 else np.zeros(3) for b in bodies])
     inertias = np.array(
         [
             b.inertia_origin - b.mass * (c @ c * np.eye(3) - np.outer(c, c))
@@ -226,13 +344,70 @@ def _robot(builder: _Builder, end_effectors: Sequence[str] | None, name: str) ->
         ]
     )
     inertias = 0.5 * (inertias + inertias.transpose(0, 2, 1))
-    body_names = {b.name for b in bodies}
-    extra = {k: v for k, v in builder.frames.items() if k not in body_names}
+    return masses, coms, inertias
+
+
+def _end_effectors(
+    builder: _Builder, tool: str | None, end_effectors: Sequence[str] | None
+) -> tuple[str, ...]:
+    if end_effectors is not None and (
+        isinstance(end_effectors, str) or not all(isinstance(e, str) for e in end_effectors)
+    ):
+        raise ValueError(f"end_effectors: expected a sequence of link names, got {end_effectors!r}")
     ee = tuple(end_effectors) if end_effectors is not None else tuple(builder.leaves)
     for e in ee:
         if e not in builder.frames:
             raise ValueError(f"end_effectors: no link named {e!r}")
-    joints = [b.joint for b in bodies[1:]]
+    if tool is None:
+        return ee
+    if not isinstance(tool, str) or tool not in builder.frames:
+        raise ValueError(f"tool: no link named {tool!r}")
+    return (tool, *(e for e in ee if e != tool))
+
+
+def _rebase(
+    base_link: str, builder: _Builder, masses: Array, coms: Array, inertias: Array
+) -> tuple[Array, Array, dict[str, tuple[int, Array]]]:
+    """Move the base frame to the link ``base_link`` of the base body: (coms, inertias,
+    frames) in the new base frame; the bodies' joint origins are updated in place."""
+    body, P = builder.frames[base_link]
+    if body != 0:
+        raise ValueError(
+            f"base_link: {base_link!r} is not part of the base body (it moves relative to "
+            f"the root {builder.bodies[0].name!r}); re-rooting a URDF across a joint is not "
+            "supported"
+        )
+    inv = np.eye(4)
+    inv[:3, :3] = P[:3, :3].T
+    inv[:3, 3] = -P[:3, :3].T @ P[:3, 3]
+    coms, inertias = coms.copy(), inertias.copy()
+    coms[0] = inv[:3, :3] @ coms[0] + inv[:3, 3]
+    inertias[0] = inv[:3, :3] @ inertias[0] @ inv[:3, :3].T
+    for b in builder.bodies[1:]:
+        if b.parent == 0:
+            b.origin = inv @ b.origin
+    frames = {
+        name: ((0, inv @ T) if fb == 0 else (fb, T)) for name, (fb, T) in builder.frames.items()
+    }
+    builder.bodies[0].name = base_link
+    return coms, inertias, frames
+
+
+def _robot(
+    builder: _Builder,
+    inertial: tuple[Array, Array, Array],
+    frames: dict[str, tuple[int, Array]],
+    *,
+    ee: tuple[str, ...],
+    follow: Mapping[str, tuple[str, float, float]],
+    name: str,
+    report: LoadReport,
+) -> SpatialRobot:
+    bodies = builder.bodies
+    masses, coms, inertias = inertial
+    body_names = {b.name for b in bodies}
+    extra = {k: v for k, v in frames.items() if k not in body_names}
+    joints = [b.joint for b in bodies[1:] if b.joint is not None]
     return SpatialRobot(
         body_names=tuple(b.name for b in bodies),
         parents=tuple(b.parent for b in bodies[1:]),
@@ -248,58 +423,134 @@ def _robot(builder: _Builder, end_effectors: Sequence[str] | None, name: str) ->
         frame_placements=np.array([T for _, T in extra.values()]).reshape(len(extra), 4, 4),
         end_effectors=ee,
         name=name,
+        mimic=tuple((j, *spec) for j, spec in follow.items()),
+        load_report=report,
     )
+
+
+def _report(
+    path: str,
+    doc: _x.Document,
+    notes: _Notes,
+    bodies: list[_Body],
+    frames: Mapping[str, tuple[int, Array]],
+    dropped: str | None,
+) -> LoadReport:
+    body_names = [b.name for b in bodies]
+    merged = tuple((k, body_names[b]) for k, (b, _) in frames.items() if k not in body_names)
+    ignored = []
+    if dropped is not None:
+        ignored.append(f"the massless root link {dropped!r} and its floating joint")
+    if notes.zero_inertials:
+        ignored.append(f"zero-mass <inertial> of {', '.join(notes.zero_inertials)}")
+    massless = [b.name for b in bodies[1:] if b.mass == 0.0]
+    if massless:
+        ignored.append(f"no mass on moving link(s) {', '.join(massless)} (they carry others)")
+    ignored += [f"{count} {tag}" for tag, count in sorted(doc.ignored.items())]
+    return LoadReport(
+        source=path,
+        merged=merged,
+        locked=tuple(notes.locked),
+        mimic=tuple(notes.mimic),
+        ignored=tuple(ignored),
+    )
+
+
+def _check_base_link(base_link: str | None, doc: _x.Document) -> None:
+    if base_link is not None and (not isinstance(base_link, str) or base_link not in doc.links):
+        raise ValueError(f"base_link: no link named {base_link!r}")
+
+
+def _tree(doc: _x.Document) -> tuple[str, str, dict[str, list[Joint]]]:
+    """(root link, floating-base link, children joints of each link)."""
+    parent_of = _check_joints(doc.links, doc.joints)
+    children: dict[str, list[Joint]] = {name: [] for name in doc.links}
+    for j in doc.joints:
+        children[j.parent].append(j)
+    root = _root(doc.links, parent_of, children)
+    return root, _floating_base(root, doc.links, children), children
 
 
 def load_urdf(
     path: str | os.PathLike[str],
     *,
     base_link: str | None = None,
+    tool: str | None = None,
     end_effectors: Sequence[str] | None = None,
+    lock_joints: Mapping[str, float] | None = None,
+    mimic: MimicMode = "independent",
 ) -> SpatialRobot:
-    """Load a URDF kinematic tree as a free-floating spatial robot.
+    """Load a URDF kinematic tree, as shipped, as a free-floating spatial robot.
 
     Parameters
     ----------
     path : str or path-like
-        The URDF file (meshes are not loaded).
+        The URDF file (meshes are not loaded; a xacro file must be expanded first).
     base_link : str, optional
-        Name of the free-floating base link; it must be the root (or the child of a massless
-        root's floating joint). Default: that link.
+        The link whose frame is the base frame: the root (default, as Pinocchio), or any link
+        fixed to it (for example ``base_link`` under ``world`` or ``base_footprint``).
+    tool : str, optional
+        The default end-effector (tool) frame, any link; it becomes the first end-effector.
     end_effectors : sequence of str, optional
         Link names of the end-effector frames; default the leaf links, depth-first.
+    lock_joints : mapping of str to float, optional
+        Joints fixed at these positions (rad or m) and merged like fixed joints.
+    mimic : {"independent", "follow", "lock"}, optional
+        How mimic joints load: as ordinary joints (default, as Pinocchio's default parser),
+        following their master (``q = multiplier * q_master + offset``, one coordinate fewer
+        each), or locked at their position for the master's zero (or locked) position.
 
     Returns
     -------
     SpatialRobot
-        Named after the URDF's ``<robot name>``.
+        Named after the URDF's ``<robot name>``, with ``load_report`` (what was merged,
+        locked, treated as mimic and ignored).
 
     Raises
     ------
     ValueError
-        ``urdf: ...`` for a file that cannot be parsed, a link without ``<inertial>`` (other
-        than a massless frame on a fixed joint), a zero or negative mass, an inertia that is not
-        positive semi-definite, a cycle or a link with several parents, several roots, a joint
-        naming a missing link, an unknown or unsupported joint type (``planar``, ``floating``
-        inside the tree), mimic joints, a zero axis or no moving joint; ``base_link: ...`` and
-        ``end_effectors: ...`` for unknown or unsupported choices.
+        ``urdf: ...`` naming the line, link or joint for: a file that is not well-formed XML
+        or not a URDF, a missing ``<mass>`` or ``<inertia>``, a negative mass, an inertia that
+        is not positive semi-definite, a mass matrix that is singular (a moving body with no
+        mass or inertia that carries nothing), a cycle or a link with several parents,
+        several roots, a joint naming a missing link, an unknown or unsupported joint type
+        (``planar``, ``floating`` inside the tree), a zero axis or no moving joint;
+        ``path: ...``, ``base_link: ...``, ``tool: ...``, ``end_effectors: ...``,
+        ``lock_joints: ...`` and ``mimic: ...`` for bad options.
     """
-    urdf = _parse(path)
-    links: dict[str, Any] = {}
-    for link in urdf.robot.links:
-        if link.name in links:
-            raise _fail(f"two links are named {link.name!r}")
-        links[link.name] = link
-    parent_of = _check_joints(links, list(urdf.robot.joints))
-    children: dict[str, list[Any]] = {name: [] for name in links}
-    for j in urdf.robot.joints:
-        children[j.parent].append(j)
-    base = _base(_root(links, parent_of, children), base_link, links, children)
-    builder = _Builder(links, children)
-    builder.bodies.append(_Body(name=base, parent=-1))
-    _add_link(builder.bodies[0], np.eye(4), _inertial(links[base], True))
-    builder.visit(base, 0, np.eye(4))
-    return _robot(builder, end_effectors, str(urdf.robot.name))
+    if mimic not in MIMIC_MODES:
+        raise ValueError(f"mimic: expected one of {', '.join(MIMIC_MODES)}, got {mimic!r}")
+    path = os.fspath(path)
+    if not os.path.isfile(path):
+        raise ValueError(f"path: no URDF file at {path!r}")
+    doc = _x.read(path)
+    root, base, children = _tree(doc)
+    _check_base_link(base_link, doc)
+    notes = _Notes()
+    locks = _lock_values(lock_joints, {j.name: j for j in doc.joints})
+    fixed_at, follow = _joint_plan(doc, mimic, locks, notes)
+    builder = _Builder(doc, children, fixed_at, notes)
+    builder.run(base)
+    if len(builder.bodies) < 2:
+        raise fail("no revolute, continuous or prismatic joint (after locking): nothing moves")
+    if base_link is not None and base_link not in builder.frames:
+        raise ValueError(f"base_link: {base_link!r} is not part of the robot under {base!r}")
+    masses, coms, inertias = _inertial_arrays(builder.bodies)
+    frames = builder.frames
+    if base_link is not None and base_link != base:
+        coms, inertias, frames = _rebase(base_link, builder, masses, coms, inertias)
+    ee = _end_effectors(builder, tool, end_effectors)
+    report = _report(path, doc, notes, builder.bodies, frames, root if root != base else None)
+    try:
+        return _robot(
+            builder, (masses, coms, inertias), frames,
+            ee=ee, follow=follow, name=doc.name, report=report,
+        )  # fmt: skip
+    except SingularMassMatrixError as exc:
+        raise fail(
+            f"the mass matrix is singular: {exc.detail}; give those links an <inertial>, "
+            "or fix or lock the joint"
+        ) from None
 
 
 def model_path(name: str) -> str:
