@@ -209,7 +209,7 @@ def test_spatial_robot_from_numbers() -> None:
         ({"masses": [100.0, -1.0, 3.0]}, "masses[1]: must be non-negative, got -1.0"),
         (
             {"masses": [100.0, 5.0, 0.0], "inertias": [np.eye(3), np.eye(3), np.zeros((3, 3))]},
-            "masses: the mass matrix is singular: joint 'joint2' (moving body 'body2') moves "
+            "masses: the mass matrix is singular: at the neutral configuration, joint 'joint2' (moving body 'body2') moves "
             "no mass or inertia",
         ),
         ({"masses": [100.0, 5.0]}, "masses: expected shape (3,)"),

@@ -121,7 +121,7 @@ def test_end_effector_option(tmp_path) -> None:
 BAD = {
     "moving link without inertial": (
         (link("base", inertial(100.0)), '<link name="a"/>', joint("j", "base", "a")),
-        "urdf: the mass matrix is singular: joint 'j' (moving body 'a') moves no mass or "
+        "urdf: the mass matrix is singular: at the neutral configuration, joint 'j' (moving body 'a') moves no mass or "
         "inertia; give those links an <inertial>, or fix or lock the joint",
     ),
     "moving link with zero inertia": (
@@ -132,7 +132,7 @@ BAD = {
             joint("j1", "base", "b"),
             joint("j2", "b", "a"),
         ),
-        "urdf: the mass matrix is singular: joint 'j2' (moving body 'a') moves no mass or inertia",
+        "urdf: the mass matrix is singular: at the neutral configuration, joint 'j2' (moving body 'a') moves no mass or inertia",
     ),
     "point mass on its own axis": (
         (
@@ -140,11 +140,11 @@ BAD = {
             link("a", inertial(1.0, "0 0 0", ZERO_INERTIA)),
             joint("j", "base", "a"),
         ),
-        "urdf: the mass matrix is singular: joint 'j' (moving body 'a') moves no mass or inertia",
+        "urdf: the mass matrix is singular: at the neutral configuration, joint 'j' (moving body 'a') moves no mass or inertia",
     ),
     "massless base carrying one body": (
         ('<link name="base"/>', link("a"), joint("j", "base", "a")),
-        "urdf: the mass matrix is singular: the base (with the links fixed to it) and joint 'j' "
+        "urdf: the mass matrix is singular: at the neutral configuration, the base (with the links fixed to it) and joint 'j' "
         "(moving body 'a') move together without inertia",
     ),
     "negative mass": (
@@ -181,15 +181,15 @@ BAD = {
             link("a", inertial(1.0, inertia='ixx="1" iyy="1" izz="-1" ixy="0" ixz="0" iyz="0"')),
             joint("j", "base", "a"),
         ),
-        "urdf: link 'a' has an inertia that is not positive semi-definite",
+        "urdf: line 1: link 'a' has an inertia that is not positive semi-definite (an eigenvalue of -1 kg m^2)",
     ),
-    "inertia violating nothing but PSD": (
+    "indefinite off-diagonal inertia": (
         (
             link("base", inertial(100.0)),
             link("a", inertial(1.0, inertia='ixx="1" iyy="1" izz="1" ixy="2" ixz="0" iyz="0"')),
             joint("j", "base", "a"),
         ),
-        "urdf: link 'a' has an inertia that is not positive semi-definite",
+        "urdf: line 1: link 'a' has an inertia that is not positive semi-definite (an eigenvalue of -1 kg m^2)",
     ),
     "not a number": (
         (link("base", inertial(100.0)), link("a", inertial("2kg")), joint("j", "base", "a")),
@@ -334,7 +334,7 @@ def test_massless_root_and_massless_moving_links_are_accepted(tmp_path) -> None:
     assert np.linalg.eigvalsh(H).min() > 0
     mid = mid.replace(j3, joint("j3", "mid", "c"))
     with pytest.raises(ValueError, match=re.escape(
-        "urdf: the mass matrix is singular: joint 'j2' (moving body 'mid') and joint 'j3' "
+        "urdf: the mass matrix is singular: at the neutral configuration, joint 'j2' (moving body 'mid') and joint 'j3' "
         "(moving body 'c') move together without inertia"
     )):  # fmt: skip
         sp.load_urdf(write(tmp_path, world, link("base", inertial(100.0)), link("a"), mid,

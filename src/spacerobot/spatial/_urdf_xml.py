@@ -200,8 +200,12 @@ def _inertial(elem: Any, link: str) -> Inertial | None:
     ixx, ixy, ixz, iyy, iyz, izz = (_numbers(inertia_el, a, 1)[0] for a in _INERTIA)
     inertia = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]], dtype=np.float64)
     scale = max(1.0, float(np.abs(inertia).max()))
-    if np.linalg.eigvalsh(inertia).min() < -1e-12 * scale:
-        raise fail(f"link {link!r} has an inertia that is not positive semi-definite")
+    least = float(np.linalg.eigvalsh(inertia).min())
+    if least < -1e-12 * scale:
+        raise fail(
+            f"{_where(inertia_el)}: link {link!r} has an inertia that is not positive "
+            f"semi-definite (an eigenvalue of {least:.3g} kg m^2)"
+        )
     return Inertial(mass, _origin(_one(inertial, "origin", owner)), inertia)
 
 

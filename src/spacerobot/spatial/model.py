@@ -80,6 +80,13 @@ class SingularMassMatrixError(ValueError):
         self.detail = detail
 
 
+_MIMIC_PHRASES = {
+    "independent": "loaded as independent joints",
+    "follow": "following their masters",
+    "lock": "locked",
+}
+
+
 @dataclasses.dataclass(frozen=True)
 class LoadReport:
     """What :func:`~spacerobot.spatial.load_urdf` did with a file: merged, locked, mimic, ignored.
@@ -109,12 +116,15 @@ class LoadReport:
     ignored: tuple[str, ...] = ()
 
     def summary(self) -> str:
-        """One line for a log or the CLI."""
+        """One line for a log or the CLI (counts, and the first few locked joints)."""
         parts = [f"merged {len(self.merged)} link(s) into their bodies"]
         if self.locked:
-            parts.append("locked " + ", ".join(f"{j} = {v:g}" for j, v in self.locked))
-        if self.mimic:
-            parts.append("mimic " + ", ".join(f"{j} ({how})" for j, _, _, _, how in self.mimic))
+            shown = ", ".join(f"{j} = {v:g}" for j, v in self.locked[:3])
+            parts.append(f"locked {shown}" + (", ..." if len(self.locked) > 3 else ""))
+        for how, phrase in _MIMIC_PHRASES.items():
+            count = sum(1 for m in self.mimic if m[4] == how)
+            if count:
+                parts.append(f"{count} mimic joint(s) {phrase}")
         if self.ignored:
             parts.append("ignored " + "; ".join(self.ignored))
         return f"{self.source}: " + "; ".join(parts)
@@ -538,6 +548,14 @@ def _coordinate_label(robot: SpatialRobot, k: int) -> str:
     return f"joint {name!r} (moving body {body!r})"
 
 
+def _listed(labels: list[str], most: int = 4) -> str:
+    """``a``, ``a and b``, ..., at most ``most`` names and then a count."""
+    names = list(dict.fromkeys(labels))
+    if len(names) > most:
+        names = [*names[: most - 1], f"{len(names) - most + 1} more"]
+    return " and ".join(names)
+
+
 def _singular_detail(robot: SpatialRobot, H: Array) -> str | None:
     """None for a regular H, else the coordinates that move no mass or inertia.
 
@@ -548,12 +566,9 @@ def _singular_detail(robot: SpatialRobot, H: Array) -> str | None:
     top = float(d.max())
     if not top > 0 or robot.total_mass <= 0:
         return "the robot has no mass"
-    weak = [k for k in range(d.size) if d[k] <= _SINGULAR_TOL * top]
+    weak = [_coordinate_label(robot, k) for k in range(d.size) if d[k] <= _SINGULAR_TOL * top]
     if weak:
-        names = list(dict.fromkeys(_coordinate_label(robot, k) for k in weak))
-        return (
-            " and ".join(names) + (" moves" if len(names) == 1 else " move") + " no mass or inertia"
-        )
+        return f"{_listed(weak)} {'moves' if len(weak) == 1 else 'move'} no mass or inertia"
     C = H / np.sqrt(np.outer(d, d))
     try:
         if np.diag(np.linalg.cholesky(C)).min() ** 2 > _SINGULAR_TOL * d.size:
@@ -564,10 +579,8 @@ def _singular_detail(robot: SpatialRobot, H: Array) -> str | None:
     if w[0] > _SINGULAR_TOL * d.size:
         return None
     u = np.abs(U[:, 0])
-    names = list(
-        dict.fromkeys(_coordinate_label(robot, k) for k in range(d.size) if u[k] >= 0.25 * u.max())
-    )
-    return f"{' and '.join(names)} move together without inertia"
+    names = [_coordinate_label(robot, k) for k in range(d.size) if u[k] >= 0.25 * u.max()]
+    return f"{_listed(names)} move together without inertia"
 
 
 def _check_regular(robot: SpatialRobot) -> None:
@@ -580,10 +593,10 @@ def _check_regular(robot: SpatialRobot) -> None:
     H = np.empty((QT.shape[0], 6 + robot.n_tree_joints, 6 + robot.n_tree_joints))
     _k.batch_crba(tree, geom, np.ascontiguousarray(QT), H)
     G = full_coupling(robot)
-    for Hk in H:
+    for Hk, where in zip(H, ("the neutral configuration", "a random configuration"), strict=True):
         detail = _singular_detail(robot, G.T @ Hk @ G)
         if detail is not None:
-            raise SingularMassMatrixError(detail)
+            raise SingularMassMatrixError(f"at {where}, {detail}")
 
 
 # --------------------------------------------------------------------------- packing
