@@ -320,9 +320,10 @@ def test_zero_mass_inertial_is_the_same_as_none(tmp_path) -> None:
 
 
 def test_massless_root_and_massless_moving_links_are_accepted(tmp_path) -> None:
-    """A world root without <inertial> fixed to a massive body, and a massless link between two
-    joints (z, then x) that carries a massive one: the mass matrix is regular, so both load.
-    With both axes along z the two joints would move the same body the same way: refused."""
+    """A world root without <inertial> fixed to a massive body, a massless link between two
+    joints (z, then x) that carries a massive one, and a zero-mass link with an inertia: the
+    mass matrix is regular, so they load (as in Pinocchio). With both axes along z the two
+    joints would move the same body the same way: refused."""
     world = '<link name="world"/>' + joint("fix", "world", "base", "fixed")
     j3 = joint("j3", "mid", "c").replace('"0 0 1"', '"1 0 0"')
     mid = '<link name="mid"/>' + link("c") + joint("j2", "a", "mid") + j3
@@ -332,6 +333,10 @@ def test_massless_root_and_massless_moving_links_are_accepted(tmp_path) -> None:
     assert robot.masses[0] == 100.0 and robot.masses[2] == 0.0
     H = sp.mass_matrix(robot, robot.neutral_configuration())
     assert np.linalg.eigvalsh(H).min() > 0
+    spinner = sp.load_urdf(write(tmp_path, link("base", inertial(100.0)), link("a", inertial(0.0)),
+                                 joint("j", "base", "a"), name="spinner"))  # fmt: skip
+    assert spinner.masses[1] == 0.0  # no mass, but an inertia about its axis: regular
+    assert np.linalg.eigvalsh(sp.mass_matrix(spinner, spinner.neutral_configuration())).min() > 0
     mid = mid.replace(j3, joint("j3", "mid", "c"))
     with pytest.raises(ValueError, match=re.escape(
         "urdf: the mass matrix is singular: at the neutral configuration, joint 'j2' (moving body 'mid') and joint 'j3' "
