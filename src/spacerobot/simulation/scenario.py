@@ -282,8 +282,12 @@ def _validate_spatial(s: Scenario) -> None:
     from spacerobot.spatial.layout import check_controller
 
     n = s.robot.n_joints
-    if s.true_robot.n_joints != n or s.true_robot.parents != s.robot.parents:
-        raise ValueError("true_robot: must have the nominal robot's tree")
+    if (
+        s.true_robot.n_joints != n
+        or s.true_robot.parents != s.robot.parents
+        or s.true_robot.mimic != s.robot.mimic
+    ):
+        raise ValueError("true_robot: must have the nominal robot's tree (and its mimic joints)")
     check_controller(s.controller)
     s.robot.frame_id(s.frame)
     if s.task not in TASKS:

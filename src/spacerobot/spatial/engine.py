@@ -66,6 +66,12 @@ _MESSAGES = stop_messages(
 )
 
 
+def _packed(robot: Any) -> tuple[Any, Any, Any, Any]:
+    """The loop's robot input ``(tree, geom, frames, coupling)`` (coupling: the mimic
+    followers' table, empty for a robot without them)."""
+    return (*robot.packed, robot.coupling)
+
+
 def _task_vector(s: Scenario, q0: Array) -> Array:
     """tk = [frame row, m, R_d (9), mask (n), q_home (n)]."""
     n = s.robot.n_joints
@@ -100,13 +106,13 @@ def task_jacobian(scenario: Scenario, q: ArrayLike) -> tuple[Array, Array]:
         At zero momentum ``dx/dt = J0 qdot_m`` when only task joints move.
     """
     tk = _task_vector(scenario, np.array(scenario.initial_condition.q0))
-    x, J, _, _, _ = _cl.task_jacobian(scenario.robot.packed, tk, np.array(q, dtype=np.float64))
+    x, J, _, _, _ = _cl.task_jacobian(_packed(scenario.robot), tk, np.array(q, dtype=np.float64))
     return x, J
 
 
 def _matched_rates(s: Scenario, q0: Array, tk: Array, ref0: Array) -> Array:
     """q_bar(0) with W = 0: J0^+ (-k1 z1 + xdot_d) + N q_null(0)."""
-    x, J, _, _, _ = _cl.task_jacobian(s.robot.packed, tk, q0)
+    x, J, _, _, _ = _cl.task_jacobian(_packed(s.robot), tk, q0)
     m = s.task_dim
     xd0, xd1 = np.zeros(m), np.zeros(m)
     xd0[:3], xd1[:3] = ref0[0], ref0[1]
@@ -155,8 +161,8 @@ def initial_state(scenario: Scenario) -> Array:
 class Prepared:
     """A scenario packed into the arrays the compiled loop reads."""
 
-    pt: tuple[Any, Any, Any]
-    pn: tuple[Any, Any, Any]
+    pt: tuple[Any, Any, Any, Any]
+    pn: tuple[Any, Any, Any, Any]
     tk: Array
     cp: Array
     ip: Array
@@ -189,7 +195,7 @@ def prepare(s: Scenario, *, tables: bool = True) -> Prepared:
     offsets, spans, width = layout.log_layout(n, m)
     q0 = np.array(s.initial_condition.q0)
     return Prepared(
-        pt=s.true_robot.packed, pn=s.robot.packed, tk=_task_vector(s, q0),
+        pt=_packed(s.true_robot), pn=_packed(s.robot), tk=_task_vector(s, q0),
         cp=layout.pack_controller(c), ip=layout.pack_inputs(input_map, s.reference.scale),
         so=stop_options(s), ref=ref, taud=taud, eff=np.ascontiguousarray(eff),
         bias=np.ascontiguousarray(bias), x0=initial_state(s), L=layout.network_size(c, n, m),
