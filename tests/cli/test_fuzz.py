@@ -5,7 +5,9 @@ Scenario dictionaries start from valid bases (every controller, reference and di
 and are mutated: keys dropped, keys added (random and near-miss names), values replaced by random
 JSON-ish values of random types (nan, inf, huge, negative, zero, strings, lists, nested tables,
 dates), numbers perturbed, ``type`` tags changed, tables swapped for another type's. The budget is
-fixed and the examples are derandomized, so CI is deterministic.
+fixed and the examples are derandomized; they are the same from run to run of one installation,
+but not between an editable and a regular install (Hypothesis mixes in literals of local source
+modules), so no test here depends on which examples are drawn.
 
 Known bugs (each reproduced by an ``xfail(strict=True)`` test in ``test_bad_input.py`` or
 ``test_commands.py``) are kept out of the strategies, and the places say so: finite magnitudes
@@ -27,8 +29,9 @@ import tomllib
 from typing import Any
 
 import tomli_w
-from hypothesis import HealthCheck, event, given, settings
+from hypothesis import HealthCheck, Phase, event, find, given, settings
 from hypothesis import strategies as st
+from hypothesis.errors import NoSuchExample
 
 from spacerobot.cli import main
 from spacerobot.config import InputError, ScenarioFile, scenario_from_dict
@@ -343,6 +346,7 @@ def test_simulate_with_fuzzed_gains_ends_with_a_status(controller, tmp_path_fact
     assert summary["status"] in STATUSES
     assert (rc == 0) == (summary["status"] == "success")
     assert {p.name for p in (folder / "out").iterdir()} == {
+        ".spacerobot",
         "scenario.toml",
         "summary.json",
         "timeseries.csv",
@@ -407,19 +411,55 @@ def _outcome(d: dict[str, Any]) -> str:
 LAYERS = ("valid", "workspace", "dt: ", "unknown key", "type: unknown", "finite", "greater than")
 
 
+def _changed(path: tuple[Any, ...], value: Any) -> dict[str, Any]:
+    d = copy.deepcopy(BASE)
+    _parent(d, path)[path[-1]] = value
+    return d
+
+
+# One scenario per layer, each a single draw the generators can make: ``perturbed`` scales a
+# number by a power of ten from its list or takes one from ``numbers``; ``mutated`` adds a key or
+# changes a ``type`` tag.
+LAYER_EXAMPLES = {
+    "valid": copy.deepcopy(BASE),
+    "workspace": _changed(("reference", "radius"), 1.0 * 10.0**1),  # perturbed: scaled, e = 1
+    "dt: ": _changed(("dt",), 1e-3 * 10.0**-9),  # perturbed: scaled, e = -9
+    "unknown key": _changed(("controllerx",), 1.0),  # mutated: add, near-miss key
+    "type: unknown": _changed(("controller", "type"), "lqr"),  # mutated: retag
+    "finite": _changed(("t_final",), math.nan),  # perturbed: numbers (special)
+    "greater than": _changed(("t_final",), -1.0),  # perturbed: just(-old)
+}
+
+
+def test_every_layer_has_an_example():
+    """Each layer's example reaches it (the layers are what the input checks say)."""
+    assert set(LAYER_EXAMPLES) == set(LAYERS)
+    for layer, d in LAYER_EXAMPLES.items():
+        assert layer in _outcome(d), (layer, _outcome(d))
+
+
 def test_fuzz_strategies_reach_every_layer():
-    """Sanity of the generators: in a fixed derandomized sample they produce valid scenarios and
-    reach the schema, the step checks and the physical checks."""
-    seen: set[str] = set()
+    """Sanity of the generators: a search through their examples reaches every layer (valid
+    scenarios, the schema, the step checks and the physical checks).
 
-    @settings(max_examples=200, deadline=None, derandomize=True, database=None)
-    @given(d=st.one_of(mutated(), perturbed()))
-    def sample(d):
-        outcome = _outcome(d)
-        seen.update(layer for layer in LAYERS if layer in outcome)
-
-    sample()
-    assert seen == set(LAYERS)
+    Which examples a derandomised run draws depends on the install mode: Hypothesis mixes in
+    literals of the *local* source modules, which are spacerobot's with ``pip install -e`` and
+    none with a regular install. So this does not assert on one fixed sample (the rarest layer,
+    "workspace", turns up in about 1 example in 100 to 200 in either mode, and the 200-example
+    sample this test used to take missed it with a regular install); for each layer it searches
+    until an example reaches it, with a budget of 2,000 examples (a miss of the rarest layer
+    has odds of about e^-10, 1 in 20,000).
+    """
+    strategy = st.one_of(mutated(), perturbed())
+    budget = settings(
+        max_examples=2000, deadline=None, derandomize=True, database=None,
+        phases=[Phase.generate], suppress_health_check=list(HealthCheck),
+    )  # fmt: skip
+    for layer in LAYERS:
+        try:
+            find(strategy, lambda d, layer=layer: layer in _outcome(d), settings=budget)
+        except NoSuchExample:
+            raise AssertionError(f"no example of 2,000 reaches the layer {layer!r}") from None
 
 
 argv_tokens = st.one_of(
