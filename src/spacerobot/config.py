@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import difflib
 import math
-import tomllib
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -30,6 +29,8 @@ import pydantic
 from pydantic import BaseModel, ConfigDict, Field
 
 from spacerobot import dynamics
+from spacerobot._errors import InputError
+from spacerobot._toml import read_toml
 from spacerobot.control.controllers import CNNL2Controller, ComputedTorque, Controller, TaskSpacePD
 from spacerobot.control.inputs import InputMap
 from spacerobot.disturbances import (
@@ -56,10 +57,6 @@ __all__ = [
 ]
 
 ROBOT_PRESETS = {"paper2015": paper2015}
-
-
-class InputError(ValueError):
-    """Bad input: the message is one line naming the field and the fix."""
 
 
 class _Model(BaseModel):
@@ -503,16 +500,7 @@ def load_scenario(path: str | Path) -> tuple[Scenario, ScenarioFile]:
         One line: ``FILE: FIELD: what is wrong; how to fix it``.
     """
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(f"{p}: no such file; check the path") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{p}: cannot be read as UTF-8 text ({type(exc).__name__})") from None
-    try:
-        raw = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{p}: malformed TOML: {exc}") from None
+    raw = read_toml(p, "scenario")
     study_keys = sorted(
         {"base", "grid", "replicates", "random", "parameters", "objective"} & set(raw)
     )

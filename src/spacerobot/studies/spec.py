@@ -32,7 +32,6 @@ import hashlib
 import itertools
 import json
 import math
-import tomllib
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -40,6 +39,7 @@ import numpy as np
 import pydantic
 from pydantic import BaseModel, ConfigDict, Field
 
+from spacerobot._toml import read_toml
 from spacerobot.config import InputError, _one_line, scenario_from_dict
 
 __all__ = ["RunSpec", "StudySpec", "expand", "load_study", "scenario_dict_of"]
@@ -170,14 +170,7 @@ def load_study(path: str | Path) -> tuple[StudySpec, dict[str, Any]]:
         One line naming the file and field.
     """
     p = Path(path)
-    try:
-        raw = tomllib.loads(p.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError(f"{p}: no such file; check the path") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{p}: malformed TOML: {exc}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{p}: cannot be read ({type(exc).__name__})") from None
+    raw = read_toml(p, "study")
     try:
         spec = StudySpec.model_validate(raw)
         base = _base_dict(spec, p.parent)
@@ -198,12 +191,12 @@ def _base_dict(spec: StudySpec, folder: Path) -> dict[str, Any]:
         base = _paper_base(spec.base)
     else:
         file = (folder / spec.base).resolve()
+        if not file.exists():
+            raise InputError(f"base: no scenario file {file} (nor a paper case C1..C6)")
         try:
-            base = tomllib.loads(file.read_text(encoding="utf-8"))
-        except FileNotFoundError:
-            raise InputError(f"base: no scenario file {file} (nor a paper case C1..C6)") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise InputError(f"base: {file}: malformed TOML: {exc}") from None
+            base = read_toml(file, "scenario")
+        except InputError as exc:
+            raise InputError(f"base: {exc}") from None
     for key, value in spec.overrides.items():
         _set(base, key, value, "overrides")
     if "disturbance" not in base:  # make the default explicit, so dotted paths can reach it

@@ -33,7 +33,6 @@ import json
 import math
 import os
 import sys
-import tomllib
 from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -43,6 +42,7 @@ import pandas as pd
 import pydantic
 from pydantic import BaseModel, ConfigDict, Field
 
+from spacerobot._toml import read_toml
 from spacerobot.config import InputError, _one_line
 from spacerobot.studies.spec import RunSpec, StudySpec, _base_dict
 
@@ -122,17 +122,13 @@ class TuneSpec(_Model):
 def load_tune(path: str | Path) -> tuple[TuneSpec, dict[str, Any]]:
     """Read a tuning file; returns the spec and the base scenario dictionary."""
     p = Path(path)
+    raw = read_toml(p, "tuning")
     try:
-        raw = tomllib.loads(p.read_text(encoding="utf-8"))
         spec = TuneSpec.model_validate(raw)
         if not spec.parameters:
             raise InputError("parameters: list at least one field to tune")
         spec.constraints.metric_bounds()
         base = _base_dict(StudySpec(base=spec.base, overrides=spec.overrides), p.parent)
-    except FileNotFoundError:
-        raise InputError(f"{p}: no such file; check the path") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{p}: malformed TOML: {exc}") from None
     except pydantic.ValidationError as exc:
         raise InputError(f"{p}: {_one_line(exc)}") from None
     except InputError as exc:
