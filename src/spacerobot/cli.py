@@ -1,7 +1,11 @@
 """The ``spacerobot`` command line.
 
-Exit codes: 0 success, 1 a run finished with a non-success status, 2 bad input. Bad input gets
-one line on stderr naming the file and field, never a traceback, and nothing is written.
+Exit codes: 0 success, 1 a run finished with a non-success status, 2 bad input, 130 Ctrl-C.
+Bad input gets one line on stderr naming the file and field, never a traceback, and nothing is
+written. Results folders never replace files spacerobot did not write there (``--force`` does;
+see :mod:`spacerobot.folders`). Everything printed goes through
+:func:`spacerobot._terminal.echo`, so control characters from names, paths and files are
+escaped. This module imports nothing heavy: each command imports what it needs.
 
 Examples
 --------
@@ -16,29 +20,28 @@ Examples
 from __future__ import annotations
 
 import argparse
-import json
-import math
 import os
-import shutil
 import sys
-import tempfile
-import warnings
-from collections.abc import Callable, Sequence
-from pathlib import Path
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from typing import Any
 
 from spacerobot import __version__
+from spacerobot._terminal import echo, printable
 
 __all__ = ["main"]
 
-EXIT_OK, EXIT_RUN_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+EXIT_OK, EXIT_RUN_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
+#: The commands that compute (numpy's floating-point warnings are silenced for them).
+_NUMERIC = frozenset({"reproduce", "simulate", "validate", "check-gains", "study", "tune"})
+_FORCE_HELP = "replace --out even if it holds files spacerobot did not write there"
 
 
 class _Parser(argparse.ArgumentParser):
     """argparse that reports a usage error as one line with exit code 2."""
 
     def error(self, message: str) -> None:  # type: ignore[override]
-        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see --help)\n")
+        self.exit(EXIT_BAD_INPUT, printable(f"{self.prog}: error: {message} (see --help)") + "\n")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -55,6 +58,7 @@ def _parser() -> argparse.ArgumentParser:
     sub.choices["reproduce"].add_argument(
         "--out", default="reproduce-paper2015", help="results folder (default: %(default)s)"
     )
+    sub.choices["reproduce"].add_argument("--force", action="store_true", help=_FORCE_HELP)
     sub.choices["reproduce"].add_argument(
         "--quick", action="store_true", help="shorter runs, for a quick look"
     )
@@ -69,6 +73,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     s.add_argument("scenario", help="scenario TOML file")
     s.add_argument("--out", help="results folder (default: results/NAME)")
+    s.add_argument("--force", action="store_true", help=_FORCE_HELP)
     s.add_argument("--plot", action="store_true", help="also write figures")
     v = _add(
         sub,
@@ -101,6 +106,7 @@ def _parser() -> argparse.ArgumentParser:
               "spacerobot study examples/study_small.toml --out results/small\nspacerobot study examples/study_k1_k2_grid.toml --workers 2 --resume\nspacerobot study STUDY.toml --scheduler tcp://127.0.0.1:8786")  # fmt: skip
     st.add_argument("study", help="study TOML file")
     st.add_argument("--out", help="results folder (default: results/NAME)")
+    st.add_argument("--force", action="store_true", help=_FORCE_HELP + " (starts afresh)")
     st.add_argument(
         "--workers", type=int, default=None, help="local worker processes (default: all cores)"
     )
@@ -111,6 +117,7 @@ def _parser() -> argparse.ArgumentParser:
               "spacerobot tune examples/tune_k1_k2.toml --out results/tune")  # fmt: skip
     tu.add_argument("tune", help="tuning TOML file")
     tu.add_argument("--out", help="results folder (default: results/NAME)")
+    tu.add_argument("--force", action="store_true", help=_FORCE_HELP + " (starts afresh)")
     tu.add_argument(
         "--workers", type=int, default=None, help="local worker processes (default: all cores)"
     )
@@ -146,7 +153,61 @@ def _add(sub: Any, name: str, help_text: str, example: str) -> argparse.Argument
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``spacerobot`` console script; returns the exit code."""
+    """Entry point of the ``spacerobot`` console script; returns the exit code.
+
+    Bad input is one line on stderr and exit code 2. Ctrl-C at any moment (the heavy modules are
+    imported lazily, inside this function) is the line ``spacerobot: interrupted`` and exit
+    code 130. Called as the console script (``argv`` None), a Ctrl-C after the command has
+    finished is ignored, so the interpreter's shutdown prints no traceback.
+    """
+    try:
+        try:
+            return _main(argv)
+        except KeyboardInterrupt:
+            return _interrupted()
+        except Exception as exc:
+            if not _caused_by_interrupt(exc):
+                raise
+            return _interrupted()
+        finally:
+            if argv is None:  # this process is the command: nothing is left to interrupt
+                _ignore_interrupts()
+    except KeyboardInterrupt:  # a second Ctrl-C while the first was being reported
+        return EXIT_INTERRUPTED
+
+
+def _interrupted() -> int:
+    sys.stderr.write("spacerobot: interrupted\n")
+    sys.stderr.flush()
+    return EXIT_INTERRUPTED
+
+
+def _caused_by_interrupt(exc: BaseException) -> bool:
+    """Whether ``exc`` stands for a Ctrl-C: a KeyboardInterrupt in its chain of causes.
+
+    Compiled code can turn the interrupt into another error: numba's dispatcher, interrupted
+    while it looks up or loads a kernel, raises ``SystemError: ... returned a result with an
+    exception set`` with the KeyboardInterrupt as its context.
+    """
+    seen: set[int] = set()
+    node: BaseException | None = exc
+    while node is not None and id(node) not in seen:
+        if isinstance(node, KeyboardInterrupt):
+            return True
+        seen.add(id(node))
+        node = node.__cause__ or node.__context__
+    return False
+
+
+def _ignore_interrupts() -> None:
+    import signal
+    import threading
+
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _main(argv: Sequence[str] | None) -> int:
     args = _parser().parse_args(argv)
     commands: dict[str, Callable[[argparse.Namespace], int]] = {
         "reproduce": _reproduce, "simulate": _simulate, "validate": _validate,
@@ -155,67 +216,94 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command is None:
         _parser().print_help()
         return EXIT_OK
-    import numpy as np
-
-    from spacerobot.config import InputError
+    from spacerobot._errors import InputError
 
     try:
-        with warnings.catch_warnings(), np.errstate(all="ignore"):
-            # overflow in a pathological input is reported by the checks, not as warnings
-            warnings.simplefilter("ignore", RuntimeWarning)
+        with _numerics(args.command in _NUMERIC):
             return commands[args.command](args)
     except InputError as exc:
-        print(f"spacerobot {args.command}: {exc}", file=sys.stderr)
+        echo(f"spacerobot {args.command}: {exc}", err=True)
         return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
-        print("spacerobot: interrupted", file=sys.stderr)
-        return 130
     except BrokenPipeError:  # output piped into e.g. head: not an error
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return EXIT_OK
+
+
+@contextmanager
+def _numerics(numeric: bool) -> Iterator[None]:
+    """Overflow in a pathological input is reported by the checks, not as numpy warnings."""
+    if not numeric:
+        yield
+        return
+    import warnings
+
+    import numpy as np
+
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        warnings.simplefilter("ignore", RuntimeWarning)
+        yield
+
+
+def _lines(text: str) -> None:
+    """Print a program-made text of several lines, each through :func:`echo`."""
+    for line in text.splitlines():
+        echo(line)
 
 
 def _validate(args: argparse.Namespace) -> int:
     from spacerobot.config import load_scenario
 
     scenario, _ = load_scenario(args.scenario)
-    print(f"{args.scenario}: valid ({scenario.name}: {scenario.controller.name}, "
-          f"{scenario.reference.name}, {scenario.t_final:g} s at dt = {scenario.dt:g} s)")  # fmt: skip
+    echo(f"{args.scenario}: valid ({scenario.name}: {scenario.controller.name}, "
+         f"{scenario.reference.name}, {scenario.t_final:g} s at dt = {scenario.dt:g} s)")  # fmt: skip
     return EXIT_OK
 
 
 def _simulate(args: argparse.Namespace) -> int:
+    from spacerobot import folders
     from spacerobot.config import load_scenario
-    from spacerobot.outputs import write_run
 
     scenario, spec = load_scenario(args.scenario)
-    out = Path(args.out) if args.out else Path("results") / _safe_name(scenario.name)
-    _check_writable(out)
+    out = args.out if args.out else os.path.join("results", _safe_name(scenario.name))
+    folders.check_target(out, command="simulate", force=args.force)  # before the run
+    from spacerobot.outputs import write_run
     from spacerobot.simulation.closed_loop import simulate
 
     result = simulate(scenario)
-    _atomic_dir(out, lambda tmp: write_run(tmp, result, spec, plot=args.plot or spec.outputs.plot))
+    plot = args.plot or spec.outputs.plot
+    folders.write_results(
+        out,
+        lambda folder: write_run(folder, result, spec, plot=plot),
+        command="simulate",
+        run=scenario.name,
+        force=args.force,
+    )
     m = result.metrics
     rms, tau = m.get("rms_z1_5_10"), m.get("max_abs_tau")
     rms_text = "n/a" if rms is None else f"{1e3 * rms:.3f} mm"
     tau_text = "n/a" if tau is None else f"{tau:.3g} N m"
-    print(f"{scenario.name}: {result.status}: {result.message}; rms|z1| 5-10 s = {rms_text}; "
-          f"max|tau| = {tau_text} -> {out}")  # fmt: skip
+    echo(f"{scenario.name}: {result.status}: {result.message}; rms|z1| 5-10 s = {rms_text}; "
+         f"max|tau| = {tau_text} -> {out}")  # fmt: skip
     return EXIT_OK if result.ok else EXIT_RUN_FAILED
 
 
 def _reproduce(args: argparse.Namespace) -> int:
+    from spacerobot import folders
+
+    folders.check_target(args.out, command="reproduce", force=args.force)  # before the runs
     from spacerobot.reproduce import run
 
-    _check_writable(Path(args.out))
-    run(args.out, quick=args.quick, progress=not args.no_progress)
-    print(f"spacerobot reproduce: wrote {args.out}/report.html and {args.out}/summary.json")
+    run(args.out, quick=args.quick, progress=not args.no_progress, force=args.force)
+    echo(f"spacerobot reproduce: wrote {args.out}/report.html and {args.out}/summary.json")
     return EXIT_OK
 
 
 def _check_gains(args: argparse.Namespace) -> int:
+    import json
+    import math
+
+    from spacerobot._errors import InputError
     from spacerobot.analysis import check_gains, model_bounds
-    from spacerobot.config import InputError
     from spacerobot.robot import paper2015
 
     for name in ("k1", "k2", "eta1", "eta2", "rho1", "lambda1", "lambda2", "W_M1", "W_M2", "gamma"):
@@ -237,15 +325,12 @@ def _check_gains(args: argparse.Namespace) -> int:
         lambda2=args.lambda2, gamma=args.gamma, W_M1=args.W_M1, W_M2=args.W_M2, bounds=bounds,
     )  # fmt: skip
     if args.json:
-        print(
-            json.dumps(
-                {"bounds": bounds.to_dict(), "theorem4": report.to_dict()}, indent=2, default=str
-            )
-        )
+        data = {"bounds": bounds.to_dict(), "theorem4": report.to_dict()}
+        _lines(json.dumps(data, indent=2, default=str))
     else:
-        print(f"bounds over q2 in [{lo:g}, {hi:g}] deg: Delta_JG0 = {bounds.delta_J:.4f}, "
-              f"sigma_J = {bounds.sigma_J:.4f}, Delta_M0inv = {bounds.delta_Minv:.4f}")  # fmt: skip
-        print(report.format_table())
+        echo(f"bounds over q2 in [{lo:g}, {hi:g}] deg: Delta_JG0 = {bounds.delta_J:.4f}, "
+             f"sigma_J = {bounds.sigma_J:.4f}, Delta_M0inv = {bounds.delta_Minv:.4f}")  # fmt: skip
+        _lines(report.format_table())
     return EXIT_OK
 
 
@@ -254,11 +339,11 @@ def _study(args: argparse.Namespace) -> int:
 
     _check_workers(args.workers)
     spec, _ = load_study(args.study)
-    out = _study_folder(args.out, spec.name)
+    out = args.out if args.out else os.path.join("results", _safe_name(spec.name))
     frame = run_study(args.study, out, workers=args.workers, scheduler=args.scheduler,
-                      resume=args.resume, progress=not args.no_progress)  # fmt: skip
+                      resume=args.resume, progress=not args.no_progress, force=args.force)  # fmt: skip
     failed = int((frame["status"] != "success").sum()) if len(frame) else 0
-    print(f"{spec.name}: {len(frame)} runs, {failed} not successful -> {out}/results.parquet")
+    echo(f"{spec.name}: {len(frame)} runs, {failed} not successful -> {out}/results.parquet")
     return EXIT_OK
 
 
@@ -267,13 +352,13 @@ def _tune(args: argparse.Namespace) -> int:
 
     _check_workers(args.workers)
     spec, _ = load_tune(args.tune)
-    out = _study_folder(args.out, spec.name)
+    out = args.out if args.out else os.path.join("results", _safe_name(spec.name))
     best = run_tune(args.tune, out, workers=args.workers, scheduler=args.scheduler,
-                    resume=args.resume, progress=not args.no_progress)  # fmt: skip
+                    resume=args.resume, progress=not args.no_progress, force=args.force)  # fmt: skip
     if not best["feasible"]:
-        print(f"{spec.name}: no feasible gains found -> {out}/best.json")
+        echo(f"{spec.name}: no feasible gains found -> {out}/best.json")
         return EXIT_RUN_FAILED
-    print(
+    echo(
         f"{spec.name}: best {best['objective']} = {best['value']:.6g} at {best['params']} -> {out}/best.json"
     )
     return EXIT_OK
@@ -301,14 +386,14 @@ def _list(args: argparse.Namespace) -> int:
         "paper cases": list(PAPER_CASES),
     }
     for key, names in rows.items():
-        print(f"{key + ':':22s}{', '.join(names)}")
+        echo(f"{key + ':':22s}{', '.join(names)}")
     return EXIT_OK
 
 
 def _schema(args: argparse.Namespace) -> int:
     from spacerobot.outputs import schema_text
 
-    print(schema_text())
+    _lines(schema_text())
     return EXIT_OK
 
 
@@ -318,49 +403,10 @@ def _safe_name(name: str) -> str:
 
 
 def _check_workers(workers: int | None) -> None:
-    from spacerobot.config import InputError
+    from spacerobot._errors import InputError
 
     if workers is not None and workers < 1:
         raise InputError(f"--workers: must be at least 1, got {workers}")
-
-
-def _study_folder(out: str | None, name: str) -> Path:
-    """``--out``, or ``results/<name>`` without it; checked to be a writable folder."""
-    folder = Path(out) if out else Path("results") / _safe_name(name)
-    _check_writable(folder)
-    return folder
-
-
-def _check_writable(out: Path) -> None:
-    from spacerobot.config import InputError
-
-    if out.exists() and not out.is_dir():
-        raise InputError(f"--out: {out} exists and is not a folder; choose another path")
-    probe = out.resolve().parent
-    while not probe.exists():
-        probe = probe.parent
-    if not probe.is_dir():
-        raise InputError(f"--out: {probe} is a file, not a folder; choose another path")
-    if not os.access(probe, os.W_OK):
-        raise InputError(f"--out: cannot write under {probe}; choose a writable folder")
-
-
-def _atomic_dir(out: Path, fill: Callable[[Path], None]) -> None:
-    """Write into a temporary folder beside ``out`` and move it into place when complete."""
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
-    try:
-        fill(tmp)
-        if out.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old.", dir=out.parent))
-            os.replace(out, old / out.name)
-            os.replace(tmp, out)
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            os.replace(tmp, out)
-    finally:
-        if tmp.exists():
-            shutil.rmtree(tmp, ignore_errors=True)
 
 
 if __name__ == "__main__":

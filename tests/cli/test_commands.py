@@ -18,7 +18,13 @@ import pytest
 import spacerobot
 from spacerobot.config import ScenarioFile, load_scenario
 
-RESULT_FILES = ["scenario.toml", "summary.json", "timeseries.csv", "timeseries.parquet"]
+RESULT_FILES = [
+    ".spacerobot",
+    "scenario.toml",
+    "summary.json",
+    "timeseries.csv",
+    "timeseries.parquet",
+]
 SHORT = "name = 'short'\nt_final = 1.0\n"
 
 
@@ -191,14 +197,20 @@ def test_simulate_default_folder_and_name(tmp_path, scenario_file, cli, monkeypa
     assert _names(tmp_path / "results" / "my_run_1") == RESULT_FILES
 
 
-def test_simulate_replaces_an_existing_folder(tmp_path, scenario_file, cli):
-    path = scenario_file("t_final = 0.1\n[outputs]\nformats = ['csv']\n")
+def test_simulate_replaces_its_own_earlier_results(tmp_path, scenario_file, cli):
+    """An earlier run's folder (its marker, only the files it lists) is replaced as a whole."""
+    path = scenario_file("t_final = 0.1\n")
     out = tmp_path / "out"
-    out.mkdir()
-    (out / "stale.txt").write_text("old")
+    assert cli("simulate", path, "--out", out).rc == 0
+    first = (out / ".spacerobot").read_text()
+    path.write_text("t_final = 0.1\n[outputs]\nformats = ['csv']\n")
     run = cli("simulate", path, "--out", out)
     assert run.rc == 0, run.err
-    assert _names(out) == ["scenario.toml", "summary.json", "timeseries.csv"]
+    assert _names(out) == [".spacerobot", "scenario.toml", "summary.json", "timeseries.csv"]
+    assert json.loads((out / ".spacerobot").read_text())["entries"] == [
+        "scenario.toml", "summary.json", "timeseries.csv"
+    ]  # fmt: skip
+    assert (out / ".spacerobot").read_text() != first
     assert _names(tmp_path) == ["out", path.name]
 
 
@@ -218,12 +230,14 @@ def test_failed_write_leaves_nothing_behind(tmp_path, scenario_file, cli, monkey
     with pytest.raises(RuntimeError, match="disk full"):
         cli("simulate", path, "--out", tmp_path / "out")
     assert _names(tmp_path) == [path.name]
-    (tmp_path / "kept").mkdir()
-    (tmp_path / "kept" / "summary.json").write_text("old")
+    monkeypatch.setattr(spacerobot.outputs, "write_run", real)
+    assert cli("simulate", path, "--out", tmp_path / "kept").rc == 0
+    before = {p.name: p.read_bytes() for p in (tmp_path / "kept").iterdir()}
+    monkeypatch.setattr(spacerobot.outputs, "write_run", broken)
     with pytest.raises(RuntimeError, match="disk full"):
         cli("simulate", path, "--out", tmp_path / "kept")
     assert _names(tmp_path) == ["kept", path.name]
-    assert (tmp_path / "kept" / "summary.json").read_text() == "old"
+    assert {p.name: p.read_bytes() for p in (tmp_path / "kept").iterdir()} == before
 
 
 # ----------------------------------------------------------------------------- runtime faults

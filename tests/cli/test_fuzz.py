@@ -5,9 +5,9 @@ Scenario dictionaries start from valid bases (every controller, reference and di
 and are mutated: keys dropped, keys added (random and near-miss names), values replaced by random
 JSON-ish values of random types (nan, inf, huge, negative, zero, strings, lists, nested tables,
 dates), numbers perturbed, ``type`` tags changed, tables swapped for another type's. The budget is
-fixed and the examples are derandomized; they are the same from run to run of one installation,
-but not between an editable and a regular install (Hypothesis mixes in literals of local source
-modules), so no test here depends on which examples are drawn.
+fixed and the examples are derandomized; they repeat from run to run of one installation and test
+selection, but differ between an editable and a regular install (Hypothesis mixes in literals of
+the local source modules it has seen imported), so no test here depends on which are drawn.
 
 Known bugs (each reproduced by an ``xfail(strict=True)`` test in ``test_bad_input.py`` or
 ``test_commands.py``) are kept out of the strategies, and the places say so: finite magnitudes

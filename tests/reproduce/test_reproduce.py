@@ -80,6 +80,17 @@ def test_no_temporary_folder_is_left(quick: tuple[Path, dict[str, Any]]) -> None
     assert sorted(p.name for p in out.parent.iterdir()) == [out.name]
 
 
+def test_the_folder_is_marked_as_a_reproduction(quick: tuple[Path, dict[str, Any]]) -> None:
+    """Its marker lists every entry, so a later reproduction may replace it (and only it)."""
+    from spacerobot.folders import MARKER, read_marker
+
+    out, _ = quick
+    marker = read_marker(out)
+    assert marker is not None and marker.command == "reproduce" and marker.entries is not None
+    written = sorted(str(p.relative_to(out)) for p in out.rglob("*") if p.name != MARKER)
+    assert list(marker.entries) == written
+
+
 def test_figures_are_valid_images(quick: tuple[Path, dict[str, Any]]) -> None:
     out, _ = quick
     for stem in FIGURES:
@@ -256,17 +267,3 @@ def test_progress_line() -> None:
     silent = io.StringIO()
     Progress(1, enabled=False, stream=silent).step("x")
     assert silent.getvalue() == ""
-
-
-def test_move_into_place_replaces_an_old_folder(tmp_path: Path) -> None:
-    from spacerobot.reproduce.run import move_into_place
-
-    out = tmp_path / "out"
-    (out / "figures").mkdir(parents=True)
-    (out / "stale.txt").write_text("old")
-    new = tmp_path / ".out.partial-abc"
-    new.mkdir()
-    (new / "summary.json").write_text("{}")
-    move_into_place(new, out)
-    assert sorted(p.name for p in out.iterdir()) == ["summary.json"]
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]

@@ -2,9 +2,10 @@
 
 The job runs in stages, each a small function: simulate the cases, evaluate them (metrics,
 gamma*, Theorem 4, claims), write the tables, draw the figures and the animation, write
-``summary.json`` and the report. Everything is written into a temporary folder next to the
-target and moved into place only when complete, so an interrupted run never leaves a
-half-written folder under the target name.
+``summary.json`` and the report. Everything is written into a temporary folder and swapped in
+for the target only when complete (:func:`spacerobot.folders.write_results`), so an interrupted
+run never leaves a half-written folder under the target name, and a folder holding files
+spacerobot did not write is never replaced without ``force``.
 
 Output layout::
 
@@ -25,8 +26,6 @@ import functools
 import json
 import math
 import platform
-import shutil
-import tempfile
 import time
 from collections.abc import Callable, Iterator, Mapping
 from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
@@ -36,7 +35,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from spacerobot import __version__, dynamics
+from spacerobot import __version__, dynamics, folders
+from spacerobot._terminal import printable
 from spacerobot.reproduce import evaluation
 from spacerobot.reproduce.cases import PAPER_CASE_IDS, CaseSpec, case_specs, gains_of
 from spacerobot.reproduce.claims import evaluate_claims
@@ -45,7 +45,7 @@ from spacerobot.reproduce.parameters import parameter_rows
 from spacerobot.reproduce.progress import Progress
 from spacerobot.simulation.closed_loop import SimulationResult, simulate
 
-__all__ = ["FULL", "QUICK", "SIM_THREADS", "Settings", "move_into_place", "run"]
+__all__ = ["FULL", "QUICK", "SIM_THREADS", "Settings", "run"]
 
 Array = NDArray[np.float64]
 
@@ -355,40 +355,28 @@ def _write_outputs(
     (tmp / "report.html").write_text(render_html(blocks, tmp))
 
 
-def move_into_place(tmp: Path, out: Path) -> None:
-    """Replace ``out`` by the finished folder ``tmp`` (an old ``out`` is removed afterwards).
-
-    Parameters
-    ----------
-    tmp : Path
-        The complete output, a folder next to ``out``.
-    out : Path
-        The target; an existing file or folder there is replaced.
-    """
-    old = None
-    if out.exists():
-        old = out.with_name(f".{out.name}.old-{tmp.name.rsplit('-', 1)[-1]}")
-        out.rename(old)
-    tmp.rename(out)
-    if old is not None and old.is_dir():
-        shutil.rmtree(old)
-    elif old is not None:
-        old.unlink()
-
-
 def run(
-    out: str | Path = "reproduce-paper2015", *, quick: bool = False, progress: bool = True
+    out: str | Path = "reproduce-paper2015",
+    *,
+    quick: bool = False,
+    progress: bool = True,
+    force: bool = False,
 ) -> dict[str, Any]:
     """Reproduce the paper: simulate its cases and write figures, data, summary and report.
 
     Parameters
     ----------
     out : str or Path
-        Target folder (replaced if it exists). Default ``./reproduce-paper2015``.
+        Target folder, default ``./reproduce-paper2015``. It may be new, empty or an earlier
+        reproduction (replaced atomically, see :mod:`spacerobot.folders`); a folder holding
+        anything else is refused before any work, unless ``force``. A symlink writes into its
+        target.
     quick : bool
         Shorter runs (10 s paper cases), lower-resolution figures and a small animation.
     progress : bool
         Print a progress line (step i/N and the current task) on stderr.
+    force : bool
+        Replace ``out`` even if it holds files spacerobot did not write there.
 
     Returns
     -------
@@ -397,18 +385,22 @@ def run(
         disturbance, initial_condition, metrics, ...), ``gamma_star``, ``bounds``,
         ``theorem4``, ``claims`` and ``files``.
 
+    Raises
+    ------
+    InputError
+        For an ``out`` that may not be replaced, or a file-system failure (full disk, no
+        permission); an earlier reproduction there is then intact.
+
     References
     ----------
     Zhang et al. (2015), section 4; design specification sections 5.4 and 6.
     """
     settings = QUICK if quick else FULL
-    target = Path(out).resolve()
-    target.parent.mkdir(parents=True, exist_ok=True)
+    folders.check_target(out, command="reproduce", force=force)  # before any work
     specs = case_specs(settings.t_final, settings.t_long)
     bar = Progress(_n_steps(len(specs)), enabled=progress)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.partial-", dir=target.parent))
-    tmp.chmod(0o755)  # mkdtemp makes it private
-    try:
+
+    def fill(tmp: Path) -> None:
         outputs = _Outputs(tmp, settings, specs)
         finished: dict[str, _Run] = {}
         _execute(specs, outputs.tasks(finished), finished, bar)
@@ -419,9 +411,8 @@ def run(
         summary["files"] = outputs.file_lists()
         figs = sorted(outputs.figures, key=lambda f: f["stem"])
         _write_outputs(tmp, summary, figs, bar)
-        move_into_place(tmp, target)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    bar.finish(f"wrote {target}")
-    return json.loads((target / "summary.json").read_text())
+
+    target = folders.write_results(out, fill, command="reproduce", run="paper2015", force=force)
+    bar.finish(f"wrote {printable(target)}")
+    result: dict[str, Any] = json.loads((target / "summary.json").read_text())
+    return result

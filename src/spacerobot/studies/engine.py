@@ -23,6 +23,7 @@ from typing import Any
 import pandas as pd
 
 from spacerobot.config import InputError, scenario_from_dict, scenario_to_dict
+from spacerobot.folders import open_workspace
 from spacerobot.studies.spec import RunSpec, expand, load_study, scenario_dict_of, study_hash
 from spacerobot.studies.store import ResultStore
 
@@ -140,6 +141,7 @@ def run_study(
     scheduler: str | None = None,
     resume: bool = False,
     progress: bool = True,
+    force: bool = False,
 ) -> pd.DataFrame:
     """Run (or carry on) a study and write its results folder.
 
@@ -158,6 +160,8 @@ def run_study(
         Carry on a study whose store exists (required when it does).
     progress : bool
         Show a live progress bar on stderr.
+    force : bool
+        Start afresh in ``out`` even if it holds other files or an earlier study (replaced).
 
     Returns
     -------
@@ -168,9 +172,10 @@ def run_study(
     out = Path(out)
     runs = expand(spec, base)
     fingerprint = study_hash(spec, base)
-    db = out / "store.sqlite"
     if scheduler is not None:  # reach the cluster before anything is written
         _executor(1, scheduler)[1]()
+    out = open_workspace(out, command="study", run=spec.name, force=force, resume=resume)
+    db = out / "store.sqlite"
     if db.exists() and not resume:
         raise InputError(
             f"--out: {out} already holds a study; pass --resume to carry on, or choose another folder"

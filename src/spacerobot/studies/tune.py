@@ -42,8 +42,10 @@ import pandas as pd
 import pydantic
 from pydantic import BaseModel, ConfigDict, Field
 
+from spacerobot._terminal import printable
 from spacerobot._toml import read_toml
 from spacerobot.config import InputError, _one_line
+from spacerobot.folders import open_workspace
 from spacerobot.studies.spec import RunSpec, StudySpec, _base_dict
 
 __all__ = ["TuneSpec", "load_tune", "run_tune"]
@@ -189,9 +191,11 @@ def run_tune(
     scheduler: str | None = None,
     resume: bool = False,
     progress: bool = True,
+    force: bool = False,
 ) -> dict[str, Any]:
     """Tune gains; writes ``results.parquet``/``results.csv`` (every evaluation), ``best.json``
-    and ``store.sqlite`` into ``out``; returns the best evaluation."""
+    and ``store.sqlite`` into ``out``; returns the best evaluation. ``out`` must be new, empty or
+    an earlier tuning run's folder (``force`` replaces anything else, and starts afresh)."""
     from scipy.optimize import differential_evolution
 
     from spacerobot.analysis import model_bounds
@@ -204,7 +208,7 @@ def run_tune(
         raise InputError(
             f"objective: unknown metric {spec.objective!r}; choose one of {', '.join(_METRICS)}"
         )
-    out = Path(out)
+    out = open_workspace(out, command="tune", run=spec.name, force=force, resume=resume)
     db = out / "store.sqlite"
     if db.exists() and not resume:
         raise InputError(
@@ -264,7 +268,7 @@ def run_tune(
                 scores[j] = _score(spec, cache[rid])
         if progress:
             print(
-                f"\r{spec.name}: {len(cache)} evaluations, best {min((_score(spec, r) for r in cache.values()), default=math.inf):.6g}",
+                f"\r{printable(spec.name)}: {len(cache)} evaluations, best {min((_score(spec, r) for r in cache.values()), default=math.inf):.6g}",
                 end="",
                 file=sys.stderr,
             )
