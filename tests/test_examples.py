@@ -93,3 +93,15 @@ def test_study_and_tuning_examples_load(path, capsys):
     err = capsys.readouterr().err
     assert len(err.splitlines()) == 1 and str(path) in err and "base" in err
     assert not Path("unused").exists()
+
+
+def test_readme_quickstart_runs(tmp_path, monkeypatch):
+    """The README's Python quickstart runs as written (it is the users' first contact)."""
+    import re
+
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+    blocks = re.findall(r"```python\n(.*?)```", readme, flags=re.S)
+    assert blocks, "the README has no Python quickstart"
+    monkeypatch.chdir(tmp_path)
+    for code in blocks:
+        exec(compile(code, "README.md", "exec"), {})

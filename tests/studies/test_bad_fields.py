@@ -114,7 +114,7 @@ BAD_STUDIES = {
     "override through a number": ({"overrides": {"controller.k1.x": 1.0}}, "overrides.controller.k1.x"),
     "grid through a number": ({"grid": {"controller.k1.x": [1.0]}}, "grid.controller.k1.x"),
     "base a folder": ({"base": "a_folder"}, "is a folder"),
-    "base a binary file": ({"base": "binary.toml"}, "not a text file"),
+    "base a binary file": ({"base": "binary.toml"}, "is a binary file"),
     "uniform over +-1.7e308": ({"random": {"samples": 2, "controller.k1": {**DIST, "low": -HUGE, "high": HUGE}}}, "random.controller.k1: low"),
     "loguniform to 1.7e308": ({"random": {"samples": 2, "controller.k1": {**DIST, "dist": "loguniform", "high": HUGE}}}, "random.controller.k1: high"),
     "normal of std 1.7e308": ({"random": {"samples": 2, "controller.k1": {"dist": "normal", "mean": 1.0, "std": HUGE}}}, "random.controller.k1: std"),
@@ -155,7 +155,7 @@ BAD_TUNES = {
     "q2 range of 1e300 degrees": (_tune({"controller.k1": K1}, constraints={"q2_range_deg": [-1e300, 1e300]}), "constraints.q2_range_deg[0]"),
     "constraint bound true": (_tune({"controller.k1": K1}, constraints={"max_abs_tau": True}), "constraints.max_abs_tau"),
     "base a folder": (_tune({"controller.k1": K1}, base="a_folder"), "is a folder"),
-    "base a binary file": (_tune({"controller.k1": K1}, base="binary.toml"), "not a text file"),
+    "base a binary file": (_tune({"controller.k1": K1}, base="binary.toml"), "is a binary file"),
     "parameter 1500 parts deep": (_tune({DEEP: K1}), f"parameters.{DEEP[:57]}...: {TOO_DEEP}"),
 }  # fmt: skip
 
@@ -169,7 +169,7 @@ def test_bad_tune_fields_are_one_line(case, files, cli, one_line_error):
 def test_an_unreadable_tune_file_is_one_line(tmp_path, cli, one_line_error):
     (tmp_path / "folder.toml").mkdir()
     (tmp_path / "binary.toml").write_bytes(b"\xff\xfe\x00" * 100)
-    for path, needle in ((tmp_path / "folder.toml", "cannot be read"),
+    for path, needle in ((tmp_path / "folder.toml", "is a folder"),
                          (tmp_path / "binary.toml", "not UTF-8")):  # fmt: skip
         _refused(cli, one_line_error, "tune", path, needle)
 

@@ -213,4 +213,4 @@ def test_a_second_run_on_the_folder_is_refused_and_the_first_finishes(
     assert_same_results(pd.read_parquet(out / "results.parquet"), expected)
     assert len(stored_rows(out / "store.sqlite")) == N_RUNS
     left = sorted(p.name for p in out.iterdir() if p.name.startswith("."))
-    assert left == [], f"left behind: {left}"
+    assert left == [".spacerobot"], f"left behind: {left}"  # only the results folder's marker

@@ -11,16 +11,10 @@ from __future__ import annotations
 import difflib
 from typing import Any
 
+from spacerobot._errors import InputError
+from spacerobot._terminal import printable
+
 __all__ = ["InputError", "first_line", "one_line", "printable"]
-
-
-class InputError(ValueError):
-    """Bad input: the message is one line naming the field and the fix."""
-
-
-def printable(text: str) -> str:
-    """Text on one line: control characters (and other unprintable ones) escaped."""
-    return text.encode("unicode_escape").decode("ascii") if not text.isprintable() else text
 
 
 def first_line(text: str) -> str:

@@ -13,13 +13,13 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import tomllib
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pydantic
 
+from spacerobot._toml import read_toml
 from spacerobot.config import schema as S
 from spacerobot.config.errors import InputError, first_line, one_line
 from spacerobot.disturbances import (
@@ -63,7 +63,7 @@ def load_scenario(path: str | Path) -> tuple[Scenario, S.ScenarioFile]:
         One line: ``FILE: FIELD: what is wrong; how to fix it``.
     """
     p = Path(path)
-    raw = _read(p)
+    raw = read_toml(p, "scenario")
     study_keys = sorted(_STUDY_KEYS & set(raw))
     if study_keys:
         raise InputError(
@@ -74,23 +74,6 @@ def load_scenario(path: str | Path) -> tuple[Scenario, S.ScenarioFile]:
         return scenario_from_dict(raw, base_dir=p.parent)
     except InputError as exc:
         raise InputError(f"{p}: {exc}") from None
-
-
-def _read(p: Path) -> dict[str, Any]:
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(f"{p}: no such file; check the path") from None
-    except IsADirectoryError:
-        raise InputError(f"{p}: is a folder, not a scenario file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{p}: cannot be read as UTF-8 text ({type(exc).__name__})") from None
-    try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{p}: malformed TOML: {first_line(str(exc))}") from None
-    except RecursionError:
-        raise InputError(f"{p}: nested too deeply to read; flatten the file") from None
 
 
 def scenario_from_dict(

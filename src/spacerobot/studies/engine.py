@@ -31,6 +31,7 @@ from typing import Any
 import pandas as pd
 
 from spacerobot.config import InputError, scenario_from_dict, scenario_to_dict
+from spacerobot.folders import adopt, open_workspace
 from spacerobot.studies._files import folder_lock, write_atomic
 from spacerobot.studies.spec import RunSpec, expand, load_study, scenario_dict_of, study_hash
 from spacerobot.studies.store import ResultStore, StoreError
@@ -196,6 +197,7 @@ def run_study(
     scheduler: str | None = None,
     resume: bool = False,
     progress: bool = True,
+    force: bool = False,
 ) -> pd.DataFrame:
     """Run (or carry on) a study and write its results folder.
 
@@ -215,6 +217,8 @@ def run_study(
         Carry on a study whose store exists (required when it does).
     progress : bool
         Show a live progress bar on stderr.
+    force : bool
+        Start afresh in ``out`` even if it holds other files or an earlier study (replaced).
 
     Returns
     -------
@@ -232,8 +236,10 @@ def run_study(
     runs = expand(spec, base)
     if scheduler is not None:  # reach the cluster before anything is written
         _executor(1, scheduler)[1]()
+    out = open_workspace(out, command="study", run=spec.name, force=force, resume=resume)
     with folder_lock(out):
         store = _open_store(out, study_hash(spec, base), resume, "a study")
+        adopt(out, command="study", run=spec.name)
         try:
             done = store.done()
             todo = [r for r in runs if r.run_id not in done]

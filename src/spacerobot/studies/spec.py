@@ -32,7 +32,6 @@ import hashlib
 import itertools
 import json
 import math
-import tomllib
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -40,6 +39,7 @@ import numpy as np
 import pydantic
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, Strict
 
+from spacerobot._toml import read_toml
 from spacerobot.config.errors import InputError
 from spacerobot.config.errors import one_line as _one_line
 from spacerobot.config.load import scenario_from_dict
@@ -197,14 +197,7 @@ def load_study(path: str | Path) -> tuple[StudySpec, dict[str, Any]]:
         One line naming the file and field.
     """
     p = Path(path)
-    try:
-        raw = tomllib.loads(p.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError(f"{p}: no such file; check the path") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{p}: malformed TOML: {exc}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{p}: cannot be read ({type(exc).__name__})") from None
+    raw = read_toml(p, "study")
     try:
         spec = StudySpec.model_validate(raw)
         base = _base_dict(spec, p.parent)
@@ -239,24 +232,12 @@ def _base_dict(spec: StudySpec, folder: Path) -> dict[str, Any]:
 
 def _read_base(file: Path) -> dict[str, Any]:
     """The scenario table of a base scenario file; one-line errors for what cannot be read."""
+    if not file.exists() and not file.is_symlink():
+        raise InputError(f"base: no scenario file {file} (nor a paper case C1..C6)")
     try:
-        return tomllib.loads(file.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError(f"base: no scenario file {file} (nor a paper case C1..C6)") from None
-    except IsADirectoryError:
-        raise InputError(
-            f"base: {file} is a folder; give a scenario TOML file or a paper case C1..C6"
-        ) from None
-    except UnicodeDecodeError:
-        raise InputError(
-            f"base: {file} is not a text file (not UTF-8); give a scenario TOML file"
-        ) from None
-    except OSError as exc:
-        raise InputError(
-            f"base: {file} cannot be read ({exc.strerror or type(exc).__name__}); check it"
-        ) from None
-    except ValueError as exc:  # tomllib.TOMLDecodeError, or an integer of too many digits
-        raise InputError(f"base: {file}: malformed TOML: {exc}") from None
+        return read_toml(file, "scenario")
+    except InputError as exc:
+        raise InputError(f"base: {exc}") from None
 
 
 #: The most parts of a dotted field (``disturbance.0.amplitude`` has 3).

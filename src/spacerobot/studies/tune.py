@@ -33,7 +33,6 @@ import hashlib
 import json
 import math
 import sys
-import tomllib
 from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -43,8 +42,11 @@ import pandas as pd
 import pydantic
 from pydantic import BaseModel, ConfigDict, Field, Strict, StrictBool
 
+from spacerobot._terminal import printable
+from spacerobot._toml import read_toml
 from spacerobot.config.errors import InputError
 from spacerobot.config.errors import one_line as _one_line
+from spacerobot.folders import adopt, open_workspace
 from spacerobot.studies.spec import (
     Number,
     RunSpec,
@@ -165,16 +167,7 @@ def load_tune(path: str | Path) -> tuple[TuneSpec, dict[str, Any]]:
         One line naming the file and the field.
     """
     p = Path(path)
-    try:
-        raw = tomllib.loads(p.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError(f"{p}: no such file; check the path") from None
-    except ValueError as exc:  # tomllib.TOMLDecodeError, or an integer of too many digits
-        if isinstance(exc, UnicodeDecodeError):
-            raise InputError(f"{p}: cannot be read (not UTF-8 text)") from None
-        raise InputError(f"{p}: malformed TOML: {exc}") from None
-    except OSError as exc:
-        raise InputError(f"{p}: cannot be read ({exc.strerror or type(exc).__name__})") from None
+    raw = read_toml(p, "tuning")
     try:
         spec = TuneSpec.model_validate(raw)
         _check_size(spec)
@@ -295,9 +288,11 @@ def run_tune(
     scheduler: str | None = None,
     resume: bool = False,
     progress: bool = True,
+    force: bool = False,
 ) -> dict[str, Any]:
     """Tune gains; writes ``results.parquet``/``results.csv`` (every evaluation), ``best.json``
-    and ``store.sqlite`` into ``out``; returns the best evaluation.
+    and ``store.sqlite`` into ``out``; returns the best evaluation. ``out`` must be new, empty or
+    an earlier tuning run's folder (``force`` replaces anything else, and starts afresh).
 
     Parameters
     ----------
@@ -314,6 +309,8 @@ def run_tune(
         Carry on a tuning run whose store exists (required when it does).
     progress : bool
         Show a progress line on stderr.
+    force : bool
+        Start afresh in ``out`` even if it holds other files or an earlier tuning run.
 
     Raises
     ------
@@ -325,9 +322,9 @@ def run_tune(
     from spacerobot.studies.engine import _executor, _open_store, _write_tables
 
     spec, base = load_tune(path)
-    out = Path(out)
     if scheduler is not None:  # reach the cluster before anything is written
         _executor(1, scheduler)[1]()
+    out = open_workspace(out, command="tune", run=spec.name, force=force, resume=resume)
     fingerprint = hashlib.sha256(
         json.dumps(
             {"tune": spec.model_dump(mode="json"), "base": base}, sort_keys=True, default=str
@@ -335,6 +332,7 @@ def run_tune(
     ).hexdigest()[:16]
     with folder_lock(out):
         store = _open_store(out, fingerprint, resume, "a tuning run")
+        adopt(out, command="tune", run=spec.name)
         try:
             frame, cache = _search(spec, base, store, workers, scheduler, progress)
         finally:
@@ -409,7 +407,7 @@ def _search(
                 scores[j] = _score(spec, cache[rid])
         if progress:
             best = min((_score(spec, r) for r in cache.values()), default=math.inf)
-            print(f"\r{spec.name}: {len(cache)} evaluations, best {best:.6g}", end="",
+            print(f"\r{printable(spec.name)}: {len(cache)} evaluations, best {best:.6g}", end="",
                   file=sys.stderr)  # fmt: skip
         return scores
 
