@@ -98,6 +98,14 @@ def _frame(
     return img
 
 
+def _save_gif(path: Path, images: list[Image.Image], fps: float) -> Path:
+    """Write frames as a looping GIF at ``fps`` frames per second."""
+    images[0].save(
+        path, save_all=True, append_images=images[1:], duration=round(1000 / fps), loop=0
+    )
+    return path
+
+
 def write_gif(
     path: Path,
     robot: PlanarRobot,
@@ -146,10 +154,7 @@ def write_gif(
             _SUPER,
         )
         images.append(img.resize((size, size), Image.Resampling.LANCZOS))
-    images[0].save(
-        path, save_all=True, append_images=images[1:], duration=round(1000 / fps), loop=0
-    )
-    return path
+    return _save_gif(path, images, fps)
 
 
 # --------------------------------------------------------------------------- spatial robots
@@ -238,10 +243,7 @@ def write_spatial_gif(
             g.ellipse((p[0] - r, p[1] - r, p[0] + r, p[1] + r), fill=(255, 127, 14))
         g.text((4 * w, 4 * w), f"t = {float(t[k]):5.2f} s", fill=(0, 0, 0), font_size=11 * w)
         images.append(img.resize((size, size), Image.Resampling.LANCZOS))
-    images[0].save(
-        path, save_all=True, append_images=images[1:], duration=round(1000 / fps), loop=0
-    )
-    return path
+    return _save_gif(path, images, fps)
 
 
 def write_animation(path: Path, result: Any, **options: Any) -> Path:

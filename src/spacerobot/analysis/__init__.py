@@ -10,8 +10,7 @@ Zhang et al. (2015), eqs. (19), (20), (31), (32); design specification sections 
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from spacerobot._lazy import lazy
 
 _EXPORTS = {
     "GammaReport": "gamma", "gamma_star": "gamma", "ridge_weights": "gamma",
@@ -23,8 +22,4 @@ _EXPORTS = {
 __all__ = sorted(_EXPORTS)
 
 
-def __getattr__(name: str) -> Any:
-    module = _EXPORTS.get(name)
-    if module is None:
-        raise AttributeError(f"module 'spacerobot.analysis' has no attribute {name!r}")
-    return getattr(importlib.import_module(f"spacerobot.analysis.{module}"), name)
+__getattr__ = lazy(__name__, {k: f"spacerobot.analysis.{v}" for k, v in _EXPORTS.items()})

@@ -12,8 +12,7 @@ pydantic nor the schema.
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from spacerobot._lazy import lazy
 
 _EXPORTS = {
     "InputError": "errors",
@@ -28,8 +27,4 @@ _EXPORTS = {
 __all__ = sorted(_EXPORTS)
 
 
-def __getattr__(name: str) -> Any:
-    module = _EXPORTS.get(name)
-    if module is None:
-        raise AttributeError(f"module 'spacerobot.config' has no attribute {name!r}")
-    return getattr(importlib.import_module(f"spacerobot.config.{module}"), name)
+__getattr__ = lazy(__name__, {k: f"spacerobot.config.{v}" for k, v in _EXPORTS.items()})

@@ -24,11 +24,11 @@ from numba import njit, prange
 from numpy.typing import NDArray
 
 from spacerobot.control.controllers import CNNL2Controller
-from spacerobot.disturbances import fault_tables
 from spacerobot.planar import _loop as _cl
 from spacerobot.planar import dynamics, layout
 from spacerobot.simulation._shared import (
     STATUS,
+    stage_tables,
     stop_message,
     stop_messages,
     stop_options,
@@ -104,13 +104,7 @@ def prepare(s: Scenario) -> Prepared:
     """Tabulate and pack a scenario for the compiled loop (stage grid t_j = j dt / 2)."""
     n = s.robot.n_joints
     steps = s.n_steps
-    tj = np.arange(2 * steps + 1) * (0.5 * s.dt)
-    ref = np.ascontiguousarray(s.reference.evaluate(tj), dtype=np.float64)
-    if s.disturbance is None:
-        taud = np.zeros((tj.size, n))
-    else:
-        taud = np.ascontiguousarray(s.disturbance.evaluate(tj, n), dtype=np.float64)
-    eff, bias = fault_tables(s.faults, tj, n)
+    ref, taud, eff, bias = stage_tables(s)
     ctrl = s.controller
     L = layout.network_size(ctrl, n)
     p_inputs, ip = 0, np.zeros(layout.IP_SIZE)
@@ -120,8 +114,8 @@ def prepare(s: Scenario) -> Prepared:
     offsets, spans, width = layout.log_layout(n, L, s.log_theta and L > 0, s.log_weights and L > 0)
     return Prepared(
         pt=s.true_robot.packed.copy(), pn=s.robot.packed.copy(), cp=layout.pack_controller(ctrl),
-        ip=ip, so=stop_options(s), ref=ref, taud=taud, eff=np.ascontiguousarray(eff),
-        bias=np.ascontiguousarray(bias), x0=initial_state(s, ref[0]), L=L, p_inputs=p_inputs,
+        ip=ip, so=stop_options(s), ref=ref, taud=taud, eff=eff, bias=bias,
+        x0=initial_state(s, ref[0]), L=L, p_inputs=p_inputs,
         offsets=offsets, spans=spans, width=width, n_rows=steps // s.log_every + 1,
     )  # fmt: skip
 

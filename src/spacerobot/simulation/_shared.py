@@ -38,6 +38,31 @@ def vector(name: str, value: ArrayLike, size: int) -> Array:
     return arr
 
 
+def stage_tables(s: Any, rows: int | None = None) -> tuple[Array, Array, Array, Array]:
+    """The time-only signals of scenario ``s`` on the RK4 stage grid ``t_j = j dt / 2``:
+    the reference (T, 4, dim), the disturbance (T, n) and the actuator-fault effectiveness and
+    bias (T, n), for the ``rows`` first stage times (default all ``2 n_steps + 1``).
+
+    Raises
+    ------
+    ValueError
+        If a disturbance returns a table of the wrong shape.
+    """
+    from spacerobot.disturbances import fault_tables
+
+    n = s.robot.n_joints
+    tj = np.arange(2 * s.n_steps + 1 if rows is None else rows) * (0.5 * s.dt)
+    ref = np.ascontiguousarray(s.reference.evaluate(tj), dtype=np.float64)
+    if s.disturbance is None:
+        taud = np.zeros((tj.size, n))
+    else:
+        taud = np.ascontiguousarray(s.disturbance.evaluate(tj, n), dtype=np.float64)
+        if taud.shape != (tj.size, n):
+            raise ValueError(f"disturbance: evaluate returned shape {taud.shape}")
+    eff, bias = fault_tables(s.faults, tj, n)
+    return ref, taud, np.ascontiguousarray(eff), np.ascontiguousarray(bias)
+
+
 def stop_options(s: Any) -> Array:
     """The ``SO_*`` vector of scenario ``s`` (dt, limits, thresholds)."""
     so = np.zeros(SO_SIZE)

@@ -33,6 +33,7 @@ from spacerobot.control.controllers import CNNL2Controller
 from spacerobot.disturbances import fault_tables
 from spacerobot.simulation._shared import (
     STATUS,
+    stage_tables,
     stop_message,
     stop_messages,
     stop_options,
@@ -181,15 +182,7 @@ class Prepared:
 def prepare(s: Scenario, *, tables: bool = True) -> Prepared:
     """Tabulate and pack a scenario for the compiled loop (``tables=False``: one row, t = 0)."""
     n, m = s.robot.n_joints, s.task_dim
-    tj = np.arange(2 * s.n_steps + 1 if tables else 1) * (0.5 * s.dt)
-    ref = np.ascontiguousarray(s.reference.evaluate(tj), dtype=np.float64)
-    if s.disturbance is None:
-        taud = np.zeros((tj.size, n))
-    else:
-        taud = np.ascontiguousarray(s.disturbance.evaluate(tj, n), dtype=np.float64)
-        if taud.shape != (tj.size, n):
-            raise ValueError(f"disturbance: evaluate returned shape {taud.shape}")
-    eff, bias = fault_tables(s.faults, tj, n)
+    ref, taud, eff, bias = stage_tables(s, None if tables else 1)
     c = s.controller
     input_map = c.input_map if isinstance(c, CNNL2Controller) else CNNL2Controller().input_map
     offsets, spans, width = layout.log_layout(n, m)
@@ -197,8 +190,7 @@ def prepare(s: Scenario, *, tables: bool = True) -> Prepared:
     return Prepared(
         pt=_packed(s.true_robot), pn=_packed(s.robot), tk=_task_vector(s, q0),
         cp=layout.pack_controller(c), ip=layout.pack_inputs(input_map, s.reference.scale),
-        so=stop_options(s), ref=ref, taud=taud, eff=np.ascontiguousarray(eff),
-        bias=np.ascontiguousarray(bias), x0=initial_state(s), L=layout.network_size(c, n, m),
+        so=stop_options(s), ref=ref, taud=taud, eff=eff, bias=bias, x0=initial_state(s), L=layout.network_size(c, n, m),
         offsets=offsets, spans=spans, width=width,
     )  # fmt: skip
 
