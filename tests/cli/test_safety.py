@@ -295,6 +295,7 @@ def test_every_print_site_goes_through_echo():
 
 # -------------------------------------------------------------------------------- start-up
 
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 HEAVY = ("numpy", "numba", "pydantic", "pandas", "scipy", "matplotlib", "pyarrow")
 
 
@@ -341,10 +342,24 @@ def test_version_and_help_import_nothing_heavy(argv):
                           timeout=120, check=True)  # fmt: skip
     seen = json.loads(proc.stderr)
     assert seen["after"] == seen["before"]  # nothing heavy beyond what `import spacerobot` did
-    if seen["before"]:
-        pytest.xfail(f"`import spacerobot` itself imports {seen['before']} (lazy top-level "
-                     "imports are the lead's part of issue 10)")  # fmt: skip
-    assert seen["after"] == []
+    assert seen["before"] == [] and seen["after"] == []
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [["list"], ["schema"], ["validate", str(EXAMPLES / "paper_C1.toml")],
+     ["validate", str(EXAMPLES / "spatial_sat7.toml")]],
+    ids=["list", "schema", "validate-planar", "validate-spatial"],
+)  # fmt: skip
+def test_light_commands_compile_nothing(argv):
+    """Issue 10: ``list``, ``schema`` and ``validate`` (both kinds) import neither numba nor a
+    compiled kernel (numpy and pydantic they need)."""
+    compiled = ("numba", "spacerobot.planar._kernels", "spacerobot.spatial._kernels", "scipy")
+    code = _PROBE.format(heavy=compiled, argv=argv)
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120, check=True)  # fmt: skip
+    seen = json.loads(proc.stderr.splitlines()[-1])
+    assert seen["after"] == [], seen
 
 
 # --------------------------------------------------------------------------------- Ctrl-C
