@@ -54,6 +54,9 @@ def test_example_validates_and_runs(path, tmp_path, capsys):
     run = path
     if path.stem != FULL_LENGTH:
         raw = tomllib.loads(path.read_text(encoding="utf-8"))
+        robot = raw.get("robot", {})
+        if "urdf" in robot:  # the copy lives elsewhere: name the URDF by its absolute path
+            robot["urdf"] = str((path.parent / robot["urdf"]).resolve())
         run = tmp_path / path.name
         run.write_text(tomli_w.dumps({**raw, "t_final": SHORT_T}), encoding="utf-8")
     argv = ["simulate", str(run), "--out", str(out)]

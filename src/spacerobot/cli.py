@@ -257,6 +257,9 @@ def _validate(args: argparse.Namespace) -> int:
     echo(f"{args.scenario}: valid ({scenario.name}: {scenario.kind} {scenario.robot.name}, "
          f"{scenario.controller.name}, {scenario.reference.name}, {scenario.t_final:g} s at "
          f"dt = {scenario.dt:g} s)")  # fmt: skip
+    report = getattr(scenario.robot, "load_report", None)
+    if report is not None:  # a URDF robot: what the loader merged, locked or ignored
+        echo(report.summary())
     return EXIT_OK
 
 

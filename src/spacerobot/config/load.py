@@ -361,6 +361,11 @@ def _urdf_robot(r: Any, base_dir: Path) -> Any:
     path = Path(r.urdf)
     if not path.is_absolute():
         path = base_dir / path
+    if not path.is_file():
+        raise InputError(
+            f"robot.urdf: no URDF file at {path} (a relative path is taken from the scenario "
+            "file's folder); check the path"
+        )
     options: dict[str, Any] = {"base_link": r.base_link}
     if r.tool is not None:
         options["tool"] = r.tool
