@@ -49,31 +49,34 @@ __all__ = [
 ]
 
 Array = NDArray[np.float64]
-_ENGINES: dict[str, ModuleType] = {}
+#: The dynamics module of each robot class seen so far (one dict lookup per call).
+_BY_TYPE: dict[type, ModuleType] = {}
 
 
 def _engine(robot: Any, **spatial_options: Any) -> ModuleType:
     """The dynamics module of ``robot``'s engine; planar robots refuse spatial options."""
-    if isinstance(robot, PlanarRobot):
+    module = _BY_TYPE.get(type(robot)) or _resolve(robot)
+    if spatial_options and isinstance(robot, PlanarRobot):
         for name, (value, default) in spatial_options.items():
             if value != default:
                 raise ValueError(
                     f"{name}: applies to spatial robots only (a planar robot has one "
                     "end-effector); leave it out"
                 )
-        return _module("planar")
-    from spacerobot.spatial.model import SpatialRobot
-
-    if not isinstance(robot, SpatialRobot):
-        raise ValueError(f"robot: expected a PlanarRobot or a SpatialRobot, got {robot!r}")
-    return _module("spatial")
+    return module
 
 
-def _module(kind: str) -> ModuleType:
-    """spacerobot.<kind>.dynamics, imported once."""
-    module = _ENGINES.get(kind)
-    if module is None:
-        module = _ENGINES[kind] = importlib.import_module(f"spacerobot.{kind}.dynamics")
+def _resolve(robot: Any) -> ModuleType:
+    """Import the engine of ``robot``'s class and remember it."""
+    if isinstance(robot, PlanarRobot):
+        kind = "planar"
+    else:
+        from spacerobot.spatial.model import SpatialRobot
+
+        if not isinstance(robot, SpatialRobot):
+            raise ValueError(f"robot: expected a PlanarRobot or a SpatialRobot, got {robot!r}")
+        kind = "spatial"
+    module = _BY_TYPE[type(robot)] = importlib.import_module(f"spacerobot.{kind}.dynamics")
     return module
 
 
