@@ -1,10 +1,23 @@
-"""The paper's claims (spec section 6) and their verdicts, computed from the simulated numbers.
+"""The paper's claims (spec section 6), each with a rule fixed before the data, and their verdicts.
 
-Every verdict is a rule over the case metrics of ``summary.json`` (and, for the L2 claim, the
-Theorem 4 rows): nothing here is written by hand, and each claim's ``evidence`` carries its rule
-and the numbers it used, so anyone can recompute it from the summary.
+Every claim is a :class:`~spacerobot.reproduce.rules.ClaimRule` defined below, with its
+thresholds as module constants: the metric, the settings compared draw by draw over the Monte
+Carlo population (random plants, every mass and inertia x U(1 - delta, 1 + delta), the same
+plant j in every setting), the statistic (the median unless stated), the comparison and the
+threshold. :func:`evaluate_claims` estimates each test with a seeded 95 % bootstrap interval,
+decides it (``rules.Test.outcome``), and writes the conclusion from the numbers and the
+outcomes; the paper's nominal plant (one run per setting) is decided by the same rule and shown
+beside it, without deciding anything.
 
-Verdicts are exactly ``"holds"``, ``"holds only under a condition"`` and ``"does not hold"``.
+Settings (the case ids of :mod:`spacerobot.reproduce.cases`, on the Monte Carlo plants)
+-------------------------------------------------------------------------------------
+C1, C2, C3, C4, C5 : the paper's gain cases with its tau_d; C6: C1 without tau_d; C1_visible:
+C1 with the visible disturbance; C1_rest, C4_rest: from rest; C1_nocnn_rest: C1 from rest
+without the networks; C6_long: C6 over the long horizon (a subset of the plants); C6_ideal:
+p_true = p_nom (one run: there is no population without model uncertainty).
+
+Verdicts are exactly ``"holds"``, ``"holds only under a condition"``, ``"does not hold"`` and
+``"inconclusive"`` (the interval straddles the threshold).
 
 References
 ----------
@@ -14,418 +27,593 @@ Zhang et al. (2015), section 4 and Theorem 4; design specification sections 5.2,
 from __future__ import annotations
 
 import dataclasses
-import itertools
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
+
+from spacerobot.analysis.bootstrap import Estimate
+from spacerobot.reproduce.rules import (
+    CONDITIONAL,
+    DOES_NOT_HOLD,
+    FAIL,
+    HOLDS,
+    INCONCLUSIVE,
+    PASS,
+    VERDICTS,
+    ClaimRule,
+    Decision,
+    Group,
+    Samples,
+    Test,
+    fmt_quantity,
+    verdict_of,
+)
 
 __all__ = [
     "CONDITIONAL",
     "DOES_NOT_HOLD",
     "HOLDS",
+    "INCONCLUSIVE",
+    "RULES",
     "VERDICTS",
     "Claim",
+    "Context",
     "evaluate_claims",
-    "strictly_decreasing",
 ]
 
-HOLDS = "holds"
-CONDITIONAL = "holds only under a condition"
-DOES_NOT_HOLD = "does not hold"
-VERDICTS = (HOLDS, CONDITIONAL, DOES_NOT_HOLD)
+# ---- thresholds, fixed before the Monte Carlo was first run ------------------------------
 
-#: Claim 1: the steady error of C1 must be below this rms over [5, 10] s (m).
+#: tracking: the median rms |z1| on [5, 10] s below this (m).
 TRACKING_RMS_MAX = 3e-3
-#: Claim 2: the networks must cut the steady rms error by at least this factor.
+#: tracking, "minor overshoot": the peak of |z1| after the transient below this share of
+#: |z1(0)| (twice the 10 % band that defines "converged"; a second-order response with
+#: damping ratio 0.46 overshoots by 20 %).
+OVERSHOOT_REL_MAX = 0.2
+#: tracking, "converges": settled into the 5 mm band before the steady window starts (s).
+SETTLING_MAX = 5.0
+#: networks: the error without them at least this factor of the error with them.
 CNN_FACTOR_MIN = 2.0
-#: Claim 3: the weights have levelled off if the second-half max is at most this x the first.
+#: weights: the 90 % quantile of the growth ratio (second-half max / first-half max) below this.
 WEIGHT_GROWTH_MAX = 1.5
-#: Claim 5: "no material change" of a response time is a relative change up to this.
+#: k1: each step up in k1 shortens the settling time by at least 10 % (ratio below this).
+K1_RATIO_MAX = 0.9
+#: k2: "no material change" of a response time is a relative change inside +-20 %.
 RATE_CHANGE_MAX = 0.2
-#: Claim 7: a disturbance effect is material from this relative increase on.
-EFFECT_MIN = 0.1
-#: Claim 8: the error "converges" if the last-10-s rms is at most this x the rms on [5, 10] s.
+#: L2: a larger gain lowers gamma* by at least 10 % (ratio below this).
+GAMMA_RATIO_MAX = 0.9
+#: overshoots: the disturbance raises the peak after the transient by more than 10 % ...
+PEAK_RATIO_MIN = 1.1
+#: ... and the number of overshoots (local maxima of |z1| above OVERSHOOT_LEVEL |z1(0)|).
+COUNT_INCREASE_MIN = 0.0
+#: The level of a counted overshoot, as a share of |z1(0)| (the band that defines "converged").
+OVERSHOOT_LEVEL = 0.1
+#: asymptotic: rms |z1| over the last 10 s at most half that over [5, 10] s.
 DECAY_RATIO_MAX = 0.5
-#: Claim 9: the ripple is "induced by tau_d" if C6 keeps less than this share of C1's ripple.
+#: vibration: without tau_d less than half of the ripple with it remains.
 RIPPLE_SHARE_MAX = 0.5
 
-Metrics = Mapping[str, Mapping[str, float | None]]
+_SETTLE = "settling time into the 5 mm band (never settled: the horizon)"
+_RMS = "rms |z1| on [5, 10] s"
+
+
+def _group(gid: str, condition: str, *tests: Test) -> Group:
+    return Group(gid, condition, tests)
+
+
+TRACKING = ClaimRule(
+    "tracking",
+    "The end-effector converges from its initial offset onto the desired circle and tracks it "
+    "with a small error and minor overshoot (Figs 1-2).",
+    (
+        _group(
+            "C1",
+            "{C1}",
+            Test("small_error", "rms_z1_5_10", "C1", "less", TRACKING_RMS_MAX,
+                 name="small error", description=_RMS, unit="mm", scale=1e3),
+            Test("minor_overshoot", "overshoot_rel", "C1", "less", OVERSHOOT_REL_MAX,
+                 name="minor overshoot",
+                 description="peak |z1| after the transient (from the first time |z1| is "
+                 f"{100 * OVERSHOOT_LEVEL:g} % of |z1(0)|) as a share of |z1(0)|",
+                 unit="%", scale=100.0),
+            Test("converges", "settling_time_5mm", "C1", "less", SETTLING_MAX,
+                 name="convergence", description=_SETTLE, unit="s"),
+        ),
+    ),
+    headline="small_error",
+)  # fmt: skip
+
+CNN = ClaimRule(
+    "cnn_compensation",
+    "The Chebyshev neural networks approximate and compensate the uncertain kinematics and "
+    "dynamics.",
+    (
+        _group(
+            "rest",
+            "{C1_nocnn_rest} against {C1_rest}",
+            Test("factor", "rms_z1_5_10", "C1_nocnn_rest", "greater", CNN_FACTOR_MIN,
+                 quantity="ratio", reference="C1_rest", name="error factor without the networks",
+                 description=_RMS),
+        ),
+    ),
+    headline="factor",
+)  # fmt: skip
+
+WEIGHTS = ClaimRule(
+    "bounded_weights",
+    "The adaptive weight estimates W_e1, W_e2 stay bounded: they rise during the transient and "
+    "then stay nearly constant (Figs 4 and 12).",
+    (
+        _group(
+            "C1",
+            "{C1}",
+            Test("growth", "weight_growth", "C1", "less", WEIGHT_GROWTH_MAX, statistic="p90",
+                 name="levelling off",
+                 description="growth of the weight norms, max ||W_i||_F over the second half of "
+                 "the run / over the first half (the larger of the two networks)"),
+        ),
+    ),
+    headline="growth",
+)  # fmt: skip
+
+
+def _k1_group(lo: str, hi: str) -> Group:
+    return _group(
+        f"{lo}_{hi}",
+        f"from k1 = {{k1_{lo}}} to {{k1_{hi}}}",
+        Test(f"faster_{lo}_{hi}", "settling_time_5mm", hi, "less", K1_RATIO_MAX,
+             quantity="ratio", reference=lo, name=f"k1 {{k1_{lo}}} -> {{k1_{hi}}}",
+             description=_SETTLE),
+    )  # fmt: skip
+
+
+K1 = ClaimRule(
+    "k1_faster",
+    "A larger k1 gives faster convergence of the tracking error (Figs 5-8).",
+    (_k1_group("C2", "C5"), _k1_group("C5", "C1"), _k1_group("C1", "C3")),
+    headline="faster_C2_C5",
+)
+
+
+def _k2_group(gid: str, lo: str, hi: str, start: str) -> Group:
+    band = (-RATE_CHANGE_MAX, RATE_CHANGE_MAX)
+    return _group(
+        gid,
+        f"{start} ({{{hi}}} against {{{lo}}})",
+        Test(f"t10_{gid}", "convergence_time_10pct", hi, "within", band,
+             quantity="relative_change", reference=lo, name=f"time to 10 % of |z1(0)|, {start}",
+             description="time to 10 % of |z1(0)|", unit="%", scale=100.0),
+        Test(f"t1e_{gid}", "time_to_1e", hi, "within", band, quantity="relative_change",
+             reference=lo, name=f"time to |z1(0)|/e, {start}",
+             description="time to |z1(0)|/e", unit="%", scale=100.0),
+    )  # fmt: skip
+
+
+K2 = ClaimRule(
+    "k2_rate",
+    "At fixed k1, a larger k2 does not materially change the response rate (Fig 7/8 text).",
+    (
+        _k2_group("matched", "C1", "C4", "from the matched start"),
+        _k2_group("rest", "C1_rest", "C4_rest", "from rest"),
+    ),
+    headline="t10_matched",
+)
+
+
+def _l2_group(gid: str, metric: str, output: str) -> Group:
+    return _group(
+        gid,
+        f"for y = {output}",
+        Test(f"k2_{gid}", metric, "C4", "less", GAMMA_RATIO_MAX, quantity="ratio",
+             reference="C1", name=f"larger k2, y = {output}",
+             description=f"gamma*_LS with y = {output} over the run"),
+        Test(f"k1_{gid}", metric, "C3", "less", GAMMA_RATIO_MAX, quantity="ratio",
+             reference="C1", name=f"larger k1, y = {output}",
+             description=f"gamma*_LS with y = {output} over the run"),
+    )  # fmt: skip
+
+
+L2 = ClaimRule(
+    "l2_attenuation",
+    "Any small level of L2-gain attenuation gamma can be achieved by choosing the gains "
+    "(Theorem 4); a larger k2 attenuates better.",
+    (_l2_group("z1z2", "gamma_star_ls", "[z1; z2]"), _l2_group("z1", "gamma_star_ls_z1", "z1")),
+    headline="k2_z1z2",
+)
+
+
+def _overshoot_group(gid: str, disturbed: str, condition: str) -> Group:
+    return _group(
+        gid,
+        condition,
+        Test(f"peak_{gid}", "overshoot", disturbed, "greater", PEAK_RATIO_MIN, quantity="ratio",
+             reference="C6", name=f"larger peak, {gid} tau_d",
+             description="peak |z1| after the transient"),
+        Test(f"count_{gid}", "n_overshoots", disturbed, "greater", COUNT_INCREASE_MIN,
+             quantity="difference", reference="C6", name=f"more overshoots, {gid} tau_d",
+             description=f"number of overshoots (local maxima of |z1| above "
+             f"{100 * OVERSHOOT_LEVEL:g} % of |z1(0)| after the transient)"),
+    )  # fmt: skip
+
+
+OVERSHOOTS = ClaimRule(
+    "fewer_overshoots_without_disturbance",
+    "Without the external disturbance the response shows fewer overshoots (Figs 9-10 vs Figs 1-2).",
+    (
+        _overshoot_group("paper", "C1", "with the paper's tau_d ({tau_d_C1}) against {C6}"),
+        _overshoot_group(
+            "visible", "C1_visible", "with the visible tau_d ({tau_d_C1_visible}) against {C6}"
+        ),
+    ),
+    headline="peak_paper",
+)
+
+ASYMPTOTIC = ClaimRule(
+    "asymptotic_without_disturbance",
+    "Without the external disturbance the tracking error converges asymptotically to zero "
+    "(Theorem 4, Figs 9-12).",
+    (
+        _group(
+            "uncertain",
+            "with model uncertainty ({C6_long}, {n_C6_long} plants)",
+            Test("decay_uncertain", "decay_ratio", "C6_long", "less", DECAY_RATIO_MAX,
+                 name="decay with model uncertainty",
+                 description="rms |z1| over the last 10 s / rms |z1| on [5, 10] s"),
+        ),
+        _group(
+            "ideal",
+            "with p_true = p_nom ({C6_ideal}; one run, no population)",
+            Test("decay_ideal", "decay_ratio", "C6_ideal", "less", DECAY_RATIO_MAX,
+                 name="decay with p_true = p_nom",
+                 description="rms |z1| over the last 10 s / rms |z1| on [5, 10] s"),
+        ),
+    ),
+    headline="decay_uncertain",
+)  # fmt: skip
+
+VIBRATION = ClaimRule(
+    "vibration_from_disturbance",
+    "The high-frequency vibration of the velocity error is induced by the external "
+    "disturbances (Fig 3 text).",
+    (
+        _group(
+            "paper",
+            "{C6} against {C1}",
+            Test("share", "ripple_z1dot_rms", "C6", "less", RIPPLE_SHARE_MAX, quantity="ratio",
+                 reference="C1", name="ripple left without tau_d",
+                 description="rms of the velocity error above {ripple_band} after 5 s"),
+        ),
+    ),
+    headline="share",
+)  # fmt: skip
+
+#: Every claim's rule, in report order.
+RULES = (TRACKING, CNN, WEIGHTS, K1, K2, L2, OVERSHOOTS, ASYMPTOTIC, VIBRATION)
+
+
+# ---- evaluation ---------------------------------------------------------------------------
+
+
+@dataclasses.dataclass(frozen=True)
+class Context:
+    """What the conclusions read from the scenarios and the population.
+
+    Attributes
+    ----------
+    values : mapping of str to str
+        Template fields of the conditions and names: a label per setting id (``"C4"`` ->
+        ``"C4 (k1 = 10, k2 = 50)"``), ``k1_<id>``, ``tau_d_<id>``, ``n_<id>`` (draws),
+        ``ripple_band`` ...
+    population : str
+        One phrase naming the population ("100 random plants (masses and inertias x U(0.7,
+        1.3)), 10-s runs").
+    """
+
+    values: Mapping[str, str]
+    population: str = "the Monte Carlo population"
+
+    def fill(self, text: str) -> str:
+        """A template with its fields from ``values`` (unknown fields stay as written)."""
+        return text.format_map(_Keep(self.values))
+
+
+class _Keep(dict[str, str]):
+    def __missing__(self, key: str) -> str:
+        return "{" + key + "}"
 
 
 @dataclasses.dataclass(frozen=True)
 class Claim:
-    """A claim of the paper with its verdict.
+    """A claim with its rule, estimates, outcomes, the nominal plant's numbers and conclusion.
 
     Attributes
     ----------
-    id : str
-    text : str
-        The claim, as the paper makes it.
-    verdict : str
-        One of ``VERDICTS``.
-    evidence : dict
-        ``rule`` (the decision rule), ``values`` (the numbers it used) and ``conclusion``.
+    rule : ClaimRule
+    decision : Decision
+        Over the population.
+    estimates : dict of test id to Estimate
+    nominal : dict of test id to Estimate, or None
+        The same quantities on the paper's nominal plant (n = 1 each).
+    nominal_decision : Decision or None
+    sentences : tuple of str
+        The conclusion, sentence by sentence.
+    context : Context
     """
 
-    id: str
-    text: str
-    verdict: str
-    evidence: dict[str, Any]
+    rule: ClaimRule
+    decision: Decision
+    estimates: dict[str, Estimate]
+    nominal: dict[str, Estimate] | None
+    nominal_decision: Decision | None
+    sentences: tuple[str, ...]
+    context: Context
 
-    def __post_init__(self) -> None:
-        if self.verdict not in VERDICTS:
-            raise ValueError(f"verdict: {self.verdict!r} is not one of {VERDICTS}")
+    @property
+    def id(self) -> str:
+        """The claim id."""
+        return self.rule.id
+
+    @property
+    def verdict(self) -> str:
+        """One of ``VERDICTS``."""
+        return self.decision.verdict
 
     def to_dict(self) -> dict[str, Any]:
-        """``{'id', 'text', 'verdict', 'evidence'}``."""
-        return dataclasses.asdict(self)
+        """The entry of ``summary.json``'s ``claims`` list (see :func:`evaluate_claims`)."""
+        head = self.rule.test(self.rule.headline)
+        est = self.estimates[head.id]
+        th = list(head.threshold) if isinstance(head.threshold, tuple) else head.threshold
+        return {
+            "id": self.rule.id,
+            "text": self.rule.text,
+            "rule": self.context.fill(self.rule.rule_text()),
+            "metric": head.metric,
+            "threshold": th,
+            "comparison": head.comparison,
+            "quantity": head.quantity,
+            "statistic": head.statistic,
+            "verdict": self.verdict,
+            "estimate": _num(est.value),
+            "ci95": [_num(est.low), _num(est.high)],
+            "n": est.n,
+            "headline": head.id,
+            "population": self.context.population,
+            "groups": [
+                {"id": g.id, "condition": self.context.fill(g.condition),
+                 "outcome": self.decision.groups[g.id]}
+                for g in self.rule.groups
+            ],
+            "parts": [self._part(g, t) for g in self.rule.groups for t in g.tests],
+            "nominal_verdict": None if self.nominal_decision is None else self.nominal_decision.verdict,
+            "conclusion": " ".join(self.sentences),
+            "sentences": list(self.sentences),
+        }  # fmt: skip
+
+    def _part(self, g: Group, t: Test) -> dict[str, Any]:
+        e = self.estimates[t.id]
+        out = t.to_dict() | {
+            "name": self.context.fill(t.name),
+            "group": g.id,
+            "estimate": _num(e.value),
+            "ci95": [_num(e.low), _num(e.high)],
+            "n": e.n,
+            "n_dropped": e.n_dropped,
+            "outcome": self.decision.tests[t.id],
+            "nominal": None,
+        }
+        if self.nominal is not None and self.nominal_decision is not None:
+            out["nominal"] = {
+                "estimate": _num(self.nominal[t.id].value),
+                "outcome": self.nominal_decision.tests[t.id],
+            }
+        return out
 
 
-def _v(m: Metrics, case: str, key: str) -> float | None:
-    return m.get(case, {}).get(key)
+def _num(x: float) -> float | None:
+    return float(x) if math.isfinite(x) else None
 
 
-def strictly_decreasing(values: Sequence[float | None]) -> bool:
-    """Whether the values strictly decrease; None (never reached) counts as +infinity."""
-    xs = [math.inf if v is None else float(v) for v in values]
-    return all(a > b for a, b in itertools.pairwise(xs))
+_STAT = {"median": "the median", "p90": "the 90 % quantile", "mean": "the mean"}
+_SIDE = {"less": ("below", "at or above"), "greater": ("above", "at or below"),
+         "within": ("inside", "outside")}  # fmt: skip
 
 
-def _rel(a: float | None, b: float | None) -> float | None:
-    """Relative change ``|a - b| / |b|`` (None if either is missing or b is zero)."""
-    if a is None or b is None or b == 0:
-        return None
-    return abs(a - b) / abs(b)
+def _what(t: Test, ctx: Context) -> str:
+    desc, s = ctx.fill(t.description), ctx.fill("{" + t.setting + "}")
+    r = "" if t.reference is None else ctx.fill("{" + t.reference + "}")
+    return {
+        "value": f"the {desc} of {s}",
+        "ratio": f"the ratio of the {desc}, {s} over {r}",
+        "difference": f"the difference in the {desc}, {s} minus {r}",
+        "relative_change": f"the relative change of the {desc} from {r} to {s}",
+    }[t.quantity]
 
 
-def _ratio(a: float | None, b: float | None) -> float | None:
-    """``a / b`` (None if either is missing or b is zero)."""
-    return None if a is None or b is None or b == 0 else a / b
+def _outcome_phrase(t: Test, outcome: str) -> str:
+    yes, no = _SIDE[t.comparison]
+    th = t.threshold_text()
+    if outcome == PASS:
+        return f"the whole interval lies {yes} {th}, so this part passes"
+    if outcome == FAIL:
+        return f"the whole interval lies {no} {th}, so this part fails"
+    return f"the interval straddles {th}, so this part is inconclusive"
 
 
-def _less(a: float | None, b: float | None) -> bool:
-    """``a < b`` for two known numbers."""
-    return a is not None and b is not None and a < b
-
-
-def _increase(a: float | None, b: float | None) -> float | None:
-    """Relative increase ``(a - b) / b``."""
-    if a is None or b is None or b == 0:
-        return None
-    return (a - b) / b
-
-
-def _mm(x: float | None) -> str:
-    return "n/a" if x is None else f"{1e3 * x:.2f} mm"
-
-
-def _s(x: float | None) -> str:
-    return "never" if x is None else f"{x:.3f} s"
-
-
-def _claim(cid: str, text: str, verdict: str, rule: str, values: dict[str, Any], why: str) -> Claim:
-    return Claim(cid, text, verdict, {"rule": rule, "values": values, "conclusion": why})
-
-
-def tracking(m: Metrics) -> Claim:
-    """Claim 1: the end-effector converges onto the circle with a mm-level error (C1)."""
-    rms, t10, ts = (
-        _v(m, "C1", k) for k in ("rms_z1_5_10", "convergence_time_10pct", "settling_time_5mm")
+def _test_sentence(t: Test, e: Estimate, outcome: str, ctx: Context) -> str:
+    head = f"{_cap(ctx.fill(t.name))}: {_STAT[t.statistic]} of {_what(t, ctx)}"
+    if e.n == 0:
+        return f"{head} has no value (every run failed or never reached it), so this part is inconclusive."
+    dropped = f", {e.n_dropped} left out" if e.n_dropped else ""
+    ci = (
+        f"(one run{dropped})"
+        if e.n == 1
+        else f"(95 % CI {fmt_quantity(t, e.low)} to {fmt_quantity(t, e.high)}, n = {e.n}{dropped})"
     )
-    ok = rms is not None and rms < TRACKING_RMS_MAX and t10 is not None and ts is not None
-    return _claim(
-        "tracking",
-        "The end-effector converges from its initial offset onto the desired circle and tracks "
-        "it with a small error and minor overshoot (Figs 1-2).",
-        HOLDS if ok else DOES_NOT_HOLD,
-        f"holds if C1 has rms_z1_5_10 < {TRACKING_RMS_MAX * 1e3:g} mm, reaches 10 % of |z1(0)| "
-        "and settles within 5 mm; otherwise does not hold",
-        {
-            "C1.rms_z1_5_10": rms,
-            "C1.convergence_time_10pct": t10,
-            "C1.settling_time_5mm": ts,
-            "C1.overshoot": _v(m, "C1", "overshoot"),
-        },
-        f"C1: rms |z1| on [5, 10] s = {_mm(rms)}, 10 % of |z1(0)| at {_s(t10)}, "
-        f"within 5 mm from {_s(ts)} on.",
-    )
+    return f"{head} is {fmt_quantity(t, e.value)} {ci}; {_outcome_phrase(t, outcome)}."
 
 
-def cnn_compensation(m: Metrics) -> Claim:
-    """Claim 2: the networks compensate the model uncertainty (C1_rest vs C1_nocnn_rest)."""
-    with_nn, without = _v(m, "C1_rest", "rms_z1_5_10"), _v(m, "C1_nocnn_rest", "rms_z1_5_10")
-    factor = _ratio(without, with_nn)
-    ok = factor is not None and factor >= CNN_FACTOR_MIN
-    return _claim(
-        "cnn_compensation",
-        "The Chebyshev neural networks approximate and compensate the uncertain kinematics and "
-        "dynamics.",
-        HOLDS if ok else DOES_NOT_HOLD,
-        f"holds if rms_z1_5_10 without the networks (C1_nocnn_rest) is at least "
-        f"{CNN_FACTOR_MIN:g} x that with them (C1_rest, same rest start)",
-        {"C1_rest.rms_z1_5_10": with_nn, "C1_nocnn_rest.rms_z1_5_10": without, "factor": factor},
-        f"steady rms error {_mm(without)} without the networks vs {_mm(with_nn)} with them "
-        f"(factor {'n/a' if factor is None else f'{factor:.1f}'}).",
-    )
+def _cap(text: str) -> str:
+    return text[:1].upper() + text[1:]
 
 
-def bounded_weights(m: Metrics, cnn_cases: Sequence[str], paper_cases: Sequence[str]) -> Claim:
-    """Claim 3: the weight estimates stay bounded and level off (Figs 4, 12)."""
-    values: dict[str, Any] = {}
-    failed = []
-    for c in cnn_cases:
-        row = {k: _v(m, c, k) for k in ("max_W1_fro", "max_W2_fro", "W1_growth", "W2_growth")}
-        values[c] = row
-        growth = [g for g in (row["W1_growth"], row["W2_growth"]) if g is not None]
-        finite = row["max_W1_fro"] is not None and row["max_W2_fro"] is not None
-        if not finite or any(g > WEIGHT_GROWTH_MAX for g in growth):
-            failed.append(c)
-    paper_failed = [c for c in failed if c in paper_cases]
-    verdict = DOES_NOT_HOLD if paper_failed else (CONDITIONAL if failed else HOLDS)
-    worst = max(
-        (g for v in values.values() for g in (v["W1_growth"], v["W2_growth"]) if g is not None),
-        default=None,
-    )
-    return _claim(
-        "bounded_weights",
-        "The adaptive weight estimates W_e1, W_e2 stay bounded: they rise during the transient "
-        "and then stay nearly constant (Figs 4 and 12).",
-        verdict,
-        "for every case with networks: max ||W_i||_F finite and (max over the second half) / "
-        f"(max over the first half) <= {WEIGHT_GROWTH_MAX:g}; holds if all pass, holds only "
-        "under a condition if only variants fail, does not hold if a paper case fails",
-        values | {"failed": failed},
-        f"largest second-half / first-half ratio {'n/a' if worst is None else f'{worst:.2f}'}; "
-        f"failing cases: {', '.join(failed) or 'none'}.",
-    )
+def _join(items: Sequence[str]) -> str:
+    """ "a", "a and b", "a; b and c" (conditions may contain commas)."""
+    return items[0] if len(items) == 1 else "; ".join(items[:-1]) + " and " + items[-1]
 
 
-K1_CASES = (("C2", 1.0), ("C5", 3.0), ("C1", 10.0), ("C3", 15.0))
+def _names(rule: ClaimRule, d: Decision, outcome: str, ctx: Context) -> list[str]:
+    groups = [g for g in rule.groups if d.groups[g.id] == outcome]
+    if len(rule.groups) > 1:
+        return [ctx.fill(g.condition) for g in groups]
+    return [ctx.fill(t.name) for g in groups for t in g.tests if d.tests[t.id] == outcome]
 
 
-def k1_faster(m: Metrics) -> Claim:
-    """Claim 4: a larger k1 converges faster (Figs 5-8): settling strictly decreasing in k1."""
-    ids = [c for c, _ in K1_CASES]
-    s10 = [_v(m, c, "settling_time_5mm_first10") for c in ids]
-    s_full = [_v(m, c, "settling_time_5mm") for c in ids]
-    iae = [_v(m, c, "iae_z1_first10") for c in ids]
-    a, b = strictly_decreasing(s10), strictly_decreasing(s_full)
-    verdict = HOLDS if a and b else (CONDITIONAL if a or b else DOES_NOT_HOLD)
-    fmt = lambda xs: ", ".join(_s(x) for x in xs)
-    return _claim(
-        "k1_faster",
-        "A larger k1 gives faster convergence of the tracking error (Figs 5-8).",
-        verdict,
-        "settling_time_5mm strictly decreasing over k1 = 1, 3, 10, 15 (C2, C5, C1, C3; never "
-        "settled = infinity), on the first 10 s and over the whole run: holds if both, holds "
-        "only under a condition if one, does not hold if neither",
-        {
-            "k1": [k for _, k in K1_CASES],
-            "settling_time_5mm_first10": s10,
-            "settling_time_5mm": s_full,
-            "iae_z1_first10": iae,
-            "decreasing_first10": a,
-            "decreasing_full": b,
-        },
-        f"settling (first 10 s): {fmt(s10)}; whole run: {fmt(s_full)}.",
+def _verdict_sentence(rule: ClaimRule, d: Decision, ctx: Context) -> str:
+    passed, failed = _names(rule, d, PASS, ctx), _names(rule, d, FAIL, ctx)
+    undecided = _names(rule, d, INCONCLUSIVE, ctx)
+    if d.verdict == HOLDS:
+        what = "every condition" if len(rule.groups) > 1 else "every part"
+        return f"Over {ctx.population}, {what} passes: the claim holds."
+    if d.verdict == CONDITIONAL:
+        rest = f" (undecided: {_join(undecided)})" if undecided else ""
+        return (
+            f"Over {ctx.population}, the claim holds {_join(passed)}, but not "
+            f"{_join(failed)}{rest}: it holds only under a condition."
+        )
+    if d.verdict == INCONCLUSIVE:
+        verb = "straddles its threshold" if len(undecided) == 1 else "straddle their thresholds"
+        return (
+            f"Over {ctx.population}, nothing fails but {_join(undecided)} {verb}: the claim is "
+            "inconclusive at this sample size."
+        )
+    verb = "fails" if len(failed) == 1 else "fail"
+    return (
+        f"Over {ctx.population}, {_join(failed)} {verb} and nothing passes: the claim does "
+        "not hold."
     )
 
 
-def _rate_change(m: Metrics, lo: str, hi: str) -> tuple[float | None, dict[str, Any]]:
-    vals: dict[str, Any] = {}
-    rels = []
-    for key in ("convergence_time_10pct", "time_to_1e"):
-        a, b = _v(m, hi, key), _v(m, lo, key)
-        vals[f"{lo}.{key}"], vals[f"{hi}.{key}"] = b, a
-        rels.append(_rel(a, b))
-    worst = None if any(r is None for r in rels) else max(r for r in rels if r is not None)
-    return worst, vals
-
-
-def k2_rate(m: Metrics) -> Claim:
-    """Claim 5: a larger k2 does not change the response rate (matched start vs rest)."""
-    matched, vm = _rate_change(m, "C1", "C4")
-    rest, vr = _rate_change(m, "C1_rest", "C4_rest")
-    same = lambda r: r is not None and r <= RATE_CHANGE_MAX
-    if not same(matched):
-        verdict = DOES_NOT_HOLD
-    else:
-        verdict = HOLDS if same(rest) else CONDITIONAL
-    pct = lambda r: "n/a" if r is None else f"{100 * r:.0f} %"
-    return _claim(
-        "k2_rate",
-        "At fixed k1 = 10, a larger k2 (5 -> 50) does not materially change the response rate "
-        "(Fig 7/8 text).",
-        verdict,
-        "relative change of the times to 10 % and to 1/e of |z1(0)| between k2 = 5 and 50 at "
-        f"most {100 * RATE_CHANGE_MAX:.0f} %: holds if so from the matched start (C1, C4) and "
-        "from rest (C1_rest, C4_rest); holds only under a condition if only from the matched "
-        "start; does not hold otherwise",
-        vm | vr | {"change_matched": matched, "change_rest": rest},
-        f"matched start: change {pct(matched)}; from rest: change {pct(rest)} "
-        "(condition: matched initial joint rates, z2(0) = 0).",
+def _nominal_sentence(claim_rule: ClaimRule, d: Decision, nom: Mapping[str, Estimate],
+                      nd: Decision, ctx: Context) -> str:  # fmt: skip
+    items = ", ".join(
+        f"{ctx.fill(t.name)} {fmt_quantity(t, nom[t.id].value)} ({nd.tests[t.id]})"
+        for t in claim_rule.tests
+    )
+    same = (
+        "the same verdict as the population"
+        if nd.verdict == d.verdict
+        else f"against '{d.verdict}' over the population"
+    )
+    return (
+        f"On the paper's nominal plant (one run per setting, not used for the verdict): {items}; "
+        f"the rule would give '{nd.verdict}' there, {same}."
     )
 
 
-def l2_attenuation(m: Metrics, theorem4: Sequence[Mapping[str, Any]]) -> Claim:
-    """Claim 6: any small attenuation level by choosing the gains; larger k2 lowers gamma*."""
-    g = {c: (_v(m, c, "gamma_star_ls"), _v(m, c, "gamma_star_ls_from5")) for c in ("C1", "C4")}
-    dec = all(_less(g["C4"][i], g["C1"][i]) for i in (0, 1))
-    ls_rows = [r for r in theorem4 if r["W_M_source"] == "LS" and r["bounds"].startswith("along")]
-    uncertified = sorted({r["case"] for r in ls_rows if r["gamma_min_corrected"] is None})
-    verdict = DOES_NOT_HOLD if not dec else (CONDITIONAL if uncertified else HOLDS)
-    gmin = {f"{r['case']}": r["gamma_min_corrected"] for r in ls_rows}
-    return _claim(
-        "l2_attenuation",
-        "Any small level of L2-gain attenuation gamma can be achieved by choosing the gains "
-        "(Theorem 4); a larger k2 attenuates better.",
-        verdict,
-        "gamma*_LS of C4 (k2 = 50) below that of C1 (k2 = 5) over [0, T] and over [5 s, T]; "
-        "holds if also the corrected (19)-(20) with W_M = ||W*_LS||_F^2 and the bounds along the "
-        "run are feasible for every gain case, holds only under a condition if some are not, "
-        "does not hold if gamma* does not decrease",
-        {
-            "gamma_star_ls": {c: v[0] for c, v in g.items()},
-            "gamma_star_ls_from5": {c: v[1] for c, v in g.items()},
-            "gamma_min_corrected_LS": gmin,
-            "infeasible_cases": uncertified,
-        },
-        f"gamma*_LS {g['C1'][0]:.3g} (k2 = 5) -> {g['C4'][0]:.3g} (k2 = 50); Theorem 4 "
-        f"(corrected, fitted W_M) is infeasible for {', '.join(uncertified) or 'no case'} "
-        "(condition: k1 and k2 large enough; gamma_min >= 1 / (2 sqrt(k1 - lambda1^2 - "
-        "eta1 W_M1 / 2)), so a small gamma needs k1 large too)."
-        if dec and g["C1"][0] is not None and g["C4"][0] is not None
-        else "gamma*_LS does not decrease with k2.",
-    )
-
-
-_EFFECT_KEYS = ("overshoot", "max_abs_z1_after_5", "rms_z1_5_10")
-
-
-def _effect(m: Metrics, case: str, ref: str) -> tuple[float | None, dict[str, Any]]:
-    incs = {k: _increase(_v(m, case, k), _v(m, ref, k)) for k in _EFFECT_KEYS}
-    known = [v for v in incs.values() if v is not None]
-    return (max(known) if known else None), {f"{case}_vs_{ref}.{k}": v for k, v in incs.items()}
-
-
-def fewer_overshoots(m: Metrics) -> Claim:
-    """Claim 7: without tau_d, fewer overshoots (C1 vs C6; visible variant vs C6)."""
-    paper, vp = _effect(m, "C1", "C6")
-    visible, vv = _effect(m, "C1_visible", "C6")
-    material = lambda e: e is not None and e >= EFFECT_MIN
-    verdict = HOLDS if material(paper) else (CONDITIONAL if material(visible) else DOES_NOT_HOLD)
-    pct = lambda r: "n/a" if r is None else f"{100 * r:+.1f} %"
-    return _claim(
-        "fewer_overshoots_without_disturbance",
-        "Without the external disturbance the response shows fewer overshoots (Figs 9-10 vs "
-        "Figs 1-2).",
-        verdict,
-        "largest relative increase of overshoot, max |z1| after 5 s and rms |z1| on [5, 10] s "
-        f"caused by tau_d, at least {100 * EFFECT_MIN:.0f} %: holds if so with the paper's tau_d "
-        "(C1 vs C6), holds only under a condition if only with the visible disturbance "
-        "(C1_visible vs C6), does not hold otherwise",
-        vp | vv | {"effect_paper": paper, "effect_visible": visible},
-        f"paper's tau_d (a = 0.01 N m): {pct(paper)}, practically identical runs; visible "
-        f"disturbance (a = 5 N m, n_c = 2 rad/s): {pct(visible)} (condition: a disturbance "
-        "hundreds of times the paper's).",
-    )
-
-
-def asymptotic(m: Metrics) -> Claim:
-    """Claim 8: without tau_d, asymptotic convergence (C6_long vs C6_ideal)."""
-    ratios: dict[str, float | None] = {}
-    for c in ("C6_long", "C6_ideal"):
-        early, late = _v(m, c, "rms_z1_5_10"), _v(m, c, "rms_z1_last10")
-        short = (_v(m, c, "final_time") or 0.0) < 20.0
-        ratios[c] = None if short else _ratio(late, early)
-    conv = {c: r is not None and r <= DECAY_RATIO_MAX for c, r in ratios.items()}
-    verdict = HOLDS if conv["C6_long"] else (CONDITIONAL if conv["C6_ideal"] else DOES_NOT_HOLD)
-    fmt = lambda r: "n/a" if r is None else f"{r:.2f}"
-    return _claim(
-        "asymptotic_without_disturbance",
-        "Without the external disturbance the tracking error converges asymptotically to zero "
-        "(Theorem 4, Figs 9-12).",
-        verdict,
-        "ratio of the rms |z1| over the last 10 s to that over [5, 10] s (runs of at least 20 s) "
-        f"at most {DECAY_RATIO_MAX:g}: holds if so with the paper's model uncertainty (C6_long), "
-        "holds only under a condition if only with p_true = p_nom (C6_ideal), does not hold "
-        "otherwise",
-        {
-            "C6_long.rms_z1_5_10": _v(m, "C6_long", "rms_z1_5_10"),
-            "C6_long.rms_z1_last10": _v(m, "C6_long", "rms_z1_last10"),
-            "C6_ideal.rms_z1_5_10": _v(m, "C6_ideal", "rms_z1_5_10"),
-            "C6_ideal.rms_z1_last10": _v(m, "C6_ideal", "rms_z1_last10"),
-            "ratio_C6_long": ratios["C6_long"],
-            "ratio_C6_ideal": ratios["C6_ideal"],
-        },
-        f"ratio {fmt(ratios['C6_long'])} with model uncertainty (a mm-level residual from the "
-        f"approximation error remains), {fmt(ratios['C6_ideal'])} with p_true = p_nom "
-        "(condition: Gamma = 0, i.e. no disturbance and no model uncertainty).",
-    )
-
-
-def vibration(m: Metrics) -> Claim:
-    """Claim 9: the high-frequency vibration is induced by tau_d (ripple of C6 vs C1)."""
-    r1, r6 = _v(m, "C1", "ripple_z1dot_rms"), _v(m, "C6", "ripple_z1dot_rms")
-    share = _ratio(r6, r1)
-    verdict = HOLDS if share is not None and share < RIPPLE_SHARE_MAX else DOES_NOT_HOLD
-    return _claim(
-        "vibration_from_disturbance",
-        "The high-frequency vibration of the velocity error is induced by the external "
-        "disturbances (Fig 3 text).",
-        verdict,
-        "rms of the velocity error z1dot above 1 Hz after 5 s: holds if C6 (no tau_d) keeps less "
-        f"than {100 * RIPPLE_SHARE_MAX:.0f} % of C1's, does not hold otherwise",
-        {
-            "C1.ripple_z1dot_rms": r1,
-            "C6.ripple_z1dot_rms": r6,
-            "share": share,
-            "C1.ripple_peak_hz": _v(m, "C1", "ripple_peak_hz"),
-            "C6.ripple_peak_hz": _v(m, "C6", "ripple_peak_hz"),
-            "disturbance_frequency_hz": 0.02 / (2 * math.pi),
-        },
-        f"the ripple is the same without tau_d (share {'n/a' if share is None else f'{share:.2f}'}); "
-        f"it peaks near {_v(m, 'C1', 'ripple_peak_hz') or float('nan'):.2f} Hz while tau_d varies "
-        f"at {0.02 / (2 * math.pi):.4f} Hz: it comes from the adaptive loop.",
-    )
-
-
-def evaluate_claims(
-    metrics: Metrics,
-    theorem4: Sequence[Mapping[str, Any]],
-    *,
-    cnn_cases: Sequence[str] | None = None,
-    paper_cases: Sequence[str] = ("C1", "C2", "C3", "C4", "C5", "C6"),
-) -> list[Claim]:
-    """The verdicts of all claims of spec section 6 from the case metrics.
+def conclusion(
+    rule: ClaimRule,
+    d: Decision,
+    estimates: Mapping[str, Estimate],
+    ctx: Context,
+    nominal: Mapping[str, Estimate] | None = None,
+    nominal_decision: Decision | None = None,
+) -> tuple[str, ...]:
+    """The conclusion of a claim, every sentence written from the numbers and the outcomes.
 
     Parameters
     ----------
-    metrics : mapping of case id to metric dict
-        As in ``summary.json`` (``cases[id]['metrics']``).
-    theorem4 : sequence of dict
-        The Theorem 4 rows of ``summary.json``.
-    cnn_cases : sequence of str, optional
-        Cases with networks (for the weight claim); every case with a non-zero weight norm
-        when None.
-    paper_cases : sequence of str
-        The paper's own cases.
+    rule : ClaimRule
+    d : Decision
+        The population's decision.
+    estimates : mapping of test id to Estimate
+    ctx : Context
+    nominal, nominal_decision : optional
+        The nominal plant's estimates and decision.
+
+    Returns
+    -------
+    tuple of str
+        One sentence per test, the verdict sentence and (with the nominal plant) its sentence.
+    """
+    out = [_test_sentence(t, estimates[t.id], d.tests[t.id], ctx) for t in rule.tests]
+    out.append(_verdict_sentence(rule, d, ctx))
+    if nominal is not None and nominal_decision is not None:
+        out.append(_nominal_sentence(rule, d, nominal, nominal_decision, ctx))
+    return tuple(out)
+
+
+def evaluate_claim(
+    rule: ClaimRule,
+    samples: Samples,
+    ctx: Context,
+    nominal_samples: Samples | None = None,
+    *,
+    n_resamples: int = 9999,
+) -> Claim:
+    """Estimate, decide and conclude one claim.
+
+    Parameters
+    ----------
+    rule : ClaimRule
+    samples : mapping of setting id to (mapping of metric to array of shape (n,))
+        The population's runs, draw j at position j of every setting.
+    ctx : Context
+    nominal_samples : same shape, one value per metric, optional
+        The paper's nominal plant.
+    n_resamples : int
+        Bootstrap resamples.
+
+    Returns
+    -------
+    Claim
+    """
+    est = rule.estimates(samples, n_resamples=n_resamples)
+    d = rule.decide(est)
+    nom = nd = None
+    if nominal_samples is not None:
+        nom = rule.estimates(nominal_samples, n_resamples=n_resamples)
+        nd = rule.decide(nom)
+    return Claim(rule, d, est, nom, nd, conclusion(rule, d, est, ctx, nom, nd), ctx)
+
+
+def evaluate_claims(
+    samples: Samples,
+    ctx: Context,
+    nominal_samples: Samples | None = None,
+    *,
+    rules: Sequence[ClaimRule] = RULES,
+    n_resamples: int = 9999,
+) -> list[Claim]:
+    """The verdicts of all claims of spec section 6.
+
+    Parameters
+    ----------
+    samples : mapping of setting id to (mapping of metric to array of shape (n,))
+        Per-run metrics of the population (see the module docstring for the settings).
+    ctx : Context
+    nominal_samples : optional
+        The same settings on the paper's nominal plant, one run each.
+    rules : sequence of ClaimRule
+    n_resamples : int
 
     Returns
     -------
     list of Claim
+        ``Claim.to_dict()`` gives ``id``, ``text``, ``rule``, ``metric``, ``threshold``,
+        ``verdict``, ``estimate``, ``ci95``, ``n`` (the headline test's), ``parts`` (every
+        test with its estimate, interval, outcome and nominal value), ``groups`` and
+        ``conclusion``.
     """
-    if cnn_cases is None:
-        cnn_cases = [c for c, v in metrics.items() if (v.get("max_W2_fro") or 0.0) > 0.0]
-    rules: list[Callable[[], Claim]] = [
-        lambda: tracking(metrics),
-        lambda: cnn_compensation(metrics),
-        lambda: bounded_weights(metrics, cnn_cases, paper_cases),
-        lambda: k1_faster(metrics),
-        lambda: k2_rate(metrics),
-        lambda: l2_attenuation(metrics, theorem4),
-        lambda: fewer_overshoots(metrics),
-        lambda: asymptotic(metrics),
-        lambda: vibration(metrics),
+    return [
+        evaluate_claim(r, samples, ctx, nominal_samples, n_resamples=n_resamples) for r in rules
     ]
-    return [rule() for rule in rules]
+
+
+def verdict_counts(claims: Sequence[Claim]) -> dict[str, int]:
+    """How many claims got each verdict."""
+    out = dict.fromkeys(VERDICTS, 0)
+    for c in claims:
+        out[c.verdict] += 1
+    return out
+
+
+__all__ += ["conclusion", "evaluate_claim", "verdict_counts", "verdict_of"]
