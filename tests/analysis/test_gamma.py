@@ -134,3 +134,21 @@ def test_bad_input() -> None:
         gamma_star(t, z, z, None, ones, z, z[:-1], None, None)
     with pytest.raises(ValueError, match="Theta"):
         gamma_star(t, z, z, None, ones[:-1], z, z, None, None)
+
+
+def test_ls_z1_leaves_z2_out_of_the_output() -> None:
+    """gamma*_LS with y = z1: the same Gamma, the output integral of z1 alone (closed form)."""
+    rng, Theta, W = random_fit_problem(5)
+    T = Theta.shape[0]
+    t = np.linspace(0.0, 2.0, T)
+    f1 = Theta @ W + 0.05 * rng.normal(size=(T, 2))
+    f2 = Theta @ W + 0.05 * rng.normal(size=(T, 2))
+    z1, z2 = 0.01 * rng.normal(size=(T, 2)), 0.3 * rng.normal(size=(T, 2))
+    rep = gamma_star(t, z1, z2, None, Theta, f1, f2, None, None, lambda1=2.0)
+    z1_only = gamma_star(t, z1, z2, None, Theta, f1, f2, None, None, lambda1=2.0, lambda2=0.0)
+    assert rep.ls_z1 is not None and rep.ls is not None and z1_only.ls is not None
+    assert rep.ls_z1 == pytest.approx(z1_only.ls, rel=1e-14)
+    expected = np.sqrt(np.trapezoid(np.sum((2.0 * z1) ** 2, axis=1), t) / rep.int_gamma2_ls)
+    assert rep.ls_z1 == pytest.approx(expected, rel=1e-12)
+    assert rep.ls_z1 < rep.ls  # z2 is large here
+    assert rep.to_dict()["ls_z1"] == rep.ls_z1

@@ -134,3 +134,18 @@ def test_bad_input() -> None:
         tracking_metrics(t[::-1], z1, tau)
     with pytest.raises(ValueError, match="com"):
         tracking_metrics(t, z1, tau, com=np.zeros((3, 2)))
+
+
+def test_count_overshoots_of_a_damped_oscillation() -> None:
+    """|e| = exp(-t/2) |cos(2 pi t)|: maxima near t = k/2 of height about exp(-k/4)."""
+    from spacerobot.analysis import count_overshoots
+
+    t = np.linspace(0.0, 10.0, 10_001)
+    e = np.exp(-t / 2) * np.abs(np.cos(2 * np.pi * t))
+    # heights 0.78, 0.61, 0.47, 0.37, 0.29, ...: four above 0.3; the start t = 0 is no maximum
+    assert count_overshoots(t, e, 0.3, 0.0) == 4
+    assert count_overshoots(t, e, 0.3, 0.75) == 3  # the maximum near t = 0.5 is cut off
+    assert count_overshoots(t, e, 1.0, 0.0) == 0
+    flat = np.array([0.0, 1.0, 2.0, 2.0, 2.0, 1.0, 0.0])
+    assert count_overshoots(np.arange(7.0), flat, 1.5, 0.0) == 1  # a flat top counts once
+    assert count_overshoots(np.arange(7.0), flat, 2.0, 0.0) == 0  # strictly above the level

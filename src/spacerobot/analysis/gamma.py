@@ -124,6 +124,11 @@ class GammaReport:
         ``int ||y||^2 dt`` over the window.
     int_gamma2_ls, int_gamma2_resid, int_gamma2_taud : float (resid: float or None)
         ``int ||Gamma||^2 dt`` of each variant over the window (resid: None without f_hat).
+    ls_z1 : float or None
+        gamma* of the ls variant with the position error alone as the output,
+        ``y = lambda1 z1`` (the joint-rate error z2 left out); None where ``ls`` is.
+    int_z1_2 : float
+        ``int ||lambda1 z1||^2 dt`` over the window.
 
     Notes
     -----
@@ -147,6 +152,8 @@ class GammaReport:
     int_gamma2_ls: float
     int_gamma2_resid: float | None
     int_gamma2_taud: float
+    ls_z1: float | None = None
+    int_z1_2: float = 0.0
 
     def to_dict(self) -> dict[str, Any]:
         """The scalar fields (not the weight arrays) as a plain dict."""
@@ -235,6 +242,7 @@ def gamma_star(
     Returns
     -------
     GammaReport
+        With ``ls_z1``, the ls variant for the output ``y = lambda1 z1`` alone.
 
     Raises
     ------
@@ -254,6 +262,7 @@ def gamma_star(
     TD = np.zeros((T, Z2.shape[1])) if tau_d is None else _matrix("tau_d", tau_d, T)
     r1, r2 = _residuals("f1_hat", F1, f1_hat, T), _residuals("f2_hat", F2, f2_hat, T)
     tw = tt[w]
+    num_z1 = _sq_integral(tw, lambda1 * Z1[w])
     num = _sq_integral(tw, lambda1 * Z1[w], lambda2 * Z2[w])
     den_ls = _sq_integral(tw, TD[w], (F1 - Th @ W1)[w], (F2 - Th @ W2)[w])
     den_res = None if r1 is None or r2 is None else _sq_integral(tw, TD[w], r1[w], r2[w])
@@ -272,4 +281,6 @@ def gamma_star(
         int_gamma2_ls=den_ls,
         int_gamma2_resid=den_res,
         int_gamma2_taud=den_td,
+        ls_z1=None if _ratio(num, den_ls) is None else _ratio(num_z1, den_ls),
+        int_z1_2=num_z1,
     )

@@ -26,7 +26,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["first_crossing", "settling_time", "tracking_metrics"]
+__all__ = ["count_overshoots", "first_crossing", "settling_time", "tracking_metrics"]
 
 Array = NDArray[np.float64]
 
@@ -135,6 +135,41 @@ def settling_time(t: ArrayLike, e: ArrayLike, band: float) -> float | None:
         return float(tt[0])
     k = int(outside[-1]) + 1
     return None if k == tt.size else _interp_crossing(tt, ee, k, band)
+
+
+def count_overshoots(t: ArrayLike, e: ArrayLike, level: float, t_start: float) -> int:
+    """Number of overshoots: local maxima of a signal above a level from a start time on.
+
+    Parameters
+    ----------
+    t : array_like, shape (T,)
+        Sample times (s), non-decreasing.
+    e : array_like, shape (T,)
+        Non-negative signal, e.g. ``|z1|`` (m).
+    level : float
+        Only maxima strictly above it count (units of ``e``), e.g. ``0.1 |z1(0)|``.
+    t_start : float
+        Only samples with ``t >= t_start`` are searched, e.g. the end of the transient
+        (``convergence_time_10pct``).
+
+    Returns
+    -------
+    int
+        The number of local maxima (``scipy.signal.find_peaks``: a flat top counts once, the
+        window's end points never) with height above ``level``.
+
+    References
+    ----------
+    Zhang et al. (2015), section 4 ("fewer overshoots", Figs 2 and 10).
+    """
+    from scipy.signal import find_peaks
+
+    tt = _times(t)
+    ee = _series("e", e, tt.size)[:, 0][tt >= t_start]
+    if ee.size < 3:
+        return 0
+    peaks, _ = find_peaks(ee)
+    return int(np.count_nonzero(ee[peaks] > level))
 
 
 def _window_mean_square(t: Array, e: Array, window: tuple[float, float]) -> float | None:

@@ -20,6 +20,8 @@ if TYPE_CHECKING:
 
 __all__ = ["scenario_metrics"]
 
+_GAMMA_KEYS = ("gamma_star_ls", "gamma_star_resid", "gamma_star_taud", "gamma_star_ls_z1")
+
 
 def scenario_metrics(result: SimulationResult) -> dict[str, Any]:
     """All metrics of a run (None where undefined, e.g. a window the run never reached).
@@ -33,13 +35,14 @@ def scenario_metrics(result: SimulationResult) -> dict[str, Any]:
     dict
         :func:`~spacerobot.analysis.metrics.tracking_metrics` keys, plus ``gamma_star_ls``,
         ``gamma_star_resid``, ``gamma_star_taud`` (lambda = 1, mu = 1e-3, over the whole run),
-        ``gamma_mu``, ``final_time`` and ``status``.
+        ``gamma_star_ls_z1`` (the ls variant with y = z1 alone), ``gamma_mu``, ``final_time``
+        and ``status``.
     """
     d = result.data
     s = result.scenario
     if d["t"].size < 2:
         undefined: dict[str, Any] = dict.fromkeys(METRIC_KEYS)
-        undefined.update(dict.fromkeys(("gamma_star_ls", "gamma_star_resid", "gamma_star_taud")))
+        undefined.update(dict.fromkeys(_GAMMA_KEYS))
         undefined["final_time"] = float(d["t"][-1]) if d["t"].size else 0.0
         undefined["status"] = result.status
         return undefined
@@ -59,7 +62,7 @@ def scenario_metrics(result: SimulationResult) -> dict[str, Any]:
 def _gamma(result: SimulationResult) -> dict[str, Any]:
     d = result.data
     if "theta" not in d or not np.all(np.isfinite(d["theta"])):
-        return {"gamma_star_ls": None, "gamma_star_resid": None, "gamma_star_taud": None}
+        return dict.fromkeys(_GAMMA_KEYS)
     rep = gamma_star(
         d["t"], d["z1"], d["z2"], d["tau_d"], d["theta"], d["f1"], d["f2"],
         d["f1_hat"], d["f2_hat"],
@@ -68,6 +71,7 @@ def _gamma(result: SimulationResult) -> dict[str, Any]:
         "gamma_star_ls": rep.ls,
         "gamma_star_resid": rep.resid,
         "gamma_star_taud": rep.taud,
+        "gamma_star_ls_z1": rep.ls_z1,
         "gamma_mu": rep.mu,
         "W1_ls_fro2": rep.W1_ls_fro2,
         "W2_ls_fro2": rep.W2_ls_fro2,
