@@ -185,6 +185,16 @@ def _score(spec: TuneSpec, row: dict[str, Any]) -> float:
     return float(value) + (PENALTY * excess if excess > 0 else 0.0)
 
 
+def _feasible(spec: TuneSpec, row: dict[str, Any]) -> bool:
+    """Whether an evaluation succeeded, has its objective and meets every metric bound."""
+    m = row["metrics"]
+    value = m.get(spec.objective)
+    if row["status"] != "success" or value is None or not math.isfinite(value):
+        return False
+    bounds = spec.constraints.metric_bounds().items()
+    return all(m.get(k) is not None and m[k] <= limit for k, limit in bounds)
+
+
 def run_tune(
     path: str | Path,
     out: str | Path,
@@ -289,9 +299,13 @@ def run_tune(
         store.close()
         if progress:
             print(file=sys.stderr)
-    frame["objective"] = [_score(spec, r) for r in cache_rows(frame, cache)]
+    rows = cache_rows(frame, cache)
+    frame["objective"] = [_score(spec, r) for r in rows]
+    frame["feasible"] = [_feasible(spec, r) for r in rows]
     _write_tables(out, frame)
-    ok = frame[frame["objective"] < PENALTY]
+    # a penalised score can stay below PENALTY (a small relative excess): feasibility is the
+    # bounds themselves
+    ok = frame[frame["feasible"]]
     if ok.empty:
         best: dict[str, Any] = {
             "feasible": False,
