@@ -1,13 +1,13 @@
 """The reproduction job: files, the schema of summary.json, and verdicts consistent with the numbers.
 
-One quick run (``run(..., quick=True)``) into a temporary folder is shared by the tests of this
-module; the claim rules are also checked on hand-made metrics.
+One quick run (``run(..., quick=True)`` with a small verdict plan: 8 plants, a short tuning)
+into a temporary folder is shared by the tests of this module; the claim rules themselves are
+checked on synthetic inputs in ``test_claims.py``.
 """
 
 from __future__ import annotations
 
 import io
-import itertools
 import json
 import math
 from pathlib import Path
@@ -17,18 +17,16 @@ import pandas as pd
 import pytest
 from PIL import Image
 
+from spacerobot.analysis.bootstrap import bootstrap_estimate, paired_quantity, seed_of
+from spacerobot.disturbances import PaperDisturbance
 from spacerobot.reproduce import run
-from spacerobot.reproduce.claims import (
-    CONDITIONAL,
-    DOES_NOT_HOLD,
-    HOLDS,
-    VERDICTS,
-    Claim,
-    k1_faster,
-    k2_rate,
-    strictly_decreasing,
-)
+from spacerobot.reproduce.baselines import BASELINES, Tuning
+from spacerobot.reproduce.claims import RULES
+from spacerobot.reproduce.montecarlo import MU_VALUES, Population
 from spacerobot.reproduce.progress import Progress
+from spacerobot.reproduce.rules import VERDICTS, verdict_of
+from spacerobot.reproduce.run import FULL, QUICK
+from spacerobot.reproduce.verdicts import Plan
 
 PAPER = ("C1", "C2", "C3", "C4", "C5", "C6")
 VARIANTS = ("C1_visible", "C1_rest", "C4_rest", "C1_nocnn_rest", "C6_long", "C6_ideal")
@@ -45,8 +43,10 @@ FIGURES = (
     "fig09_C6_trajectory", "fig10_C6_position_error", "fig11_C6_velocity_error",
     "fig12_C6_weights", "fig12_C6_weight_norms", "fig13_k1_overlay", "fig14_k2_overlay",
     "fig15_C1_theta0", "fig16_C1_invariants", "fig17_torques", "fig18_disturbance",
-    "fig19_asymptotic", "fig20_cnn",
+    "fig19_asymptotic", "fig20_cnn", "fig21_baselines", "fig22_gamma_grid",
 )  # fmt: skip
+#: A small verdict plan for the tests (the modes' own: 100 plants full, 30 quick).
+SMALL = Plan(Population(n=8, n_long=3), Tuning(generations=1, population=4), n_resamples=999)
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
@@ -54,7 +54,7 @@ PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 def quick(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str, Any]]:
     """One quick reproduction: its folder and the returned summary."""
     out = tmp_path_factory.mktemp("reproduce") / "paper"
-    summary = run(out, quick=True, progress=False)
+    summary = run(out, quick=True, progress=False, plan=SMALL)
     return out, summary
 
 
@@ -70,9 +70,14 @@ def test_every_expected_file_exists(quick: tuple[Path, dict[str, Any]]) -> None:
         for ext in ("png", "pdf"):
             assert (out / "figures" / f"{stem}.{ext}").stat().st_size > 1000, stem
     assert (out / "figures" / "anim_C1.gif").is_file()
-    for case in PAPER + VARIANTS:
+    for case in (*PAPER, *VARIANTS, "montecarlo"):
         for ext in ("parquet", "csv"):
             assert (out / "data" / f"{case}.{ext}").is_file(), case
+    for b in BASELINES:
+        assert (out / "tuning" / b.name / "best.json").is_file(), b.name
+        assert (out / "tuning" / b.name / "tune.toml").is_file(), b.name
+    for name in ("study.toml", "results.parquet", "report.html"):
+        assert (out / "studies" / "gamma_grid" / name).is_file(), name
 
 
 def test_no_temporary_folder_is_left(quick: tuple[Path, dict[str, Any]]) -> None:
@@ -132,43 +137,109 @@ def test_summary_theorem4_and_gamma_schema(quick: tuple[Path, dict[str, Any]]) -
 def test_summary_claims_schema(quick: tuple[Path, dict[str, Any]]) -> None:
     _, summary = quick
     claims = summary["claims"]
-    ids = [c["id"] for c in claims]
-    assert len(ids) == len(set(ids)) >= 7
+    assert [c["id"] for c in claims] == [r.id for r in RULES]
     for c in claims:
-        assert set(c) == {"id", "text", "verdict", "evidence"}
+        assert {"id", "text", "rule", "metric", "threshold", "verdict", "estimate", "ci95",
+                "n"} <= set(c)  # fmt: skip
         assert c["verdict"] in VERDICTS
-        assert isinstance(c["text"], str) and c["text"]
-        assert {"rule", "values", "conclusion"} <= set(c["evidence"])
-
-
-def _claim(summary: dict[str, Any], cid: str) -> dict[str, Any]:
-    return next(c for c in summary["claims"] if c["id"] == cid)
+        assert isinstance(c["text"], str) and c["text"] and c["rule"]
+        assert len(c["ci95"]) == 2 and isinstance(c["n"], int) and c["n"] >= 1
+        assert all(_number_or_none(x) for x in (c["estimate"], *c["ci95"]))
+        assert c["parts"] and all(
+            p["outcome"] in ("pass", "fail", "inconclusive") for p in c["parts"]
+        )
+        assert c["conclusion"] == " ".join(c["sentences"])
 
 
 def test_verdicts_follow_from_the_numbers(quick: tuple[Path, dict[str, Any]]) -> None:
-    """Recompute three rules from the metrics in summary.json."""
+    """Recompute every part's estimate from data/montecarlo.parquet (the same seeded bootstrap)
+    and every verdict from the parts' outcomes."""
+    out, summary = quick
+    table = pd.read_parquet(out / "data" / "montecarlo.parquet")
+    nominal = {cid: c["metrics"] for cid, c in summary["cases"].items()}
+    for claim in summary["claims"]:
+        for p in claim["parts"]:
+            if p["setting"] == "C6_ideal":  # one run, no population: the nominal case's value
+                assert p["n"] == 1 and p["ci95"][0] == p["ci95"][1] == p["estimate"]
+                assert p["estimate"] == pytest.approx(
+                    nominal["C6_ideal"]["rms_z1_last10"] / nominal["C6_ideal"]["rms_z1_5_10"]
+                )
+                continue
+            x = table[table["setting"] == p["setting"]].sort_values("draw")[p["metric"]]
+            ref = None
+            if p["reference"] is not None:
+                r = table[table["setting"] == p["reference"]].sort_values("draw")
+                ref = r[p["metric"]].to_numpy()
+            q = paired_quantity(x.to_numpy(), ref, p["quantity"])
+            e = bootstrap_estimate(q, statistic=p["statistic"], n_resamples=999,
+                                   seed=seed_of(f"{claim['id']}.{p['id']}"))  # fmt: skip
+            assert (e.value, e.low, e.high, e.n) == pytest.approx(
+                (p["estimate"], *p["ci95"], p["n"])
+            ), (claim["id"], p["id"])
+        assert verdict_of([g["outcome"] for g in claim["groups"]]) == claim["verdict"]
+
+
+def test_common_random_numbers(quick: tuple[Path, dict[str, Any]]) -> None:
+    """Draw j is the same plant (seed) in every setting, the seeds of 'spacerobot study'."""
+    out, summary = quick
+    table = pd.read_parquet(out / "data" / "montecarlo.parquet")
+    seeds = Population(n=8, n_long=3).seeds()
+    assert summary["population"]["seeds"] == seeds and len(set(seeds)) == 8
+    for setting, part in table.groupby("setting"):
+        assert part.sort_values("draw")["seed"].tolist() == seeds[: len(part)], setting
+    assert summary["population"]["runs"]["C6_long"] == 3
+    from spacerobot.studies import StudySpec, expand
+
+    study = StudySpec(seed=2015, replicates=8)
+    assert [r.seed for r in expand(study, {"name": "C1"})] == seeds
+
+
+def test_modes_size_the_population() -> None:
+    assert FULL.plan.population.n >= 100 and QUICK.plan.population.n >= 30
+    assert FULL.plan.population.horizon == QUICK.plan.population.horizon == 10.0
+
+
+def test_baselines_schema(quick: tuple[Path, dict[str, Any]]) -> None:
     _, summary = quick
-    m = {cid: c["metrics"] for cid, c in summary["cases"].items()}
-    c1 = m["C1"]
-    tracking = (
-        c1["rms_z1_5_10"] is not None
-        and c1["rms_z1_5_10"] < 3e-3
-        and c1["convergence_time_10pct"] is not None
-        and c1["settling_time_5mm"] is not None
+    b = summary["baselines"]
+    assert set(b["controllers"]) == {"cnn_l2", *(x.name for x in BASELINES)}
+    for name, e in b["controllers"].items():
+        assert e["gains"] and all(isinstance(v, float) for v in e["gains"].values()), name
+        for case in ("C1", "C1_visible", "C1_rest", "MC"):
+            assert {"rms_z1_5_10", "rms_tau", "max_abs_tau"} <= set(e["cases"][case]), name
+        if e["tuning"] is not None and e["tuning"]["feasible"]:
+            assert e["within_budget_C1"], name  # tuned under the CNN law's budget on C1
+    c1 = summary["cases"]["C1"]["metrics"]
+    # the budget is the CNN law's on C1 cut at the Monte Carlo horizon (quick: the whole run)
+    assert b["budget"]["rms_tau"] == pytest.approx(c1["rms_tau"])
+    assert b["budget"]["max_abs_tau"] == pytest.approx(c1["max_abs_tau"])
+    assert set(b["winners"]) == {"C1", "C1_visible", "C1_rest", "MC"}
+
+
+def test_gamma_sensitivity_and_grid(quick: tuple[Path, dict[str, Any]]) -> None:
+    _, summary = quick
+    m = summary["gamma_mu_sensitivity"]
+    assert m["mu"] == list(MU_VALUES) and m["main_mu"] == 1e-3
+    assert len(m["C1"]) == 2 * len(MU_VALUES) and len(m["l2"]) == len(MU_VALUES)
+    main = next(r for r in m["C1"] if r["mu"] == 1e-3 and r["t_start"] == 0.0)
+    assert main["gamma_star_ls"] == pytest.approx(
+        summary["cases"]["C1"]["metrics"]["gamma_star_ls"]
     )
-    assert _claim(summary, "tracking")["verdict"] == (HOLDS if tracking else DOES_NOT_HOLD)
+    l2 = next(c for c in summary["claims"] if c["id"] == "l2_attenuation")
+    assert next(r for r in m["l2"] if r["mu"] == 1e-3)["verdict"] == l2["verdict"]
+    rows = summary["gamma_grid"]["rows"]
+    assert len({r["k1"] for r in rows}) >= 4 and len({r["k2"] for r in rows}) >= 4
+    assert len(rows) == len({(r["k1"], r["k2"]) for r in rows})
+    assert all(r["gamma_min_WM1"] is None for r in rows if r["k1"] == 1.0)  # k1 = lambda1^2
 
-    def dec(key: str) -> bool:
-        xs = [math.inf if m[c][key] is None else m[c][key] for c in ("C2", "C5", "C1", "C3")]
-        return all(a > b for a, b in itertools.pairwise(xs))
 
-    a, b = dec("settling_time_5mm_first10"), dec("settling_time_5mm")
-    expected = HOLDS if a and b else (CONDITIONAL if a or b else DOES_NOT_HOLD)
-    assert _claim(summary, "k1_faster")["verdict"] == expected
-
-    r6, r1 = m["C6"]["ripple_z1dot_rms"], m["C1"]["ripple_z1dot_rms"]
-    vib = HOLDS if r6 / r1 < 0.5 else DOES_NOT_HOLD
-    assert _claim(summary, "vibration_from_disturbance")["verdict"] == vib
+def test_conclusions_read_the_scenarios(quick: tuple[Path, dict[str, Any]]) -> None:
+    """The disturbance's amplitude and frequency in the conclusions are the scenario's."""
+    _, summary = quick
+    visible = PaperDisturbance.visible()
+    claim = next(c for c in summary["claims"] if c["id"] == "fewer_overshoots_without_disturbance")
+    text = next(g["condition"] for g in claim["groups"] if g["id"] == "visible")
+    assert f"a = {visible.amplitude:g} N m, n_c = {visible.frequency:g} rad/s" in text
 
 
 def test_paper_shape_of_the_results(quick: tuple[Path, dict[str, Any]]) -> None:
@@ -179,8 +250,10 @@ def test_paper_shape_of_the_results(quick: tuple[Path, dict[str, Any]]) -> None:
     # the paper's tau_d is negligible: C1 and C6 agree to about 1 %
     assert math.isclose(m["C1"]["rms_z1_5_10"], m["C6"]["rms_z1_5_10"], rel_tol=0.02)
     assert m["C1"]["momentum_drift"] < 1e-8 and m["C1"]["com_drift"] < 1e-8
-    assert _claim(summary, "vibration_from_disturbance")["verdict"] == DOES_NOT_HOLD
-    assert _claim(summary, "k2_rate")["verdict"] == CONDITIONAL
+    verdict = {c["id"]: c["verdict"] for c in summary["claims"]}
+    # the ripple is the same without tau_d, and k2 speeds up the start from rest
+    assert verdict["vibration_from_disturbance"] == "does not hold"
+    assert verdict["k2_rate"] == "holds only under a condition"
 
 
 def test_tables_match_the_runs(quick: tuple[Path, dict[str, Any]]) -> None:
@@ -204,44 +277,7 @@ def test_html_report_is_self_contained(quick: tuple[Path, dict[str, Any]]) -> No
     assert "gamma_min corrected" in md and "Parameters and their source" in md
 
 
-# ---- rules and helpers on hand-made numbers (no simulation) ------------------------------
-
-
-def test_strictly_decreasing_treats_none_as_never() -> None:
-    assert strictly_decreasing([None, 4.0, 1.0, 0.5])
-    assert not strictly_decreasing([None, None, 1.0])
-    assert not strictly_decreasing([1.0, 1.0])
-
-
-def test_k1_rule_on_hand_made_metrics() -> None:
-    def metrics(first10: list[float | None], full: list[float | None]) -> dict[str, Any]:
-        ids = ("C2", "C5", "C1", "C3")
-        return {
-            c: {"settling_time_5mm_first10": a, "settling_time_5mm": b, "iae_z1_first10": 0.1}
-            for c, a, b in zip(ids, first10, full, strict=True)
-        }
-
-    assert k1_faster(metrics([5, 4, 1, 0.5], [6, 5, 1, 0.5])).verdict == HOLDS
-    assert k1_faster(metrics([5, 4, 1, 0.5], [6, 7, 1, 0.5])).verdict == CONDITIONAL
-    assert k1_faster(metrics([5, 6, 1, 0.5], [None, None, 1, 0.5])).verdict == DOES_NOT_HOLD
-
-
-def test_k2_rule_needs_the_matched_start() -> None:
-    def case(t10: float, t1e: float) -> dict[str, float]:
-        return {"convergence_time_10pct": t10, "time_to_1e": t1e}
-
-    m = {"C1": case(0.11, 0.07), "C4": case(0.11, 0.07), "C1_rest": case(0.8, 0.13),
-         "C4_rest": case(0.12, 0.08)}  # fmt: skip
-    assert k2_rate(m).verdict == CONDITIONAL
-    m["C4_rest"] = case(0.8, 0.13)
-    assert k2_rate(m).verdict == HOLDS
-    m["C4"] = case(0.05, 0.03)
-    assert k2_rate(m).verdict == DOES_NOT_HOLD
-
-
-def test_claim_rejects_an_unknown_verdict() -> None:
-    with pytest.raises(ValueError, match="verdict"):
-        Claim("x", "text", "maybe", {})
+# ---- helpers ----------------------------------------------------------------------------
 
 
 def test_progress_line() -> None:

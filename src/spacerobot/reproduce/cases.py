@@ -20,10 +20,11 @@ import dataclasses
 
 from spacerobot.control.controllers import CNNL2Controller
 from spacerobot.disturbances import PaperDisturbance
+from spacerobot.robot import PlanarRobot
 from spacerobot.scenarios import paper_scenario
 from spacerobot.simulation.closed_loop import Scenario
 
-__all__ = ["CASE_IDS", "PAPER_CASE_IDS", "CaseSpec", "case_specs", "gains_of"]
+__all__ = ["CASE_IDS", "PAPER_CASE_IDS", "CaseSpec", "case_scenario", "case_specs", "gains_of"]
 
 PAPER_CASE_IDS = ("C1", "C2", "C3", "C4", "C5", "C6")
 CASE_IDS = (
@@ -105,10 +106,12 @@ _ROWS = (
 )
 
 
-def _scenario(row: _Row, t_final: float, t_long: float) -> Scenario:
+def _scenario(
+    row: _Row, t_final: float, t_long: float, plant: PlanarRobot | None = None
+) -> Scenario:
     s = paper_scenario(
         row.case,
-        uncertainty=row.uncertainty,
+        uncertainty=row.uncertainty if plant is None else plant,
         networks=row.networks,
         initial_condition=row.initial_condition,
         t_final=t_long if row.long else t_final,
@@ -136,6 +139,39 @@ def case_specs(t_final: float = 20.0, t_long: float = 60.0) -> list[CaseSpec]:
     return [
         CaseSpec(r.id, r.description, _scenario(r, t_final, t_long), r.uncertainty) for r in _ROWS
     ]
+
+
+def case_scenario(
+    case_id: str,
+    *,
+    plant: PlanarRobot | None = None,
+    t_final: float = 20.0,
+    t_long: float = 60.0,
+    log_theta: bool = True,
+) -> Scenario:
+    """The scenario of one case, optionally on another plant (a Monte Carlo draw).
+
+    Parameters
+    ----------
+    case_id : str
+        One of ``CASE_IDS``.
+    plant : PlanarRobot, optional
+        The true robot; the case's uncertainty preset when None.
+    t_final, t_long : float
+        Length of the short and of the long cases, s.
+    log_theta : bool
+        Log the basis Theta (needed by gamma*).
+
+    Returns
+    -------
+    Scenario
+        Named ``case_id``; no weight entries logged.
+    """
+    row = next((r for r in _ROWS if r.id == case_id), None)
+    if row is None:
+        raise ValueError(f"case: unknown {case_id!r}; choose one of {', '.join(CASE_IDS)}")
+    s = _scenario(row, t_final, t_long, plant)
+    return dataclasses.replace(s, log_weights=False, log_theta=log_theta)
 
 
 def gains_of(s: Scenario) -> dict[str, float]:

@@ -5,7 +5,7 @@ thresholds as module constants: the metric, the settings compared draw by draw o
 Carlo population (random plants, every mass and inertia x U(1 - delta, 1 + delta), the same
 plant j in every setting), the statistic (the median unless stated), the comparison and the
 threshold. :func:`evaluate_claims` estimates each test with a seeded 95 % bootstrap interval,
-decides it (``rules.Test.outcome``), and writes the conclusion from the numbers and the
+decides it (``rules.Check.outcome``), and writes the conclusion from the numbers and the
 outcomes; the paper's nominal plant (one run per setting) is decided by the same rule and shown
 beside it, without deciding anything.
 
@@ -40,11 +40,11 @@ from spacerobot.reproduce.rules import (
     INCONCLUSIVE,
     PASS,
     VERDICTS,
+    Check,
     ClaimRule,
     Decision,
     Group,
     Samples,
-    Test,
     fmt_quantity,
     verdict_of,
 )
@@ -96,8 +96,8 @@ _SETTLE = "settling time into the 5 mm band (never settled: the horizon)"
 _RMS = "rms |z1| on [5, 10] s"
 
 
-def _group(gid: str, condition: str, *tests: Test) -> Group:
-    return Group(gid, condition, tests)
+def _group(gid: str, condition: str, *checks: Check) -> Group:
+    return Group(gid, condition, checks)
 
 
 TRACKING = ClaimRule(
@@ -108,14 +108,14 @@ TRACKING = ClaimRule(
         _group(
             "C1",
             "{C1}",
-            Test("small_error", "rms_z1_5_10", "C1", "less", TRACKING_RMS_MAX,
+            Check("small_error", "rms_z1_5_10", "C1", "less", TRACKING_RMS_MAX,
                  name="small error", description=_RMS, unit="mm", scale=1e3),
-            Test("minor_overshoot", "overshoot_rel", "C1", "less", OVERSHOOT_REL_MAX,
+            Check("minor_overshoot", "overshoot_rel", "C1", "less", OVERSHOOT_REL_MAX,
                  name="minor overshoot",
                  description="peak |z1| after the transient (from the first time |z1| is "
                  f"{100 * OVERSHOOT_LEVEL:g} % of |z1(0)|) as a share of |z1(0)|",
                  unit="%", scale=100.0),
-            Test("converges", "settling_time_5mm", "C1", "less", SETTLING_MAX,
+            Check("converges", "settling_time_5mm", "C1", "less", SETTLING_MAX,
                  name="convergence", description=_SETTLE, unit="s"),
         ),
     ),
@@ -130,7 +130,7 @@ CNN = ClaimRule(
         _group(
             "rest",
             "{C1_nocnn_rest} against {C1_rest}",
-            Test("factor", "rms_z1_5_10", "C1_nocnn_rest", "greater", CNN_FACTOR_MIN,
+            Check("factor", "rms_z1_5_10", "C1_nocnn_rest", "greater", CNN_FACTOR_MIN,
                  quantity="ratio", reference="C1_rest", name="error factor without the networks",
                  description=_RMS),
         ),
@@ -146,7 +146,7 @@ WEIGHTS = ClaimRule(
         _group(
             "C1",
             "{C1}",
-            Test("growth", "weight_growth", "C1", "less", WEIGHT_GROWTH_MAX, statistic="p90",
+            Check("growth", "weight_growth", "C1", "less", WEIGHT_GROWTH_MAX, statistic="p90",
                  name="levelling off",
                  description="growth of the weight norms, max ||W_i||_F over the second half of "
                  "the run / over the first half (the larger of the two networks)"),
@@ -160,8 +160,8 @@ def _k1_group(lo: str, hi: str) -> Group:
     return _group(
         f"{lo}_{hi}",
         f"from k1 = {{k1_{lo}}} to {{k1_{hi}}}",
-        Test(f"faster_{lo}_{hi}", "settling_time_5mm", hi, "less", K1_RATIO_MAX,
-             quantity="ratio", reference=lo, name=f"k1 {{k1_{lo}}} -> {{k1_{hi}}}",
+        Check(f"faster_{lo}_{hi}", "settling_time_5mm", hi, "less", K1_RATIO_MAX,
+             quantity="ratio", reference=lo, name=f"step k1 = {{k1_{lo}}} -> {{k1_{hi}}}",
              description=_SETTLE),
     )  # fmt: skip
 
@@ -179,10 +179,10 @@ def _k2_group(gid: str, lo: str, hi: str, start: str) -> Group:
     return _group(
         gid,
         f"{start} ({{{hi}}} against {{{lo}}})",
-        Test(f"t10_{gid}", "convergence_time_10pct", hi, "within", band,
+        Check(f"t10_{gid}", "convergence_time_10pct", hi, "within", band,
              quantity="relative_change", reference=lo, name=f"time to 10 % of |z1(0)|, {start}",
              description="time to 10 % of |z1(0)|", unit="%", scale=100.0),
-        Test(f"t1e_{gid}", "time_to_1e", hi, "within", band, quantity="relative_change",
+        Check(f"t1e_{gid}", "time_to_1e", hi, "within", band, quantity="relative_change",
              reference=lo, name=f"time to |z1(0)|/e, {start}",
              description="time to |z1(0)|/e", unit="%", scale=100.0),
     )  # fmt: skip
@@ -203,10 +203,10 @@ def _l2_group(gid: str, metric: str, output: str) -> Group:
     return _group(
         gid,
         f"for y = {output}",
-        Test(f"k2_{gid}", metric, "C4", "less", GAMMA_RATIO_MAX, quantity="ratio",
+        Check(f"k2_{gid}", metric, "C4", "less", GAMMA_RATIO_MAX, quantity="ratio",
              reference="C1", name=f"larger k2, y = {output}",
              description=f"gamma*_LS with y = {output} over the run"),
-        Test(f"k1_{gid}", metric, "C3", "less", GAMMA_RATIO_MAX, quantity="ratio",
+        Check(f"k1_{gid}", metric, "C3", "less", GAMMA_RATIO_MAX, quantity="ratio",
              reference="C1", name=f"larger k1, y = {output}",
              description=f"gamma*_LS with y = {output} over the run"),
     )  # fmt: skip
@@ -225,10 +225,10 @@ def _overshoot_group(gid: str, disturbed: str, condition: str) -> Group:
     return _group(
         gid,
         condition,
-        Test(f"peak_{gid}", "overshoot", disturbed, "greater", PEAK_RATIO_MIN, quantity="ratio",
+        Check(f"peak_{gid}", "overshoot", disturbed, "greater", PEAK_RATIO_MIN, quantity="ratio",
              reference="C6", name=f"larger peak, {gid} tau_d",
              description="peak |z1| after the transient"),
-        Test(f"count_{gid}", "n_overshoots", disturbed, "greater", COUNT_INCREASE_MIN,
+        Check(f"count_{gid}", "n_overshoots", disturbed, "greater", COUNT_INCREASE_MIN,
              quantity="difference", reference="C6", name=f"more overshoots, {gid} tau_d",
              description=f"number of overshoots (local maxima of |z1| above "
              f"{100 * OVERSHOOT_LEVEL:g} % of |z1(0)| after the transient)"),
@@ -255,14 +255,14 @@ ASYMPTOTIC = ClaimRule(
         _group(
             "uncertain",
             "with model uncertainty ({C6_long}, {n_C6_long} plants)",
-            Test("decay_uncertain", "decay_ratio", "C6_long", "less", DECAY_RATIO_MAX,
+            Check("decay_uncertain", "decay_ratio", "C6_long", "less", DECAY_RATIO_MAX,
                  name="decay with model uncertainty",
                  description="rms |z1| over the last 10 s / rms |z1| on [5, 10] s"),
         ),
         _group(
             "ideal",
             "with p_true = p_nom ({C6_ideal}; one run, no population)",
-            Test("decay_ideal", "decay_ratio", "C6_ideal", "less", DECAY_RATIO_MAX,
+            Check("decay_ideal", "decay_ratio", "C6_ideal", "less", DECAY_RATIO_MAX,
                  name="decay with p_true = p_nom",
                  description="rms |z1| over the last 10 s / rms |z1| on [5, 10] s"),
         ),
@@ -278,7 +278,7 @@ VIBRATION = ClaimRule(
         _group(
             "paper",
             "{C6} against {C1}",
-            Test("share", "ripple_z1dot_rms", "C6", "less", RIPPLE_SHARE_MAX, quantity="ratio",
+            Check("share", "ripple_z1dot_rms", "C6", "less", RIPPLE_SHARE_MAX, quantity="ratio",
                  reference="C1", name="ripple left without tau_d",
                  description="rms of the velocity error above {ripple_band} after 5 s"),
         ),
@@ -304,12 +304,15 @@ class Context:
         ``"C4 (k1 = 10, k2 = 50)"``), ``k1_<id>``, ``tau_d_<id>``, ``n_<id>`` (draws),
         ``ripple_band`` ...
     population : str
-        One phrase naming the population ("100 random plants (masses and inertias x U(0.7,
-        1.3)), 10-s runs").
+        A short name of the population for the verdict sentences ("the 100 random plants").
+    description : str
+        What the population is ("100 random plants (every mass and inertia x U(0.7, 1.3) ...),
+        10-s runs"), for ``summary.json``.
     """
 
     values: Mapping[str, str]
     population: str = "the Monte Carlo population"
+    description: str = ""
 
     def fill(self, text: str) -> str:
         """A template with its fields from ``values`` (unknown fields stay as written)."""
@@ -359,7 +362,7 @@ class Claim:
 
     def to_dict(self) -> dict[str, Any]:
         """The entry of ``summary.json``'s ``claims`` list (see :func:`evaluate_claims`)."""
-        head = self.rule.test(self.rule.headline)
+        head = self.rule.check(self.rule.headline)
         est = self.estimates[head.id]
         th = list(head.threshold) if isinstance(head.threshold, tuple) else head.threshold
         return {
@@ -375,20 +378,21 @@ class Claim:
             "estimate": _num(est.value),
             "ci95": [_num(est.low), _num(est.high)],
             "n": est.n,
+            "display": _display(head, est),
             "headline": head.id,
-            "population": self.context.population,
+            "population": self.context.description or self.context.population,
             "groups": [
                 {"id": g.id, "condition": self.context.fill(g.condition),
                  "outcome": self.decision.groups[g.id]}
                 for g in self.rule.groups
             ],
-            "parts": [self._part(g, t) for g in self.rule.groups for t in g.tests],
+            "parts": [self._part(g, t) for g in self.rule.groups for t in g.checks],
             "nominal_verdict": None if self.nominal_decision is None else self.nominal_decision.verdict,
             "conclusion": " ".join(self.sentences),
             "sentences": list(self.sentences),
         }  # fmt: skip
 
-    def _part(self, g: Group, t: Test) -> dict[str, Any]:
+    def _part(self, g: Group, t: Check) -> dict[str, Any]:
         e = self.estimates[t.id]
         out = t.to_dict() | {
             "name": self.context.fill(t.name),
@@ -397,13 +401,15 @@ class Claim:
             "ci95": [_num(e.low), _num(e.high)],
             "n": e.n,
             "n_dropped": e.n_dropped,
-            "outcome": self.decision.tests[t.id],
+            "outcome": self.decision.checks[t.id],
+            "display": _display(t, e),
             "nominal": None,
         }
         if self.nominal is not None and self.nominal_decision is not None:
             out["nominal"] = {
                 "estimate": _num(self.nominal[t.id].value),
-                "outcome": self.nominal_decision.tests[t.id],
+                "outcome": self.nominal_decision.checks[t.id],
+                "display": fmt_quantity(t, self.nominal[t.id].value),
             }
         return out
 
@@ -412,12 +418,20 @@ def _num(x: float) -> float | None:
     return float(x) if math.isfinite(x) else None
 
 
+def _display(t: Check, e: Estimate) -> str:
+    """The estimate and its interval in display units: "1.41 mm [1.36, 1.52]"."""
+    if e.n <= 1 or e.low == e.high:
+        return fmt_quantity(t, e.value)
+    lo, hi = (f"{t.scale * v:.3g}" for v in (e.low, e.high))
+    return f"{fmt_quantity(t, e.value)} [{lo}, {hi}]"
+
+
 _STAT = {"median": "the median", "p90": "the 90 % quantile", "mean": "the mean"}
 _SIDE = {"less": ("below", "at or above"), "greater": ("above", "at or below"),
          "within": ("inside", "outside")}  # fmt: skip
 
 
-def _what(t: Test, ctx: Context) -> str:
+def _what(t: Check, ctx: Context) -> str:
     desc, s = ctx.fill(t.description), ctx.fill("{" + t.setting + "}")
     r = "" if t.reference is None else ctx.fill("{" + t.reference + "}")
     return {
@@ -428,27 +442,34 @@ def _what(t: Test, ctx: Context) -> str:
     }[t.quantity]
 
 
-def _outcome_phrase(t: Test, outcome: str) -> str:
+_OUTCOME_WORD = {PASS: "passes", FAIL: "fails", INCONCLUSIVE: "is inconclusive"}
+
+
+def _where(t: Check, outcome: str) -> str:
     yes, no = _SIDE[t.comparison]
     th = t.threshold_text()
     if outcome == PASS:
-        return f"the whole interval lies {yes} {th}, so this part passes"
+        return f"the whole interval lies {yes} {th}"
     if outcome == FAIL:
-        return f"the whole interval lies {no} {th}, so this part fails"
-    return f"the interval straddles {th}, so this part is inconclusive"
+        return f"the whole interval lies {no} {th}"
+    return f"the interval straddles {th}"
 
 
-def _test_sentence(t: Test, e: Estimate, outcome: str, ctx: Context) -> str:
-    head = f"{_cap(ctx.fill(t.name))}: {_STAT[t.statistic]} of {_what(t, ctx)}"
+def _check_sentence(t: Check, e: Estimate, outcome: str, verdict: str, ctx: Context) -> str:
+    """One part: its outcome and the claim's verdict, the estimate, interval and threshold."""
+    head = (
+        f"{_cap(ctx.fill(t.name))} {_OUTCOME_WORD[outcome]} (verdict: {verdict}): "
+        f"{_STAT[t.statistic]} of {_what(t, ctx)}"
+    )
     if e.n == 0:
-        return f"{head} has no value (every run failed or never reached it), so this part is inconclusive."
+        return f"{head} has no value (every run failed or never reached it)."
     dropped = f", {e.n_dropped} left out" if e.n_dropped else ""
     ci = (
         f"(one run{dropped})"
         if e.n == 1
         else f"(95 % CI {fmt_quantity(t, e.low)} to {fmt_quantity(t, e.high)}, n = {e.n}{dropped})"
     )
-    return f"{head} is {fmt_quantity(t, e.value)} {ci}; {_outcome_phrase(t, outcome)}."
+    return f"{head} is {fmt_quantity(t, e.value)} {ci}; {_where(t, outcome)}."
 
 
 def _cap(text: str) -> str:
@@ -464,7 +485,7 @@ def _names(rule: ClaimRule, d: Decision, outcome: str, ctx: Context) -> list[str
     groups = [g for g in rule.groups if d.groups[g.id] == outcome]
     if len(rule.groups) > 1:
         return [ctx.fill(g.condition) for g in groups]
-    return [ctx.fill(t.name) for g in groups for t in g.tests if d.tests[t.id] == outcome]
+    return [ctx.fill(t.name) for g in groups for t in g.checks if d.checks[t.id] == outcome]
 
 
 def _verdict_sentence(rule: ClaimRule, d: Decision, ctx: Context) -> str:
@@ -495,8 +516,8 @@ def _verdict_sentence(rule: ClaimRule, d: Decision, ctx: Context) -> str:
 def _nominal_sentence(claim_rule: ClaimRule, d: Decision, nom: Mapping[str, Estimate],
                       nd: Decision, ctx: Context) -> str:  # fmt: skip
     items = ", ".join(
-        f"{ctx.fill(t.name)} {fmt_quantity(t, nom[t.id].value)} ({nd.tests[t.id]})"
-        for t in claim_rule.tests
+        f"{ctx.fill(t.name)} {fmt_quantity(t, nom[t.id].value)} ({nd.checks[t.id]})"
+        for t in claim_rule.checks
     )
     same = (
         "the same verdict as the population"
@@ -532,10 +553,14 @@ def conclusion(
     Returns
     -------
     tuple of str
-        One sentence per test, the verdict sentence and (with the nominal plant) its sentence.
+        The verdict sentence, one sentence per check (each naming its outcome and the
+        verdict) and, with the nominal plant, its sentence: no sentence is the same under
+        another verdict.
     """
-    out = [_test_sentence(t, estimates[t.id], d.tests[t.id], ctx) for t in rule.tests]
-    out.append(_verdict_sentence(rule, d, ctx))
+    out = [_verdict_sentence(rule, d, ctx)]
+    out += [
+        _check_sentence(t, estimates[t.id], d.checks[t.id], d.verdict, ctx) for t in rule.checks
+    ]
     if nominal is not None and nominal_decision is not None:
         out.append(_nominal_sentence(rule, d, nominal, nominal_decision, ctx))
     return tuple(out)

@@ -41,6 +41,7 @@ __all__ = [
     "Q2_BAND_DEG",
     "case_metrics",
     "gamma_rows",
+    "growth",
     "ripple",
     "run_bounds",
     "theorem4_rows",
@@ -63,6 +64,7 @@ METRIC_KEYS = (
     "gamma_star_ls",
     "gamma_star_resid",
     "gamma_star_taud",
+    "gamma_star_ls_z1",
     "momentum_drift",
     "com_drift",
     "rms_tau",
@@ -72,6 +74,7 @@ METRIC_KEYS = (
     "gamma_star_ls_from5",
     "gamma_star_resid_from5",
     "gamma_star_taud_from5",
+    "gamma_star_ls_z1_from5",
     "time_to_1e",
     "settling_time_5mm_first10",
     "iae_z1_first10",
@@ -153,14 +156,33 @@ def ripple(
     return float(np.sqrt(np.sum(power[band]))), peak
 
 
-def _growth(t: Array, w: Array) -> float | None:
+def growth(t: Array, w: Array) -> float | None:
+    """max of ``w`` over the second half of a run / its max over the first half.
+
+    Parameters
+    ----------
+    t : ndarray, shape (T,)
+        Sample times (s).
+    w : ndarray, shape (T,)
+        A weight norm ``||W_hat_i||_F`` per sample.
+
+    Returns
+    -------
+    float or None
+        None when the first half's max is zero (no networks).
+    """
     half = t >= 0.5 * t[-1]
     first = float(np.max(w[~half])) if np.any(~half) else 0.0
     return None if first <= 0 else float(np.max(w[half])) / first
 
 
 def _gamma_from5(d: Mapping[str, Array]) -> dict[str, float | None]:
-    keys = ("gamma_star_ls_from5", "gamma_star_resid_from5", "gamma_star_taud_from5")
+    keys = (
+        "gamma_star_ls_from5",
+        "gamma_star_resid_from5",
+        "gamma_star_taud_from5",
+        "gamma_star_ls_z1_from5",
+    )
     if "theta" not in d or d["t"][-1] <= GAMMA_T_START:
         return dict.fromkeys(keys)
     rep = gamma_star(
@@ -175,7 +197,7 @@ def _gamma_from5(d: Mapping[str, Array]) -> dict[str, float | None]:
         d["f2_hat"],
         t_start=GAMMA_T_START,
     )
-    return dict(zip(keys, (rep.ls, rep.resid, rep.taud), strict=True))
+    return dict(zip(keys, (rep.ls, rep.resid, rep.taud, rep.ls_z1), strict=True))
 
 
 def _first10(t: Array, z1: Array, tau: Array) -> dict[str, float | None]:
@@ -204,8 +226,8 @@ def extra_metrics(result: SimulationResult) -> dict[str, float | None]:
         "rms_z1_last10": window_rms(t, e, t[-1] - 10.0, t[-1]) if t[-1] >= 20.0 - 1e-9 else None,
         "ripple_z1dot_rms": rip,
         "ripple_peak_hz": peak,
-        "W1_growth": _growth(t, d["W1_fro"]),
-        "W2_growth": _growth(t, d["W2_fro"]),
+        "W1_growth": growth(t, d["W1_fro"]),
+        "W2_growth": growth(t, d["W2_fro"]),
     }
     out |= _first10(t, d["z1"], d["tau"])
     out |= _gamma_from5(d)

@@ -460,3 +460,114 @@ def figure_jobs(
         ),
     ]
     return _paper_jobs(data) + extra
+
+
+# ---- the verdict stage: baselines and the gamma* grid --------------------------------------
+
+_CASE_TITLES = {"C1": "C1", "C1_visible": "C1, visible $\\tau_d$", "C1_rest": "C1 from rest",
+                "MC": "MC (median)"}  # fmt: skip
+
+
+def baselines(b: Mapping[str, Any]) -> Figure:
+    """rms |z1| on [5, 10] s (top, log axis) and rms tau (bottom) per controller and case.
+
+    Parameters
+    ----------
+    b : mapping
+        ``summary.json``'s ``baselines``.
+    """
+    cases, ctrls = list(b["cases"]), list(b["controllers"])
+    fig, axes = _figure(2, 4.4)
+    width = 0.8 / len(ctrls)
+    x = np.arange(len(cases))
+    for ax, key, scale, label in zip(
+        axes, ("rms_z1_5_10", "rms_tau"), (1e3, 1.0), ("rms $|z_1|$, 5-10 s (mm)", "rms $\\tau$ (N m)"),
+        strict=True,
+    ):  # fmt: skip
+        for i, name in enumerate(ctrls):
+            vals = [b["controllers"][name]["cases"][c][key] for c in cases]
+            ys = [np.nan if v is None else scale * v for v in vals]
+            ax.bar(x + (i - (len(ctrls) - 1) / 2) * width, ys, width, color=_COLORS[i % 6],
+                   label=name)  # fmt: skip
+        ax.set_ylabel(label)
+        ax.set_xticks(x, [_CASE_TITLES.get(c, c) for c in cases])
+    axes[0].set_yscale("log")
+    axes[0].set_title("Controllers at the CNN law's torque budget on C1")
+    axes[1].axhline(b["budget"]["rms_tau"], color="k", lw=0.7, ls=":", label="budget (C1)")
+    axes[1].legend(loc="upper left", fontsize=6, ncols=2)
+    return fig
+
+
+def _grid_matrix(
+    rows: Sequence[Mapping[str, Any]], key: str
+) -> tuple[list[float], list[float], Array]:
+    k1s = sorted({r["k1"] for r in rows})
+    k2s = sorted({r["k2"] for r in rows})
+    m = np.full((len(k2s), len(k1s)), np.nan)
+    for r in rows:
+        v = r[key]
+        if v is not None:
+            m[k2s.index(r["k2"]), k1s.index(r["k1"])] = float(v)
+    return k1s, k2s, m
+
+
+def gamma_grid(rows: Sequence[Mapping[str, Any]]) -> Figure:
+    """gamma*_LS over the k1 x k2 grid for y = [z1; z2] and y = z1, with Theorem 4's region.
+
+    Cells where the corrected (19)-(20) with the fitted W_M are infeasible for every gamma are
+    hatched; a dot marks the cells feasible with W_M = 1.
+    """
+    from matplotlib.colors import LogNorm
+
+    fig = Figure(figsize=(WIDTH, 5.2))
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(2, 1)
+    fig.subplots_adjust(left=0.17, right=0.86, top=0.93, bottom=0.09, hspace=0.45)
+    k1s, k2s, feas_ls = _grid_matrix(rows, "gamma_min_LS")
+    _, _, feas_1 = _grid_matrix(rows, "gamma_min_WM1")
+    for ax, key, out in zip(axes, ("gamma_star_ls", "gamma_star_ls_z1"), ("[z_1; z_2]", "z_1"),
+                            strict=True):  # fmt: skip
+        _, _, m = _grid_matrix(rows, key)
+        finite = m[np.isfinite(m)]
+        norm = LogNorm(finite.min(), finite.max()) if finite.size and finite.min() > 0 else None
+        im = ax.imshow(m, origin="lower", cmap="viridis", norm=norm, aspect="auto")
+        for (i, j), v in np.ndenumerate(m):
+            if np.isfinite(v):
+                ax.text(j, i, f"{v:.3g}", ha="center", va="center", fontsize=6, color="w")
+            if not np.isfinite(feas_ls[i, j]):
+                ax.add_patch(_hatch(j, i))
+            if np.isfinite(feas_1[i, j]):
+                ax.plot(j + 0.32, i + 0.3, "o", color="tab:red", ms=3)
+        ax.set_xticks(range(len(k1s)), [f"{v:g}" for v in k1s])
+        ax.set_yticks(range(len(k2s)), [f"{v:g}" for v in k2s])
+        ax.set_xlabel("$k_1$")
+        ax.set_ylabel("$k_2$")
+        ax.grid(False)
+        ax.set_title(f"$\\gamma^*_{{LS}}$, $y = {out}$ (hatched: Thm 4 infeasible, fitted $W_M$; "
+                     "dot: feasible, $W_M$ = 1)", fontsize=6)  # fmt: skip
+        fig.colorbar(im, ax=ax, fraction=0.08, pad=0.02)
+    return fig
+
+
+def _hatch(j: int, i: int) -> Any:
+    from matplotlib.patches import Rectangle
+
+    return Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, hatch="///", edgecolor="w", lw=0)
+
+
+#: The verdict stage's figures: stem and caption.
+VERDICT_FIGURES = (
+    ("fig21_baselines", "Baselines at the CNN law's torque budget: rms |z1| and rms tau by case"),
+    ("fig22_gamma_grid", "gamma* over the k1 x k2 grid and Theorem 4's feasible region"),
+)
+
+
+def verdict_jobs(summary: Mapping[str, Any]) -> list[FigureJob]:
+    """The figures of the verdict stage, from ``summary.json``'s ``baselines`` and
+    ``gamma_grid``."""
+    build = (lambda: baselines(summary["baselines"]),
+             lambda: gamma_grid(summary["gamma_grid"]["rows"]))  # fmt: skip
+    return [
+        FigureJob(stem, title, b, ())
+        for (stem, title), b in zip(VERDICT_FIGURES, build, strict=True)
+    ]

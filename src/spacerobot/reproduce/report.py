@@ -29,6 +29,7 @@ METRIC_UNITS = {
     "gamma_star_ls": "-",
     "gamma_star_resid": "-",
     "gamma_star_taud": "-",
+    "gamma_star_ls_z1": "-",
     "momentum_drift": "kg m/s, kg m^2/s",
     "com_drift": "m",
     "rms_tau": "N m",
@@ -38,6 +39,7 @@ METRIC_UNITS = {
     "gamma_star_ls_from5": "-",
     "gamma_star_resid_from5": "-",
     "gamma_star_taud_from5": "-",
+    "gamma_star_ls_z1_from5": "-",
     "time_to_1e": "s",
     "settling_time_5mm_first10": "s",
     "iae_z1_first10": "m s",
@@ -110,12 +112,13 @@ def _intro(s: Mapping[str, Any]) -> list[Block]:
             "p",
             f"Mode: {run['mode']} (paper cases {fmt(run['t_final'])} s, long runs "
             f"{fmt(run['t_long'])} s); spacerobot {run['version']}; wall time "
-            f"{run['wall_time_s']:.1f} s (simulation {run['simulation_time_s']:.1f} s, first run "
-            "including the compile)."
+            f"{run['wall_time_s']:.1f} s (cases {run['simulation_time_s']:.1f} s, first run "
+            f"including the compile; verdict stage {run.get('verdict_time_s', 0.0):.1f} s)."
             + (
-                " Quick mode: the paper cases run 10 s instead of 20 s, so the whole-run numbers "
-                "(settling over the run, gamma*) differ from a full run; use the full run for "
-                "the record."
+                f" Quick mode: the paper cases run {fmt(run['t_final'])} s and the Monte Carlo "
+                f"has {s['population']['n']} plants, so the whole-run numbers (settling over the "
+                "run, gamma*) and the intervals differ from a full run; use the full run for the "
+                "record."
                 if run["mode"] == "quick"
                 else ""
             ),
@@ -123,11 +126,43 @@ def _intro(s: Mapping[str, Any]) -> list[Block]:
     ]
 
 
+def _ci(estimate: Any, ci: Sequence[Any], scale: float = 1.0) -> str:
+    if estimate is None:
+        return "n/a"
+    lo, hi = ci
+    if lo is None or hi is None or lo == hi:
+        return f"{scale * estimate:.3g}"
+    return f"{scale * estimate:.3g} [{scale * lo:.3g}, {scale * hi:.3g}]"
+
+
+def _verdict_sentence(c: Mapping[str, Any]) -> str:
+    return str(c["sentences"][0])
+
+
 def _claims_overview(s: Mapping[str, Any]) -> list[Block]:
-    rows = [(c["id"], c["verdict"], c["evidence"]["conclusion"]) for c in s["claims"]]
+    rows = [
+        (c["id"], c["verdict"], c["metric"], c["display"], c["n"], _verdict_sentence(c))
+        for c in s["claims"]
+    ]  # fmt: skip
+    pop = s["population"]
     return [
         Block("h2", "Claims of the paper and verdicts"),
-        _table(("claim", "verdict", "numbers"), rows),
+        Block(
+            "p",
+            f"Every claim is decided over the Monte Carlo population: {pop['description']}; "
+            "plant j is the same in every setting (common random numbers), so each comparison "
+            "is paired draw by draw. Each part of a claim names a metric, the settings it "
+            "compares, a statistic (the median unless stated), a comparison and a threshold, "
+            "all fixed in code (spacerobot.reproduce.claims) before the Monte Carlo was first "
+            "run. The statistic's 95 % interval is a seeded percentile bootstrap. A part passes "
+            "when the whole interval lies on the claimed side of its threshold, fails when it "
+            "lies wholly on the other side, and is inconclusive when it straddles it; a claim "
+            "holds when every condition passes, holds only under a condition when some pass and "
+            "some fail, is inconclusive when none fails and some straddle, and does not hold "
+            "otherwise. The paper's nominal plant (one run per setting) is decided by the same "
+            "rule and shown beside the population; it decides nothing.",
+        ),
+        _table(("claim", "verdict", "headline metric", "estimate [95 % CI]", "n", "why"), rows),
     ]
 
 
@@ -162,9 +197,26 @@ def _cases(s: Mapping[str, Any]) -> list[Block]:
     head = ("case", "what", "k1", "k2", "tau_d", "IC", "p_true", "CNN", "T (s)", "status")
     return [
         Block("h2", "Cases"),
-        Block("p", "All cases use eta1 = 0.5, eta2 = 0.7, xi1 = 0.3, xi2 = 0.5, rho1 = 2.2."),
+        Block("p", _shared_gains(s["cases"])),
         _table(head, rows),
     ]
+
+
+_OTHER_GAINS = ("eta1", "eta2", "xi1", "xi2", "rho1")
+
+
+def _shared_gains(cases: Mapping[str, Any]) -> str:
+    """The gains other than k1, k2: one sentence if every case shares them, else per case."""
+    sets = {cid: tuple(c["gains"][k] for k in _OTHER_GAINS) for cid, c in cases.items()}
+    text = lambda v: ", ".join(f"{k} = {x:g}" for k, x in zip(_OTHER_GAINS, v, strict=True))
+    if len(set(sets.values())) == 1:
+        return f"All {len(sets)} cases use {text(next(iter(sets.values())))}."
+    return "Gains other than k1, k2: " + "; ".join(f"{c}: {text(v)}" for c, v in sets.items()) + "."
+
+
+def _mu_of(s: Mapping[str, Any]) -> str:
+    mus = {r["mu"] for r in s["gamma_star"] if r["mu"] is not None}
+    return ", ".join(f"{m:g}" for m in sorted(mus)) or "n/a"
 
 
 def _metrics(s: Mapping[str, Any]) -> list[Block]:
@@ -177,7 +229,8 @@ def _metrics(s: Mapping[str, Any]) -> list[Block]:
             "reaches 10 % / 1/e of |z1(0)|; overshoot: max |z1| after that; *_first10: the run "
             "cut at 10 s (the spec's k1 table); ripple_z1dot_rms: rms of the velocity error "
             "above 1 Hz after 5 s; W*_growth: max ||W_i||_F over the second half / first half; "
-            "gamma*: spec section 3 (mu = 1e-3), *_from5 over [5 s, T].",
+            f"gamma*: spec section 3 (mu = {_mu_of(s)}), *_from5 over [5 s, T]; "
+            "gamma_star_ls_z1: the ls variant with y = z1 alone.",
         ),
     ]
     groups = (
@@ -194,18 +247,31 @@ def _metrics(s: Mapping[str, Any]) -> list[Block]:
 
 
 def _gamma(s: Mapping[str, Any]) -> list[Block]:
-    rows = [(r["case"], r["t_start"], r["ls"], r["resid"], r["taud"]) for r in s["gamma_star"]]
+    rows = [
+        (r["case"], r["t_start"], r["ls"], r.get("ls_z1"), r["resid"], r["taud"])
+        for r in s["gamma_star"]
+    ]
     return [
         Block("h2", "L2-gain index gamma* (eq. 32) in its three variants"),
         Block(
             "p",
             "gamma* = sqrt(int ||y||^2 / int ||Gamma||^2), y = [z1; z2] (lambda = 1), Gamma = "
-            "[tau_d; eps1; eps2]. ls: eps from a ridge fit W*_LS (mu = 1e-3); resid: eps replaced "
+            f"[tau_d; eps1; eps2]. ls: eps from a ridge fit W*_LS (mu = {_mu_of(s)}); resid: eps replaced "
             "by the running residual (optimistic); taud: Gamma = tau_d only. Over [0, T] the "
             "index is dominated by the initial transient (V(0) in eq. 31); the window from 5 s "
             "excludes it. n/a: int ||Gamma||^2 = 0.",
         ),
-        _table(("case", "from t (s)", "gamma*_LS", "gamma*_resid", "gamma*_taud"), rows),
+        _table(
+            (
+                "case",
+                "from t (s)",
+                "gamma*_LS",
+                "gamma*_LS (y = z1)",
+                "gamma*_resid",
+                "gamma*_taud",
+            ),
+            rows,
+        ),
     ]
 
 
@@ -263,19 +329,225 @@ def _theorem4(s: Mapping[str, Any]) -> list[Block]:
     ]
 
 
+def _part_row(p: Mapping[str, Any]) -> tuple[Any, ...]:
+    nom = p["nominal"]
+    return (
+        p["name"], p["group"], p["formula"], p["display"], p["n"], p["outcome"],
+        "n/a" if nom is None else f"{nom['display']} ({nom['outcome']})",
+    )  # fmt: skip
+
+
 def _claims_detail(s: Mapping[str, Any]) -> list[Block]:
     out = [Block("h2", "Claims in detail")]
+    head = ("part", "condition", "rule", "estimate [95 % CI]", "n", "outcome", "nominal plant")
     for c in s["claims"]:
-        ev = c["evidence"]
-        rows = [(k, v) for k, v in ev["values"].items()]
+        conds = "; ".join(f"{g['id']}: {g['condition']} ({g['outcome']})" for g in c["groups"])
         out += [
             Block("h3", f"{c['id']}: {c['verdict']}"),
             Block("p", f"Claim: {c['text']}"),
-            Block("p", f"Rule: {ev['rule']}."),
-            Block("p", f"Result: {ev['conclusion']}"),
-            _table(("quantity", "value"), rows),
+            Block("p", f"Rule: {c['rule']}."),
+            Block("p", f"Conditions: {conds}."),
+            _table(head, [_part_row(p) for p in c["parts"]]),
+            Block("p", f"Conclusion: {c['conclusion']}"),
         ]
     return out
+
+
+def _population(s: Mapping[str, Any]) -> list[Block]:
+    pop = s["population"]
+    rows = [(sid, n, pop["failed"][sid]) for sid, n in pop["runs"].items()]
+    return [
+        Block("h2", "Monte Carlo population"),
+        Block(
+            "p",
+            f"{pop['description']}; the first {pop['n_long']} plants also run "
+            f"{fmt(pop['t_long'])} s without tau_d (C6_long). The seeds are those that "
+            f"'spacerobot study' gives draw j with seed = {pop['seed']} and replicates = "
+            f"{pop['n']} (true_robot.uncertainty = 'random', delta = {fmt(pop['delta'])}); every "
+            f"run's metrics are in {pop['table']}."
+            + (
+                " Quick mode: a smaller population; use the full run for the record."
+                if s["run"]["mode"] == "quick"
+                else ""
+            ),
+        ),
+        _table(("setting", "runs", "failed"), rows),
+    ]
+
+
+def _mm(v: Any) -> str:
+    return "n/a" if v is None else f"{1e3 * v:.3g} mm"
+
+
+def _ratio_words(e: Mapping[str, Any]) -> str:
+    lo, hi = e["ci95"]
+    if lo is None or hi is None:
+        return "no estimate"
+    side = "smaller" if hi < 1 else ("larger" if lo > 1 else "not clearly different")
+    return f"{e['estimate']:.3g} x CNN-L2's (95 % CI {lo:.3g} to {hi:.3g}): {side}"
+
+
+def _wins(b: Mapping[str, Any]) -> list[str]:
+    """Sentences: which controller tracks best in each case, and the paired Monte Carlo ratios."""
+    ctrls = b["controllers"]
+    label = lambda n: ctrls[n]["label"]
+    out = []
+    for case in b["cases"]:
+        vals = sorted(
+            ((n, e["cases"][case]["rms_z1_5_10"]) for n, e in ctrls.items()),
+            key=lambda x: float("inf") if x[1] is None else x[1],
+        )
+        rest = ", ".join(f"{label(n)} {_mm(v)}" for n, v in vals[1:])
+        where = _CASE_WORDS.get(case, case)
+        out.append(
+            f"{where}: {label(vals[0][0])} tracks best ({_mm(vals[0][1])} rms |z1| on [5, 10] s); "
+            f"then {rest}."
+        )
+    ratios = [
+        f"{label(n)} {_ratio_words(e['cases']['MC']['ratio_to_cnn_l2'])}"
+        for n, e in ctrls.items()
+        if "ratio_to_cnn_l2" in e["cases"]["MC"]
+    ]
+    out.append(
+        "Paired over the Monte Carlo plants, each baseline's error is " + "; ".join(ratios) + "."
+    )
+    return out
+
+
+_CASE_WORDS = {
+    "C1": "On C1 (the paper's plant and tau_d)",
+    "C1_visible": "Under the visible disturbance (C1_visible)",
+    "C1_rest": "From rest (C1_rest)",
+    "MC": "Over the Monte Carlo plants (medians)",
+}
+
+
+def _winners(s: Mapping[str, Any]) -> list[Block]:
+    b = s["baselines"]
+    return [Block("h2", "Which controller wins where"), Block("p", " ".join(_wins(b)))]
+
+
+def _baselines(s: Mapping[str, Any]) -> list[Block]:
+    b = s["baselines"]
+    cases = b["cases"]
+    head = (
+        "controller",
+        "gains",
+        *(f"{c}: rms |z1| (mm) / rms tau / max |tau| (N m)" for c in cases),
+    )
+    rows = []
+    for e in b["controllers"].values():
+        cells = [
+            " / ".join(
+                fmt(None if e["cases"][c][k] is None else e["cases"][c][k] * f)
+                for k, f in (("rms_z1_5_10", 1e3), ("rms_tau", 1.0), ("max_abs_tau", 1.0))
+            )
+            for c in cases
+        ]
+        rows.append((e["label"], fmt(e["gains"]), *cells))
+    tuned = [
+        f"{e['label']}: {fmt(e['gains'])} ({e['tuning']['evaluations']} runs, "
+        f"{'feasible' if e['tuning']['feasible'] else 'no feasible run: defaults kept'}; "
+        f"within the budget on C1: {fmt(e['within_budget_C1'])})"
+        for e in b["controllers"].values()
+        if e["tuning"] is not None
+    ]
+    budget = b["budget"]
+    return [
+        Block("h2", "Baselines at the CNN law's torque budget"),
+        Block(
+            "p",
+            "Each baseline's gains are chosen by 'spacerobot tune' (seeded differential "
+            f"evolution, files under tuning/) to minimise {b['objective']} on C1 (the paper's "
+            "plant and tau_d, every controller from the CNN law's matched joint rates "
+            f"{fmt(b['start_rates'])} rad/s) subject to rms tau <= {budget['rms_tau']:.4g} N m "
+            f"and max |tau| <= {budget['max_abs_tau']:.4g} N m, the CNN law's own on C1. Tuned: "
+            + "; ".join(tuned)
+            + ". The Monte Carlo column gives medians over the plants (same plants for every "
+            "controller).",
+        ),
+        _table(head, rows),
+    ]
+
+
+def _cells(case: Mapping[str, Any]) -> str:
+    """'rms |z1| (mm) / rms tau / max |tau|', and the status where the run(s) failed."""
+    nums = " / ".join(
+        fmt(None if case[k] is None else case[k] * f)
+        for k, f in (("rms_z1_5_10", 1e3), ("rms_tau", 1.0), ("max_abs_tau", 1.0))
+    )
+    return nums if case.get("status", "success") == "success" else f"{nums} ({case['status']})"
+
+
+def _mu_sensitivity(s: Mapping[str, Any]) -> list[Block]:
+    m = s["gamma_mu_sensitivity"]
+    rows = [
+        (r["mu"], f"[{r['t_start']:g}, {r['t_end']:g}]", r["gamma_star_ls"], r["gamma_star_ls_z1"],
+         r["W1_ls_fro2"], r["W2_ls_fro2"])
+        for r in m["C1"]
+    ]  # fmt: skip
+    spread = "; ".join(f"{k}: {fmt(v)}" for k, v in m["C1_spread"].items())
+    l2 = []
+    for r in m["l2"]:
+        parts = "; ".join(
+            f"{tid} {_ci(t['estimate'], t['ci95'])} ({t['outcome']})"
+            for tid, t in r["tests"].items()
+        )
+        l2.append((r["mu"], r["verdict"], parts))
+    return [
+        Block("h2", "Sensitivity of gamma* to the ridge weight mu"),
+        Block(
+            "p",
+            f"The main value uses mu = {m['main_mu']:g} (spec section 3). C1 on the paper's plant "
+            f"(the full run) for every mu; max / min over mu: {spread}. Below: the L2 claim "
+            "decided with each mu (its ratios over the Monte Carlo plants).",
+        ),
+        _table(
+            ("mu", "window (s)", "gamma*_LS", "gamma*_LS (y = z1)", "||W1*||_F^2", "||W2*||_F^2"),
+            rows,
+        ),
+        _table(("mu", "L2 verdict", "parts: estimate [95 % CI] (outcome)"), l2),
+    ]
+
+
+def _grid(s: Mapping[str, Any]) -> list[Block]:
+    g = s["gamma_grid"]
+    rows = [
+        (r["k1"], r["k2"], r["status"], r["gamma_star_ls"], r["gamma_star_ls_z1"],
+         None if r["rms_z1_5_10"] is None else 1e3 * r["rms_z1_5_10"], r["gamma_min_WM1"],
+         r["W_M1_ls"], r["W_M2_ls"], r["gamma_min_LS"], r["certified_LS"])
+        for r in g["rows"]
+    ]  # fmt: skip
+    n = len(g["rows"])
+    feasible = sum(r["gamma_min_LS"] is not None for r in g["rows"])
+    feasible1 = sum(r["gamma_min_WM1"] is not None for r in g["rows"])
+    return [
+        Block("h2", "gamma* over the k1 x k2 grid and Theorem 4"),
+        Block(
+            "p",
+            f"C1 on the paper's plant at every grid point, {fmt(g['horizon'])}-s runs through "
+            "'spacerobot study' (files under studies/gamma_grid/). gamma_min: the corrected "
+            f"(19)-(20) with the bounds {g['bounds']}, for W_M = 1 (feasible at {feasible1} of "
+            f"{n} points) and for the run's fitted W_M = ||W_i*_LS||_F^2 (feasible at "
+            f"{feasible} of {n}); certified: the conditions hold at the run's own gamma*_LS.",
+        ),
+        _table(
+            (
+                "k1",
+                "k2",
+                "status",
+                "gamma*_LS",
+                "gamma*_LS (y = z1)",
+                "rms |z1| (mm)",
+                "gamma_min (W_M = 1)",
+                "W_M1 (LS)",
+                "W_M2 (LS)",
+                "gamma_min (LS)",
+                "certified",
+            ),
+            rows,
+        ),
+    ]
 
 
 def _figures(figures: Sequence[Mapping[str, str]]) -> list[Block]:
@@ -301,11 +573,16 @@ def build_blocks(summary: Mapping[str, Any], figures: Sequence[Mapping[str, str]
     return [
         *_intro(summary),
         *_claims_overview(summary),
+        *_winners(summary),
+        *_population(summary),
+        *_baselines(summary),
         *_parameters(summary),
         *_cases(summary),
         *_metrics(summary),
         *_gamma(summary),
+        *_mu_sensitivity(summary),
         *_theorem4(summary),
+        *_grid(summary),
         *_claims_detail(summary),
         *_figures(figures),
     ]

@@ -1,11 +1,11 @@
-"""Decision rules fixed before the data: tests on paired Monte Carlo estimates, and verdicts.
+"""Decision rules fixed before the data: checks on paired Monte Carlo estimates, and verdicts.
 
 A claim of the paper is decided by a :class:`ClaimRule`: one or more :class:`Group` s (the
 conditions under which the claim is examined, e.g. "from the matched start" and "from rest"),
-each a conjunction of :class:`Test` s. A test names a metric, the settings it compares (paired
+each a conjunction of :class:`Check` s. A check names a metric, the settings it compares (paired
 draw by draw), the statistic, the comparison and the threshold. Everything here is a pure
-function of numbers: :meth:`Test.outcome` of an :class:`~spacerobot.analysis.bootstrap.Estimate`,
-:meth:`Group.outcome` of the tests' outcomes, :meth:`ClaimRule.decide` of the estimates.
+function of numbers: :meth:`Check.outcome` of an :class:`~spacerobot.analysis.bootstrap.Estimate`,
+:meth:`Group.outcome` of the checks' outcomes, :meth:`ClaimRule.decide` of the estimates.
 
 Outcomes
 --------
@@ -13,7 +13,7 @@ A test *passes* when its whole 95 % interval lies on the claimed side of the thr
 when the whole interval lies on the other side (the threshold itself counts as the other side),
 and is *inconclusive* when the interval straddles the threshold (or there is no data).
 
-A group passes when all its tests pass, fails when one fails, else is inconclusive. The verdict:
+A group passes when all its checks pass, fails when one fails, else is inconclusive. The verdict:
 
 =================================  ===========================================================
 verdict                            when
@@ -53,10 +53,10 @@ __all__ = [
     "OUTCOMES",
     "PASS",
     "VERDICTS",
+    "Check",
     "ClaimRule",
     "Decision",
     "Group",
-    "Test",
     "verdict_of",
 ]
 
@@ -76,7 +76,7 @@ Samples = Mapping[str, Mapping[str, ArrayLike]]
 
 
 @dataclasses.dataclass(frozen=True)
-class Test:
+class Check:
     """One comparison of a claim: a metric, the settings compared, the statistic, a threshold.
 
     Parameters
@@ -100,7 +100,7 @@ class Test:
     statistic : {"median", "p90", "mean"}
         The statistic of the per-draw quantity.
     name : str
-        A short name of the part of the claim it tests ("minor overshoot").
+        A short name of the part of the claim it checks ("minor overshoot").
     description : str
         What the metric is, for the report ("rms |z1| on [5, 10] s").
     unit : str
@@ -210,23 +210,23 @@ def _with_unit(v: float, unit: str) -> str:
 
 @dataclasses.dataclass(frozen=True)
 class Group:
-    """A condition under which a claim is examined: the conjunction of its tests.
+    """A condition under which a claim is examined: the conjunction of its checks.
 
     Parameters
     ----------
     id : str
     condition : str
         The condition in words ("from the matched start, z2(0) = 0").
-    tests : tuple of Test
+    checks : tuple of Check
     """
 
     id: str
     condition: str
-    tests: tuple[Test, ...]
+    checks: tuple[Check, ...]
 
     def outcome(self, outcomes: Mapping[str, str]) -> str:
         """``PASS`` if every test passes, ``FAIL`` if one fails, else ``INCONCLUSIVE``."""
-        mine = [outcomes[t.id] for t in self.tests]
+        mine = [outcomes[t.id] for t in self.checks]
         if all(o == PASS for o in mine):
             return PASS
         return FAIL if FAIL in mine else INCONCLUSIVE
@@ -249,7 +249,7 @@ class Decision:
     """The outcome of every test and group of a claim, and its verdict."""
 
     verdict: str
-    tests: dict[str, str]
+    checks: dict[str, str]
     groups: dict[str, str]
 
 
@@ -274,20 +274,20 @@ class ClaimRule:
     headline: str
 
     def __post_init__(self) -> None:
-        ids = [t.id for t in self.tests]
+        ids = [t.id for t in self.checks]
         if len(ids) != len(set(ids)):
             raise ValueError(f"claim {self.id}: test ids must be unique, got {ids}")
         if self.headline not in ids:
             raise ValueError(f"claim {self.id}: headline {self.headline!r} is not a test")
 
     @property
-    def tests(self) -> tuple[Test, ...]:
+    def checks(self) -> tuple[Check, ...]:
         """Every test, group by group."""
-        return tuple(t for g in self.groups for t in g.tests)
+        return tuple(t for g in self.groups for t in g.checks)
 
-    def test(self, test_id: str) -> Test:
+    def check(self, check_id: str) -> Check:
         """The test with this id."""
-        return next(t for t in self.tests if t.id == test_id)
+        return next(t for t in self.checks if t.id == check_id)
 
     def possible_verdicts(self) -> tuple[str, ...]:
         """The verdicts this rule can give (all four with two or more groups)."""
@@ -297,20 +297,20 @@ class ClaimRule:
         """Every test's estimate from per-draw samples (seeded by claim and test id)."""
         return {
             t.id: t.estimate(samples, seed_label=f"{self.id}.{t.id}", n_resamples=n_resamples)
-            for t in self.tests
+            for t in self.checks
         }
 
     def decide(self, estimates: Mapping[str, Estimate]) -> Decision:
         """The outcome of each test and group, and the verdict (a pure function)."""
-        tests = {t.id: t.outcome(estimates[t.id]) for t in self.tests}
-        groups = {g.id: g.outcome(tests) for g in self.groups}
-        return Decision(verdict_of(list(groups.values())), tests, groups)
+        checks = {t.id: t.outcome(estimates[t.id]) for t in self.checks}
+        groups = {g.id: g.outcome(checks) for g in self.groups}
+        return Decision(verdict_of(list(groups.values())), checks, groups)
 
     def rule_text(self) -> str:
         """The whole rule in words."""
         parts = []
         for g in self.groups:
-            conj = " and ".join(t.formula() for t in g.tests)
+            conj = " and ".join(t.formula() for t in g.checks)
             parts.append(f"{g.condition}: {conj}" if len(self.groups) > 1 else conj)
         head = "; ".join(parts)
         if len(self.groups) == 1:
@@ -327,7 +327,7 @@ class ClaimRule:
         )
 
 
-def fmt_quantity(test: Test, value: float) -> str:
+def fmt_quantity(test: Check, value: float) -> str:
     """A value of a test's quantity in its display unit."""
     if not math.isfinite(value):
         return "n/a"

@@ -10,7 +10,8 @@ Output layout::
 
     OUT/summary.json  OUT/report.md  OUT/report.html
     OUT/figures/figNN_<case>_<what>.png and .pdf, OUT/figures/anim_C1.gif
-    OUT/data/<case>.parquet and .csv
+    OUT/data/<case>.parquet and .csv, OUT/data/montecarlo.parquet and .csv
+    OUT/tuning/<baseline>/ (spacerobot tune), OUT/studies/gamma_grid/ (spacerobot study)
 
 References
 ----------
@@ -37,9 +38,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from spacerobot import __version__, dynamics
-from spacerobot.reproduce import evaluation
+from spacerobot.analysis import Bounds
+from spacerobot.reproduce import evaluation, verdicts
 from spacerobot.reproduce.cases import PAPER_CASE_IDS, CaseSpec, case_specs, gains_of
-from spacerobot.reproduce.claims import evaluate_claims
 from spacerobot.reproduce.figures import FigureJob
 from spacerobot.reproduce.parameters import parameter_rows
 from spacerobot.reproduce.progress import Progress
@@ -71,6 +72,8 @@ class Settings:
         Also write the PDF of each figure.
     gif_frames, gif_size : int
         Animation frames and pixel size.
+    plan : verdicts.Plan
+        The verdict stage: Monte Carlo population, baseline tuning, bootstrap resamples.
     """
 
     mode: str
@@ -80,10 +83,11 @@ class Settings:
     pdf: bool
     gif_frames: int
     gif_size: int
+    plan: verdicts.Plan = verdicts.FULL_PLAN
 
 
-FULL = Settings("full", 20.0, 60.0, 150, True, 100, 320)
-QUICK = Settings("quick", 10.0, 60.0, 100, True, 24, 200)
+FULL = Settings("full", 20.0, 60.0, 150, True, 100, 320, verdicts.FULL_PLAN)
+QUICK = Settings("quick", 10.0, 60.0, 100, True, 24, 200, verdicts.QUICK_PLAN)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -185,23 +189,44 @@ def _case_entry(r: _Run, metrics: Mapping[str, float | None]) -> dict[str, Any]:
 
 
 def _evaluate(
-    runs: Mapping[str, _Run], metrics: Mapping[str, Mapping[str, float | None]], settings: Settings
+    runs: Mapping[str, _Run],
+    metrics: Mapping[str, Mapping[str, float | None]],
+    settings: Settings,
+    bounds: list[tuple[str, Bounds]],
 ) -> dict[str, Any]:
-    """gamma*, Theorem 4 and the claims from the case metrics: the summary without run info."""
+    """gamma* and Theorem 4 from the case metrics: the summary without run info and verdicts."""
     c1 = runs["C1"].spec.scenario
-    bounds = evaluation.run_bounds(c1.robot, runs["C1"].result.data["q"])
     gains = {cid: gains_of(runs[cid].spec.scenario) for cid in PAPER_CASE_IDS}
-    theorem4 = evaluation.theorem4_rows(gains, metrics, bounds)
-    cnn = [cid for cid, r in runs.items() if getattr(r.spec.scenario.controller, "networks", False)]
-    claims = evaluate_claims(metrics, theorem4, cnn_cases=cnn)
     return {
         "parameters": parameter_rows(c1, settings.t_final),
         "cases": {cid: _case_entry(r, metrics[cid]) for cid, r in runs.items()},
         "gamma_star": evaluation.gamma_rows(metrics),
         "bounds": [{"name": n} | dataclasses.asdict(b) for n, b in bounds],
-        "theorem4": theorem4,
-        "claims": [c.to_dict() for c in claims],
+        "theorem4": evaluation.theorem4_rows(gains, metrics, bounds),
     }
+
+
+def _verdicts(
+    runs: Mapping[str, _Run],
+    bounds: list[tuple[str, Bounds]],
+    settings: Settings,
+    outputs: _Outputs,
+    bar: Progress,
+) -> dict[str, Any]:
+    """The verdict stage (baselines, Monte Carlo, grid, claims) and its figures."""
+    from spacerobot.reproduce.figures import verdict_jobs
+
+    t0 = time.perf_counter()
+    scenarios = {cid: r.spec.scenario for cid, r in runs.items()}
+    data = {cid: r.result.data for cid, r in runs.items()}
+    statuses = {cid: r.result.status for cid, r in runs.items()}
+    result = verdicts.run_verdicts(
+        scenarios, data, statuses, bounds[0][1], settings.plan, outputs.tmp, bar.step
+    )
+    for job in verdict_jobs(result.summary):
+        bar.step(f"drawing {job.stem}")
+        outputs._figure(job)
+    return result.summary | {"verdict_time_s": time.perf_counter() - t0}
 
 
 def _invariants(run: _Run) -> tuple[Array, Array, Array]:
@@ -293,12 +318,17 @@ class _Outputs:
         )
 
     def file_lists(self) -> dict[str, list[str]]:
-        """The files written so far, by folder."""
-        return {
+        """The files written so far, by folder (tuning and studies: paths below the folder)."""
+        out = {
             "figures": sorted(p.name for p in (self.tmp / "figures").iterdir()),
             "data": sorted(p.name for p in (self.tmp / "data").iterdir()),
             "report": ["report.html", "report.md", "summary.json"],
         }
+        for folder in ("tuning", "studies"):
+            root = self.tmp / folder
+            files = root.rglob("*") if root.is_dir() else iter(())
+            out[folder] = sorted(str(p.relative_to(root)) for p in files if p.is_file())
+        return out
 
 
 class _LazyData(Mapping[str, Mapping[str, Array]]):
@@ -318,11 +348,12 @@ class _LazyData(Mapping[str, Mapping[str, Array]]):
 
 
 def _n_steps(n_cases: int) -> int:
-    """Steps of the progress display: runs, metrics, tables, figures, GIF, claims, report."""
-    from spacerobot.reproduce.figures import figure_jobs
+    """Steps of the progress display: runs, metrics, tables, figures, GIF, gamma* and
+    Theorem 4, the verdict stage and its figures, the report."""
+    from spacerobot.reproduce.figures import VERDICT_FIGURES, figure_jobs
 
     n_figures = len(figure_jobs({}, lambda: (np.zeros(0), np.zeros(0), np.zeros(0))))
-    return 3 * n_cases + n_figures + 1 + 1 + 1
+    return 3 * n_cases + n_figures + 1 + 1 + verdicts.n_steps() + len(VERDICT_FIGURES) + 1
 
 
 def _run_info(settings: Settings, runs: Mapping[str, _Run], progress: Progress) -> dict[str, Any]:
@@ -377,7 +408,11 @@ def move_into_place(tmp: Path, out: Path) -> None:
 
 
 def run(
-    out: str | Path = "reproduce-paper2015", *, quick: bool = False, progress: bool = True
+    out: str | Path = "reproduce-paper2015",
+    *,
+    quick: bool = False,
+    progress: bool = True,
+    plan: verdicts.Plan | None = None,
 ) -> dict[str, Any]:
     """Reproduce the paper: simulate its cases and write figures, data, summary and report.
 
@@ -389,19 +424,26 @@ def run(
         Shorter runs (10 s paper cases), lower-resolution figures and a small animation.
     progress : bool
         Print a progress line (step i/N and the current task) on stderr.
+    plan : verdicts.Plan, optional
+        Replaces the mode's verdict plan (Monte Carlo population, baseline tuning, bootstrap
+        resamples), e.g. a small one for tests; the report then names the population it used.
 
     Returns
     -------
     dict
         The content of ``summary.json``: ``run``, ``parameters``, ``cases`` (id -> gains,
         disturbance, initial_condition, metrics, ...), ``gamma_star``, ``bounds``,
-        ``theorem4``, ``claims`` and ``files``.
+        ``theorem4``, ``population``, ``claims`` (each with ``id``, ``text``, ``rule``,
+        ``metric``, ``threshold``, ``verdict``, ``estimate``, ``ci95``, ``n``, ``parts``),
+        ``baselines``, ``gamma_mu_sensitivity``, ``gamma_grid`` and ``files``.
 
     References
     ----------
     Zhang et al. (2015), section 4; design specification sections 5.4 and 6.
     """
     settings = QUICK if quick else FULL
+    if plan is not None:
+        settings = dataclasses.replace(settings, plan=plan)
     target = Path(out).resolve()
     target.parent.mkdir(parents=True, exist_ok=True)
     specs = case_specs(settings.t_final, settings.t_long)
@@ -413,9 +455,15 @@ def run(
         finished: dict[str, _Run] = {}
         _execute(specs, outputs.tasks(finished), finished, bar)
         runs = {s.id: finished[s.id] for s in specs}
-        bar.step("evaluating gamma*, Theorem 4 and the claims")
+        bar.step("evaluating gamma* and Theorem 4")
         metrics = {cid: outputs.metrics[cid] for cid in runs}
-        summary = {"run": _run_info(settings, runs, bar)} | _evaluate(runs, metrics, settings)
+        c1 = runs["C1"]
+        bounds = evaluation.run_bounds(c1.spec.scenario.robot, c1.result.data["q"])
+        summary = {"run": _run_info(settings, runs, bar)}
+        summary |= _evaluate(runs, metrics, settings, bounds)
+        found = _verdicts(runs, bounds, settings, outputs, bar)
+        summary["run"]["verdict_time_s"] = found.pop("verdict_time_s")
+        summary |= found
         summary["files"] = outputs.file_lists()
         figs = sorted(outputs.figures, key=lambda f: f["stem"])
         _write_outputs(tmp, summary, figs, bar)
