@@ -315,3 +315,72 @@ def test_a_tiny_study_runs_end_to_end_into_a_report(write_study, tmp_path):
     assert summary["n_runs"] == 4 and sum(summary["status_counts"].values()) == 4
     assert [g["fields"]["controller.k1"] for g in summary["groups"]] == [5.0, 10.0]
     assert "Study tiny" in (out / "report.html").read_text(encoding="utf-8")
+
+
+def _paired_frame(spec: StudySpec, factors: dict[str, float], offsets: dict[str, float]):
+    """Draw j has a base value shared by every level (its plant): rms = base_j x factor of the
+    level, iae = base_j + offset of the level; other metrics independent noise."""
+    frame = results(spec, seed=4)
+    n = spec.replicates
+    base = np.random.default_rng(9).lognormal(-6, 0.5, n)
+    draw = frame["index"].to_numpy() % n
+    levels = frame["controller"].map(lambda v: json.loads(v)["type"])
+    frame["rms_z1_5_10"] = base[draw] * levels.map(factors).to_numpy()
+    frame["iae_z1"] = base[draw] + levels.map(offsets).to_numpy()
+    return frame
+
+
+def test_a_categorical_field_gives_paired_differences_to_its_first_level(tmp_path):
+    """Paired by draw: the difference is exact where the level only shifts the draw's value,
+    and a failed run drops its draw from that level's pairs."""
+    spec = StudySpec.model_validate(
+        {"name": "cmp", "replicates": 15, "grid": {"controller": CONTROLLERS}}
+    )
+    factors = {"cnn_l2": 1.0, "backstepping": 3.0, "pd": 0.5, "computed_torque": 1.0}
+    offsets = {"cnn_l2": 0.0, "backstepping": 0.01, "pd": -0.002, "computed_torque": 0.0}
+    frame = _paired_frame(spec, factors, offsets)
+    frame.loc[frame["index"] == 15 + 4, "status"] = "diverged"  # backstepping, draw 4
+    write_study_outputs(tmp_path, spec, frame)
+    paired = summary_of(tmp_path)["paired"]
+    by = {(r["level"]["type"], r["metric"]): r for r in paired}
+    assert {r["reference"]["type"] for r in paired} == {"cnn_l2"}
+    assert {r["level"]["type"] for r in paired} == {"backstepping", "pd", "computed_torque"}
+    # a pure offset: every draw's difference is the offset, so is the interval
+    pd_iae = by[("pd", "iae_z1")]
+    assert pd_iae["median_difference"] == pytest.approx(-0.002, abs=1e-15)
+    assert pd_iae["ci95"] == pytest.approx([-0.002, -0.002], abs=1e-15) and pd_iae["n"] == 15
+    # a factor: the differences are (factor - 1) base_j, recomputed here with numpy
+    n = spec.replicates
+    base = frame["rms_z1_5_10"].to_numpy()[:n]  # the reference level's runs are draws 0..n-1
+    bs = by[("backstepping", "rms_z1_5_10")]
+    kept = np.delete(2.0 * base, 4)
+    assert bs["n"] == 14 and bs["n_dropped"] == 1
+    assert bs["median_difference"] == pytest.approx(float(np.median(kept)))
+    assert kept.min() <= bs["ci95"][0] <= bs["median_difference"] <= bs["ci95"][1] <= kept.max()
+    ct = by[("computed_torque", "rms_z1_5_10")]
+    assert ct["median_difference"] == 0.0 and ct["ci95"] == [0.0, 0.0]
+    page = (tmp_path / "report.html").read_text()
+    assert "Paired differences to the reference level" in page
+
+
+def test_paired_differences_are_taken_at_each_value_of_the_other_grid_fields(tmp_path):
+    spec = StudySpec.model_validate(
+        {"name": "cmp2", "replicates": 5,
+         "grid": {"controller": CONTROLLERS[:2], "controller_gain": [1.0, 2.0]}}
+    )  # fmt: skip
+    frame = results(spec, seed=2)
+    write_study_outputs(tmp_path, spec, frame)
+    paired = summary_of(tmp_path)["paired"]
+    ats = {r["at"]["controller_gain"] for r in paired if r["metric"] == "iae_z1"}
+    assert ats == {1.0, 2.0}
+    for r in paired:
+        if r["metric"] != "iae_z1":
+            continue
+        sel = frame[frame["controller_gain"] == r["at"]["controller_gain"]]
+        a = sel[sel["controller"] == _cell(CONTROLLERS[1])]["iae_z1"].to_numpy()
+        b = sel[sel["controller"] == _cell(CONTROLLERS[0])]["iae_z1"].to_numpy()
+        assert r["median_difference"] == pytest.approx(float(np.median(a - b)))
+
+
+def test_no_categorical_field_gives_no_paired_differences(grid2):
+    assert summary_of(grid2[0])["paired"] == []

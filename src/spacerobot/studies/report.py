@@ -18,7 +18,11 @@ always                               ``status.png``: runs per status (and per gr
 ===================================  ==============================================================
 
 A *group* is a grid point (one value of every grid and zip field); its runs are the replicates
-and random samples. Statistics are over a group's successful runs: a failed run (status other
+and random samples. For a categorical grid field (the controller, say) the report also gives
+each level's *paired* differences to the field's first level: runs of different levels with the
+same draw index (sample and replicate) share their seed, hence their plant and noise, so the
+difference is formed draw by draw (at equal values of the other grid fields), and its median is
+given with a seeded 95 % percentile-bootstrap interval (``summary.json``: ``paired``). Statistics are over a group's successful runs: a failed run (status other
 than "success", metrics None or NaN) is counted, listed with its message, and otherwise left
 out. A successful run can still lack a metric (a settling time when it never settled, gamma*
 without networks); "k/n" marks a statistic over only k of the n successful runs, "n/a" none. ``summary.json`` holds the status counts and every group's median and quartiles in SI
@@ -53,6 +57,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pandas as pd
 
+from spacerobot.analysis.bootstrap import bootstrap_estimate, seed_of
 from spacerobot.studies.spec import StudySpec
 
 if TYPE_CHECKING:
@@ -644,6 +649,61 @@ def _figures(f: pd.DataFrame, stats: _Stats, layout: _Layout) -> list[_Figure]:
     return [*out, _status_figure(f, stats)]
 
 
+# --------------------------------------------------------------------------- paired differences
+
+_MAX_PAIRED_ROWS = 200
+
+
+def _n_draws(spec: StudySpec) -> int:
+    """Runs per grid point and zip entry: the draws that share seeds across grid points."""
+    return (spec.random.samples if spec.random.fields() else 1) * spec.replicates
+
+
+def _paired_rows(spec: StudySpec, f: pd.DataFrame, layout: _Layout) -> list[dict[str, Any]]:
+    """Per categorical grid field, level and metric: the median paired difference to the
+    field's first level over the draws (module docstring), with its 95 % interval.
+
+    Draws where either run failed or lacks the metric are left out (``n_dropped``).
+    """
+    fields = [k for k in layout.axes if k not in layout.numeric and k in spec.grid]
+    metrics = [m for m in _KEY_METRICS if m in layout.metrics]
+    if not fields or "index" not in f.columns:
+        return []
+    g = f.assign(_draw=f["index"] % _n_draws(spec))
+    ok = g["status"] == "success"
+    rows: list[dict[str, Any]] = []
+    for field in fields:
+        others = [k for k in layout.keys if k != field]
+        levels = list(pd.unique(g[field]))
+        for key, part in g.groupby(others, sort=False) if others else [((), g)]:
+            at = dict(zip(others, key if isinstance(key, tuple) else (key,), strict=True))
+            for metric in metrics:
+                values = part[metric].where(ok.loc[part.index])
+                table = part.assign(_v=values).pivot_table(
+                    index="_draw", columns=field, values="_v", aggfunc="first", dropna=False
+                )
+                rows += [_paired_row(spec, field, levels[0], lvl, at, metric, table)
+                         for lvl in levels[1:]]  # fmt: skip
+    return rows[:_MAX_PAIRED_ROWS]
+
+
+def _paired_row(
+    spec: StudySpec, field: str, ref: Any, level: Any, at: dict[str, Any], metric: str,
+    table: pd.DataFrame,
+) -> dict[str, Any]:  # fmt: skip
+    def col(v: Any) -> np.ndarray:
+        return table[v].to_numpy(dtype=float) if v in table.columns else np.full(len(table), np.nan)
+
+    label = f"{spec.name}.{field}.{_value_label(level)}.{metric}.{_value_label(at)}"
+    e = bootstrap_estimate(col(level) - col(ref), seed=seed_of(label, spec.seed))
+    return {
+        "field": field, "reference": _jsonable(ref), "level": _jsonable(level),
+        "at": {k: _jsonable(v) for k, v in at.items()}, "metric": metric,
+        "median_difference": _jsonable(e.value), "ci95": [_jsonable(e.low), _jsonable(e.high)],
+        "n": e.n, "n_dropped": e.n_dropped,
+    }  # fmt: skip
+
+
 # --------------------------------------------------------------------------- summary.json
 
 
@@ -701,6 +761,7 @@ def _summary(
     }  # fmt: skip
     if len(layout.axes) == 2:
         summary["heatmaps"] = {m: _heatmap_json(f, stats, layout, m) for m in _HEATMAP_METRICS}
+    summary["paired"] = _paired_rows(spec, f, layout)
     return summary
 
 
@@ -790,6 +851,7 @@ def _html(
     stats: _Stats,
     layout: _Layout,
     figs: list[tuple[_Figure, bytes]],
+    paired: Sequence[dict[str, Any]] = (),
 ) -> str:
     counts = stats.counts.sum()
     tally = ", ".join(f"{int(n)} {s}" for s, n in counts.items() if n) or "no runs"
@@ -810,9 +872,34 @@ def _html(
         data = base64.b64encode(png).decode("ascii")
         parts.append(f"<figure><img alt='{fig.name}' src='data:image/png;base64,{data}'>"
                      f"<figcaption>{html.escape(fig.name)}: {html.escape(fig.caption)}</figcaption></figure>")  # fmt: skip
+    parts += _paired_html(paired)
     parts += _html_tables(f, stats, layout)
     parts.append("</body></html>")
     return "\n".join(parts)
+
+
+def _paired_html(paired: Sequence[dict[str, Any]]) -> list[str]:
+    if not paired:
+        return []
+    rows = []
+    for r in paired:
+        m = _metric(r["metric"])
+        d, (lo, hi) = r["median_difference"], r["ci95"]
+        scaled = [None if v is None else v * m.scale for v in (d, lo, hi)]
+        text = (
+            "n/a"
+            if scaled[0] is None
+            else f"{_fmt(scaled[0])} [{_fmt(scaled[1])}, {_fmt(scaled[2])}]"
+        )
+        at = ", ".join(f"{k}={_value_label(v)}" for k, v in r["at"].items())
+        rows.append([_value_label(r["level"]), _value_label(r["reference"]), at or "-", m.head(),
+                     text, str(r["n"])])  # fmt: skip
+    note = ("<p class='note'>Median over the draws of (level - reference), each draw's two runs "
+            "sharing their seed (plant and noise); [95 % bootstrap interval]; n draws with both "
+            "runs successful.</p>")  # fmt: skip
+    head = ["level", "reference", "at", "metric", "median paired difference [95 % CI]", "n"]
+    return ["<h2>Paired differences to the reference level</h2>", note,
+            _table(head, rows, [False] * 4 + [True, True])]  # fmt: skip
 
 
 def _html_tables(f: pd.DataFrame, stats: _Stats, layout: _Layout) -> list[str]:
@@ -887,4 +974,4 @@ def write_study_outputs(out: Path, spec: StudySpec, frame: pd.DataFrame) -> None
         _write(out / fig.name, png)
     summary = _summary(spec, f, stats, layout, [fig.name for fig, _ in figs])
     _write(out / "summary.json", json.dumps(summary, indent=1, allow_nan=False).encode())
-    _write(out / "report.html", _html(spec, f, stats, layout, figs).encode())
+    _write(out / "report.html", _html(spec, f, stats, layout, figs, summary["paired"]).encode())
