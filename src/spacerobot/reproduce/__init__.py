@@ -7,13 +7,20 @@ and writes into one folder:
   k2 overlays, theta0(t), the invariants, the torques, comparison plots (PNG and PDF) and an
   animation ``anim_C1.gif``;
 * ``data/``: one time-series table per case (Parquet and CSV);
-* ``summary.json``: gains, initial conditions, metrics, gamma*, Theorem 4 and the claims with
-  their verdicts, computed from the simulated data;
+* ``summary.json``: gains, initial conditions, metrics, gamma*, Theorem 4, the Monte Carlo
+  population, the claims with their rules, bootstrap intervals and verdicts, the tuned
+  baselines, the gamma* grid and its sensitivity to mu, all computed from the simulated data;
+* ``data/montecarlo.parquet``, ``tuning/`` (``spacerobot tune`` of each baseline) and
+  ``studies/gamma_grid/`` (``spacerobot study`` of the k1 x k2 grid);
 * ``report.md`` and a self-contained ``report.html``.
 
 The modules: :mod:`~spacerobot.reproduce.cases` (what is simulated),
 :mod:`~spacerobot.reproduce.evaluation` (metrics, gamma* and Theorem 4 tables),
-:mod:`~spacerobot.reproduce.claims` (verdict rules), :mod:`~spacerobot.reproduce.figures`,
+:mod:`~spacerobot.reproduce.rules` and :mod:`~spacerobot.reproduce.claims` (the rules, fixed
+before the data, and the verdicts), :mod:`~spacerobot.reproduce.montecarlo` (the population),
+:mod:`~spacerobot.reproduce.baselines`, :mod:`~spacerobot.reproduce.gamma_grid`,
+:mod:`~spacerobot.reproduce.verdicts` (the stage that runs them),
+:mod:`~spacerobot.reproduce.figures`,
 :mod:`~spacerobot.reproduce.animation`, :mod:`~spacerobot.reproduce.tables`,
 :mod:`~spacerobot.reproduce.report`, :mod:`~spacerobot.reproduce.parameters` and the
 orchestration in :mod:`spacerobot.reproduce.run`.

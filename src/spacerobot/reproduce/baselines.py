@@ -73,6 +73,9 @@ BASELINES = (
 )  # fmt: skip
 
 LABELS = {CNN_NAME: "CNN-L2 (the paper's law)"} | {b.name: b.label for b in BASELINES}
+#: Short names for summaries.
+SHORT = {CNN_NAME: "CNN-L2", "backstepping": "plain backstepping", "pd": "task-space PD",
+         "computed_torque": "computed torque"}  # fmt: skip
 
 
 @dataclasses.dataclass(frozen=True)

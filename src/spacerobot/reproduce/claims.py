@@ -120,6 +120,7 @@ TRACKING = ClaimRule(
         ),
     ),
     headline="small_error",
+    short="the end-effector tracks with a small error and minor overshoot",
 )  # fmt: skip
 
 CNN = ClaimRule(
@@ -136,6 +137,7 @@ CNN = ClaimRule(
         ),
     ),
     headline="factor",
+    short="the networks compensate the uncertainty",
 )  # fmt: skip
 
 WEIGHTS = ClaimRule(
@@ -153,6 +155,7 @@ WEIGHTS = ClaimRule(
         ),
     ),
     headline="growth",
+    short="the weights stay bounded and level off",
 )  # fmt: skip
 
 
@@ -171,6 +174,7 @@ K1 = ClaimRule(
     "A larger k1 gives faster convergence of the tracking error (Figs 5-8).",
     (_k1_group("C2", "C5"), _k1_group("C5", "C1"), _k1_group("C1", "C3")),
     headline="faster_C2_C5",
+    short="a larger k1 converges faster",
 )
 
 
@@ -180,10 +184,10 @@ def _k2_group(gid: str, lo: str, hi: str, start: str) -> Group:
         gid,
         f"{start} ({{{hi}}} against {{{lo}}})",
         Check(f"t10_{gid}", "convergence_time_10pct", hi, "within", band,
-             quantity="relative_change", reference=lo, name=f"time to 10 % of |z1(0)|, {start}",
+             quantity="relative_change", reference=lo, name=f"time to 10 % of |z1(0)| {start}",
              description="time to 10 % of |z1(0)|", unit="%", scale=100.0),
         Check(f"t1e_{gid}", "time_to_1e", hi, "within", band, quantity="relative_change",
-             reference=lo, name=f"time to |z1(0)|/e, {start}",
+             reference=lo, name=f"time to |z1(0)|/e {start}",
              description="time to |z1(0)|/e", unit="%", scale=100.0),
     )  # fmt: skip
 
@@ -196,6 +200,7 @@ K2 = ClaimRule(
         _k2_group("rest", "C1_rest", "C4_rest", "from rest"),
     ),
     headline="t10_matched",
+    short="a larger k2 does not change the response rate",
 )
 
 
@@ -204,10 +209,10 @@ def _l2_group(gid: str, metric: str, output: str) -> Group:
         gid,
         f"for y = {output}",
         Check(f"k2_{gid}", metric, "C4", "less", GAMMA_RATIO_MAX, quantity="ratio",
-             reference="C1", name=f"larger k2, y = {output}",
+             reference="C1", name=f"larger k2 for y = {output}",
              description=f"gamma*_LS with y = {output} over the run"),
         Check(f"k1_{gid}", metric, "C3", "less", GAMMA_RATIO_MAX, quantity="ratio",
-             reference="C1", name=f"larger k1, y = {output}",
+             reference="C1", name=f"larger k1 for y = {output}",
              description=f"gamma*_LS with y = {output} over the run"),
     )  # fmt: skip
 
@@ -218,6 +223,7 @@ L2 = ClaimRule(
     "(Theorem 4); a larger k2 attenuates better.",
     (_l2_group("z1z2", "gamma_star_ls", "[z1; z2]"), _l2_group("z1", "gamma_star_ls_z1", "z1")),
     headline="k2_z1z2",
+    short="the gains set the L2 attenuation, a larger k2 attenuating better",
 )
 
 
@@ -226,10 +232,10 @@ def _overshoot_group(gid: str, disturbed: str, condition: str) -> Group:
         gid,
         condition,
         Check(f"peak_{gid}", "overshoot", disturbed, "greater", PEAK_RATIO_MIN, quantity="ratio",
-             reference="C6", name=f"larger peak, {gid} tau_d",
+             reference="C6", name=f"larger peak with the {gid} tau_d",
              description="peak |z1| after the transient"),
         Check(f"count_{gid}", "n_overshoots", disturbed, "greater", COUNT_INCREASE_MIN,
-             quantity="difference", reference="C6", name=f"more overshoots, {gid} tau_d",
+             quantity="difference", reference="C6", name=f"more overshoots with the {gid} tau_d",
              description=f"number of overshoots (local maxima of |z1| above "
              f"{100 * OVERSHOOT_LEVEL:g} % of |z1(0)| after the transient)"),
     )  # fmt: skip
@@ -245,6 +251,7 @@ OVERSHOOTS = ClaimRule(
         ),
     ),
     headline="peak_paper",
+    short="fewer overshoots without the disturbance",
 )
 
 ASYMPTOTIC = ClaimRule(
@@ -268,6 +275,7 @@ ASYMPTOTIC = ClaimRule(
         ),
     ),
     headline="decay_uncertain",
+    short="asymptotic convergence without the disturbance",
 )  # fmt: skip
 
 VIBRATION = ClaimRule(
@@ -284,6 +292,7 @@ VIBRATION = ClaimRule(
         ),
     ),
     headline="share",
+    short="the velocity ripple comes from the disturbance",
 )  # fmt: skip
 
 #: Every claim's rule, in report order.
@@ -368,6 +377,7 @@ class Claim:
         return {
             "id": self.rule.id,
             "text": self.rule.text,
+            "short": self.rule.short,
             "rule": self.context.fill(self.rule.rule_text()),
             "metric": head.metric,
             "threshold": th,
@@ -383,7 +393,7 @@ class Claim:
             "population": self.context.description or self.context.population,
             "groups": [
                 {"id": g.id, "condition": self.context.fill(g.condition),
-                 "outcome": self.decision.groups[g.id]}
+                 "label": self.context.fill(g.label), "outcome": self.decision.groups[g.id]}
                 for g in self.rule.groups
             ],
             "parts": [self._part(g, t) for g in self.rule.groups for t in g.checks],
@@ -419,10 +429,11 @@ def _num(x: float) -> float | None:
 
 
 def _display(t: Check, e: Estimate) -> str:
-    """The estimate and its interval in display units: "1.41 mm [1.36, 1.52]"."""
-    if e.n <= 1 or e.low == e.high:
+    """The estimate and its interval in display units: "1.41 mm [1.36, 1.52]" (the value
+    alone where the interval rounds to it)."""
+    lo, hi, v = (f"{t.scale * x:.3g}" for x in (e.low, e.high, e.value))
+    if e.n <= 1 or lo == hi == v:
         return fmt_quantity(t, e.value)
-    lo, hi = (f"{t.scale * v:.3g}" for v in (e.low, e.high))
     return f"{fmt_quantity(t, e.value)} [{lo}, {hi}]"
 
 
@@ -482,10 +493,10 @@ def _join(items: Sequence[str]) -> str:
 
 
 def _names(rule: ClaimRule, d: Decision, outcome: str, ctx: Context) -> list[str]:
-    groups = [g for g in rule.groups if d.groups[g.id] == outcome]
+    """The conditions with this outcome (several groups), else the checks with it."""
     if len(rule.groups) > 1:
-        return [ctx.fill(g.condition) for g in groups]
-    return [ctx.fill(t.name) for g in groups for t in g.checks if d.checks[t.id] == outcome]
+        return [ctx.fill(g.condition) for g in rule.groups if d.groups[g.id] == outcome]
+    return [ctx.fill(t.name) for t in rule.checks if d.checks[t.id] == outcome]
 
 
 def _verdict_sentence(rule: ClaimRule, d: Decision, ctx: Context) -> str:
@@ -507,9 +518,15 @@ def _verdict_sentence(rule: ClaimRule, d: Decision, ctx: Context) -> str:
             "inconclusive at this sample size."
         )
     verb = "fails" if len(failed) == 1 else "fail"
+    if len(rule.groups) == 1:
+        though = ""
+        if passed:
+            though = f", although {_join(passed)} {'passes' if len(passed) == 1 else 'pass'}"
+        return f"Over {ctx.population}, {_join(failed)} {verb}{though}: the claim does not hold."
+    rest = f" (undecided: {_join(undecided)})" if undecided else ""
     return (
-        f"Over {ctx.population}, {_join(failed)} {verb} and nothing passes: the claim does "
-        "not hold."
+        f"Over {ctx.population}, the claim fails {_join(failed)}{rest} and holds under no "
+        "condition: it does not hold."
     )
 
 

@@ -260,7 +260,8 @@ def gamma_rows(metrics: Mapping[str, Mapping[str, float | None]]) -> list[dict[s
     Returns
     -------
     list of dict
-        ``case``, ``t_start`` (s), ``ls``, ``resid``, ``taud`` (None = n/a) and ``mu``.
+        ``case``, ``t_start`` (s), ``ls``, ``resid``, ``taud``, ``ls_z1`` (the ls variant with
+        y = z1 alone; None = n/a) and ``mu``.
     """
     rows = []
     for cid, m in metrics.items():
@@ -272,6 +273,7 @@ def gamma_rows(metrics: Mapping[str, Mapping[str, float | None]]) -> list[dict[s
                     "ls": m.get(f"gamma_star_ls{suffix}"),
                     "resid": m.get(f"gamma_star_resid{suffix}"),
                     "taud": m.get(f"gamma_star_taud{suffix}"),
+                    "ls_z1": m.get(f"gamma_star_ls_z1{suffix}"),
                     "mu": m.get("gamma_mu"),
                 }
             )

@@ -13,7 +13,18 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-__all__ = ["METRIC_UNITS", "Block", "build_blocks", "fmt", "render_html", "render_markdown"]
+__all__ = [
+    "METRIC_UNITS",
+    "README_BEGIN",
+    "README_END",
+    "Block",
+    "build_blocks",
+    "fmt",
+    "readme_block",
+    "render_html",
+    "render_markdown",
+    "verdict_summary",
+]
 
 #: Units of the case metrics (as shown in the report).
 METRIC_UNITS = {
@@ -137,6 +148,10 @@ def _ci(estimate: Any, ci: Sequence[Any], scale: float = 1.0) -> str:
 
 def _verdict_sentence(c: Mapping[str, Any]) -> str:
     return str(c["sentences"][0])
+
+
+def _short(s: Mapping[str, Any]) -> list[Block]:
+    return [Block("p", verdict_summary(s))]
 
 
 def _claims_overview(s: Mapping[str, Any]) -> list[Block]:
@@ -427,6 +442,72 @@ def _winners(s: Mapping[str, Any]) -> list[Block]:
     return [Block("h2", "Which controller wins where"), Block("p", " ".join(_wins(b)))]
 
 
+_VERBS = {  # verdict -> (one claim, several claims)
+    "holds": ("holds", "hold"),
+    "holds only under a condition": ("holds only under a condition", "hold only under a condition"),
+    "does not hold": ("does not hold", "do not hold"),
+    "inconclusive": ("is inconclusive", "are inconclusive"),
+}
+
+
+def _and(items: Sequence[str]) -> str:
+    return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
+
+
+def _why(c: Mapping[str, Any]) -> str:
+    """Why a claim did not simply hold: its conditions, or its failing or straddling parts."""
+    if c["verdict"] == "holds only under a condition":
+        yes = [g["label"] for g in c["groups"] if g["outcome"] == "pass"]
+        no = [g["label"] for g in c["groups"] if g["outcome"] != "pass"]
+        return f"{_and(yes)}, not {_and(no)}"
+    wanted = "fail" if c["verdict"] == "does not hold" else "inconclusive"
+    bad = [p for p in c["parts"] if p["outcome"] == wanted]
+    text = " and ".join(
+        f"{p['name']} {p['display']} against {p['threshold_text']}" for p in bad[:2]
+    )
+    return text + (f" and {len(bad) - 2} more" if len(bad) > 2 else "")
+
+
+def verdict_summary(s: Mapping[str, Any]) -> str:
+    """The verdicts and the baselines in two sentences, written from ``summary.json``.
+
+    The report's opening paragraph and the README's summary (:func:`readme_block`).
+    """
+    by: dict[str, list[str]] = {}
+    for c in s["claims"]:
+        why = "" if c["verdict"] == "holds" else f" ({_why(c)})"
+        by.setdefault(c["verdict"], []).append(f'"{c["short"]}"{why}')
+    head = "; ".join(
+        f"{_and(items)} {_VERBS[v][len(items) > 1]}" for v, items in _ordered(by).items()
+    )
+    b = s["baselines"]
+    w, short = b["winners"], lambda case: b["controllers"][w[case]]["short"]
+    return (
+        f"In short, over {s['population']['n']} random plants ({s['run']['mode']} run): {head}. "
+        f"With every baseline tuned to the CNN law's torque budget on C1, the lowest steady "
+        f"error is {short('C1')}'s on C1, {short('C1_visible')}'s under the visible "
+        f"disturbance, {short('C1_rest')}'s from rest and {short('MC')}'s over the plants."
+    )
+
+
+def _ordered(by: Mapping[str, list[str]]) -> dict[str, list[str]]:
+    return {v: by[v] for v in _VERBS if v in by}
+
+
+def _cap(text: str) -> str:
+    return text[:1].upper() + text[1:]
+
+
+#: The markers of the README's summary of the verdicts.
+README_BEGIN = "<!-- verdicts: written by scripts/update_docs_report.sh from docs/reproduction/summary.json -->"
+README_END = "<!-- /verdicts -->"
+
+
+def readme_block(s: Mapping[str, Any]) -> str:
+    """The README's summary of the verdicts between its markers (a link to the report first)."""
+    return "\n".join([README_BEGIN, verdict_summary(s), README_END])
+
+
 def _baselines(s: Mapping[str, Any]) -> list[Block]:
     b = s["baselines"]
     cases = b["cases"]
@@ -572,6 +653,7 @@ def build_blocks(summary: Mapping[str, Any], figures: Sequence[Mapping[str, str]
     """
     return [
         *_intro(summary),
+        *_short(summary),
         *_claims_overview(summary),
         *_winners(summary),
         *_population(summary),

@@ -201,6 +201,8 @@ class Check:
             "comparison": self.comparison,
             "threshold": th,
             "formula": self.formula(),
+            "threshold_text": {"less": "< ", "greater": "> ", "within": "in "}[self.comparison]
+            + self.threshold_text(),
         }
 
 
@@ -223,6 +225,11 @@ class Group:
     id: str
     condition: str
     checks: tuple[Check, ...]
+
+    @property
+    def label(self) -> str:
+        """The condition without its parenthesis ("from the matched start")."""
+        return self.condition.split(" (", 1)[0]
 
     def outcome(self, outcomes: Mapping[str, str]) -> str:
         """``PASS`` if every test passes, ``FAIL`` if one fails, else ``INCONCLUSIVE``."""
@@ -266,12 +273,15 @@ class ClaimRule:
         The conditions examined; test ids are unique across groups.
     headline : str
         The id of the test reported as the claim's ``metric``, ``threshold`` and ``estimate``.
+    short : str
+        A few words naming the claim in summaries ("a larger k1 converges faster").
     """
 
     id: str
     text: str
     groups: tuple[Group, ...]
     headline: str
+    short: str = ""
 
     def __post_init__(self) -> None:
         ids = [t.id for t in self.checks]

@@ -348,7 +348,11 @@ def baseline_summary(
     """``baselines`` of summary.json: per controller its gains and per case its metrics."""
     controllers: dict[str, Any] = {}
     for name, cases in base.nominal.items():
-        entry: dict[str, Any] = {"label": bl.LABELS[name], "cases": dict(cases)}
+        entry: dict[str, Any] = {
+            "label": bl.LABELS[name],
+            "short": bl.SHORT[name],
+            "cases": dict(cases),
+        }
         key = "C1" if name == bl.CNN_NAME else f"{MC_CASE}:{name}"
         entry["cases"][MC_CASE] = _mc_medians(samples[key])
         if name == bl.CNN_NAME:
