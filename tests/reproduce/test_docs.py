@@ -42,7 +42,9 @@ def test_readme_summary_is_written_from_the_docs_summary(summary: dict[str, Any]
 
 def test_docs_report_shows_the_summary_verdicts(summary: dict[str, Any]) -> None:
     report = (DOCS / "report.md").read_text(encoding="utf-8")
-    rows = {line.split("|")[1].strip(): line for line in report.splitlines() if line.startswith("| ")}
+    rows = {
+        line.split("|")[1].strip(): line for line in report.splitlines() if line.startswith("| ")
+    }
     for c in summary["claims"]:
         assert f"| {c['id']} | {c['verdict']} |" in rows[c["id"]]
         assert f"### {c['id']}: {c['verdict']}" in report
