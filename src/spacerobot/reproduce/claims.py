@@ -228,14 +228,15 @@ L2 = ClaimRule(
 
 
 def _overshoot_group(gid: str, disturbed: str, condition: str) -> Group:
+    which = {"paper": "the paper's", "visible": "the visible"}[gid]
     return _group(
         gid,
         condition,
         Check(f"peak_{gid}", "overshoot", disturbed, "greater", PEAK_RATIO_MIN, quantity="ratio",
-             reference="C6", name=f"larger peak with the {gid} tau_d",
+             reference="C6", name=f"larger peak with {which} tau_d",
              description="peak |z1| after the transient"),
         Check(f"count_{gid}", "n_overshoots", disturbed, "greater", COUNT_INCREASE_MIN,
-             quantity="difference", reference="C6", name=f"more overshoots with the {gid} tau_d",
+             quantity="difference", reference="C6", name=f"more overshoots with {which} tau_d",
              description=f"number of overshoots (local maxima of |z1| above "
              f"{100 * OVERSHOOT_LEVEL:g} % of |z1(0)| after the transient)"),
     )  # fmt: skip
@@ -524,9 +525,11 @@ def _verdict_sentence(rule: ClaimRule, d: Decision, ctx: Context) -> str:
             though = f", although {_join(passed)} {'passes' if len(passed) == 1 else 'pass'}"
         return f"Over {ctx.population}, {_join(failed)} {verb}{though}: the claim does not hold."
     rest = f" (undecided: {_join(undecided)})" if undecided else ""
+    good = [ctx.fill(t.name) for t in rule.checks if d.checks[t.id] == PASS]
+    some = f"; the parts that pass are {_join(good)}" if good else ""
     return (
         f"Over {ctx.population}, the claim fails {_join(failed)}{rest} and holds under no "
-        "condition: it does not hold."
+        f"condition{some}: it does not hold."
     )
 
 

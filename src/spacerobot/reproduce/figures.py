@@ -464,8 +464,8 @@ def figure_jobs(
 
 # ---- the verdict stage: baselines and the gamma* grid --------------------------------------
 
-_CASE_TITLES = {"C1": "C1", "C1_visible": "C1, visible $\\tau_d$", "C1_rest": "C1 from rest",
-                "MC": "MC (median)"}  # fmt: skip
+_CASE_TITLES = {"C1": "C1", "C1_visible": "C1,\nvisible $\\tau_d$", "C1_rest": "C1\nfrom rest",
+                "MC": "MC plants\n(median)"}  # fmt: skip
 
 
 def baselines(b: Mapping[str, Any]) -> Figure:
@@ -474,27 +474,40 @@ def baselines(b: Mapping[str, Any]) -> Figure:
     Parameters
     ----------
     b : mapping
-        ``summary.json``'s ``baselines``.
+        ``summary.json``'s ``baselines``; a case whose run failed is marked "x".
     """
     cases, ctrls = list(b["cases"]), list(b["controllers"])
-    fig, axes = _figure(2, 4.4)
+    fig = Figure(figsize=(1.5 * WIDTH, 4.4))
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(2, 1, sharex=True)
+    fig.subplots_adjust(left=0.12, right=0.98, top=0.9, bottom=0.13, hspace=0.12)
     width = 0.8 / len(ctrls)
     x = np.arange(len(cases))
-    for ax, key, scale, label in zip(
-        axes, ("rms_z1_5_10", "rms_tau"), (1e3, 1.0), ("rms $|z_1|$, 5-10 s (mm)", "rms $\\tau$ (N m)"),
-        strict=True,
-    ):  # fmt: skip
+    panels = (
+        ("rms_z1_5_10", 1e3, "rms $|z_1|$, 5-10 s (mm)"),
+        ("rms_tau", 1.0, "rms $\\tau$ (N m)"),
+    )
+    for ax, (key, scale, label) in zip(axes, panels, strict=True):
         for i, name in enumerate(ctrls):
             vals = [b["controllers"][name]["cases"][c][key] for c in cases]
+            xs = x + (i - (len(ctrls) - 1) / 2) * width
             ys = [np.nan if v is None else scale * v for v in vals]
-            ax.bar(x + (i - (len(ctrls) - 1) / 2) * width, ys, width, color=_COLORS[i % 6],
-                   label=name)  # fmt: skip
+            ax.bar(
+                xs, ys, width, color=_COLORS[i % 6], label=b["controllers"][name].get("short", name)
+            )
+            for xi, v in zip(xs, vals, strict=True):
+                if v is None:
+                    ax.plot(xi, 0, "x", color=_COLORS[i % 6], transform=ax.get_xaxis_transform(),
+                            clip_on=False)  # fmt: skip
         ax.set_ylabel(label)
-        ax.set_xticks(x, [_CASE_TITLES.get(c, c) for c in cases])
     axes[0].set_yscale("log")
-    axes[0].set_title("Controllers at the CNN law's torque budget on C1")
+    axes[1].set_xticks(x, [_CASE_TITLES.get(c, c) for c in cases])
     axes[1].axhline(b["budget"]["rms_tau"], color="k", lw=0.7, ls=":", label="budget (C1)")
-    axes[1].legend(loc="upper left", fontsize=6, ncols=2)
+    handles, labels = axes[0].get_legend_handles_labels()
+    budget = axes[1].get_lines()[-1]
+    fig.legend([*handles, budget], [*labels, "rms tau budget (C1)"], loc="upper center",
+               ncols=5, fontsize=6, frameon=False, bbox_to_anchor=(0.5, 1.0))  # fmt: skip
+    axes[0].set_title("x: the run failed", fontsize=6, loc="right")
     return fig
 
 

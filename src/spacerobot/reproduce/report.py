@@ -9,6 +9,7 @@ from __future__ import annotations
 import base64
 import dataclasses
 import html
+import itertools
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -465,7 +466,9 @@ def _why(c: Mapping[str, Any]) -> str:
     text = " and ".join(
         f"{p['name']} {p['display']} against {p['threshold_text']}" for p in bad[:2]
     )
-    return text + (f" and {len(bad) - 2} more" if len(bad) > 2 else "")
+    text += f" and {len(bad) - 2} more" if len(bad) > 2 else ""
+    good = [p["name"] for p in c["parts"] if p["outcome"] == "pass"]
+    return text + (f"; {_and(good)} {'passes' if len(good) == 1 else 'pass'}" if good else "")
 
 
 def verdict_summary(s: Mapping[str, Any]) -> str:
@@ -591,6 +594,37 @@ def _mu_sensitivity(s: Mapping[str, Any]) -> list[Block]:
     ]
 
 
+def _monotone(
+    rows: Sequence[Mapping[str, Any]], key: str, along: str, across: str
+) -> tuple[int, int]:
+    """At how many values of ``across`` gamma* strictly falls at every step up in ``along``."""
+    lines: dict[float, list[tuple[float, float | None]]] = {}
+    for r in rows:
+        lines.setdefault(r[across], []).append((r[along], r[key]))
+    falls = 0
+    for pts in lines.values():
+        vals = [v for _, v in sorted(pts)]
+        falls += all(a is not None and b is not None and b < a for a, b in itertools.pairwise(vals))
+    return falls, len(lines)
+
+
+def _grid_facts(rows: Sequence[Mapping[str, Any]]) -> str:
+    """What the grid shows, counted from its rows."""
+    parts = []
+    for key, out in (("gamma_star_ls", "[z1; z2]"), ("gamma_star_ls_z1", "z1")):
+        k2 = _monotone(rows, key, "k2", "k1")
+        k1 = _monotone(rows, key, "k1", "k2")
+        parts.append(
+            f"for y = {out}, gamma* falls at every step up in k2 at {k2[0]} of {k2[1]} values "
+            f"of k1, and at every step up in k1 at {k1[0]} of {k1[1]} values of k2"
+        )
+    done = sum(bool(r["certified_LS"]) for r in rows)
+    return (
+        f"On the grid, {parts[0]}; {parts[1]}. Theorem 4 (corrected, fitted W_M) certifies the "
+        f"run's own gamma*_LS at {done} of {len(rows)} points."
+    )
+
+
 def _grid(s: Mapping[str, Any]) -> list[Block]:
     g = s["gamma_grid"]
     rows = [
@@ -610,7 +644,8 @@ def _grid(s: Mapping[str, Any]) -> list[Block]:
             "'spacerobot study' (files under studies/gamma_grid/). gamma_min: the corrected "
             f"(19)-(20) with the bounds {g['bounds']}, for W_M = 1 (feasible at {feasible1} of "
             f"{n} points) and for the run's fitted W_M = ||W_i*_LS||_F^2 (feasible at "
-            f"{feasible} of {n}); certified: the conditions hold at the run's own gamma*_LS.",
+            f"{feasible} of {n}); certified: the conditions hold at the run's own gamma*_LS. "
+            + _grid_facts(g["rows"]),
         ),
         _table(
             (
