@@ -526,7 +526,10 @@ def _verdict_sentence(rule: ClaimRule, d: Decision, ctx: Context) -> str:
         return f"Over {ctx.population}, {_join(failed)} {verb}{though}: the claim does not hold."
     rest = f" (undecided: {_join(undecided)})" if undecided else ""
     good = [ctx.fill(t.name) for t in rule.checks if d.checks[t.id] == PASS]
-    some = f"; the parts that pass are {_join(good)}" if good else ""
+    some = ""
+    if good:
+        some = f"; {'the part that passes is' if len(good) == 1 else 'the parts that pass are'} "
+        some += _join(good)
     return (
         f"Over {ctx.population}, the claim fails {_join(failed)}{rest} and holds under no "
         f"condition{some}: it does not hold."

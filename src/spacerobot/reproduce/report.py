@@ -155,9 +155,14 @@ def _short(s: Mapping[str, Any]) -> list[Block]:
     return [Block("p", verdict_summary(s))]
 
 
+def _headline(c: Mapping[str, Any]) -> str:
+    part = next(p for p in c["parts"] if p["id"] == c["headline"])
+    return f"{part['name']} ({part['threshold_text']})"
+
+
 def _claims_overview(s: Mapping[str, Any]) -> list[Block]:
     rows = [
-        (c["id"], c["verdict"], c["metric"], c["display"], c["n"], _verdict_sentence(c))
+        (c["id"], c["verdict"], _headline(c), c["display"], c["n"], _verdict_sentence(c))
         for c in s["claims"]
     ]  # fmt: skip
     pop = s["population"]
@@ -178,7 +183,9 @@ def _claims_overview(s: Mapping[str, Any]) -> list[Block]:
             "otherwise. The paper's nominal plant (one run per setting) is decided by the same "
             "rule and shown beside the population; it decides nothing.",
         ),
-        _table(("claim", "verdict", "headline metric", "estimate [95 % CI]", "n", "why"), rows),
+        _table(
+            ("claim", "verdict", "headline part (claimed)", "estimate [95 % CI]", "n", "why"), rows
+        ),
     ]
 
 
