@@ -526,16 +526,10 @@ def _baselines(s: Mapping[str, Any]) -> list[Block]:
         "gains",
         *(f"{c}: rms |z1| (mm) / rms tau / max |tau| (N m)" for c in cases),
     )
-    rows = []
-    for e in b["controllers"].values():
-        cells = [
-            " / ".join(
-                fmt(None if e["cases"][c][k] is None else e["cases"][c][k] * f)
-                for k, f in (("rms_z1_5_10", 1e3), ("rms_tau", 1.0), ("max_abs_tau", 1.0))
-            )
-            for c in cases
-        ]
-        rows.append((e["label"], fmt(e["gains"]), *cells))
+    rows = [
+        (e["label"], fmt(e["gains"]), *(_cells(e["cases"][c]) for c in cases))
+        for e in b["controllers"].values()
+    ]
     tuned = [
         f"{e['label']}: {fmt(e['gains'])} ({e['tuning']['evaluations']} runs, "
         f"{'feasible' if e['tuning']['feasible'] else 'no feasible run: defaults kept'}; "
