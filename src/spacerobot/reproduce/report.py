@@ -479,7 +479,7 @@ def _why(c: Mapping[str, Any]) -> str:
 
 
 def verdict_summary(s: Mapping[str, Any]) -> str:
-    """The verdicts and the baselines in two sentences, written from ``summary.json``.
+    """The verdicts, their sensitivity to mu and the baselines in a few sentences, from the summary.
 
     The report's opening paragraph and the README's summary (:func:`readme_block`).
     """
@@ -492,9 +492,15 @@ def verdict_summary(s: Mapping[str, Any]) -> str:
     )
     b = s["baselines"]
     w, short = b["winners"], lambda case: b["controllers"][w[case]]["short"]
+    mu = s["gamma_mu_sensitivity"]
+    mu_text = ""
+    if len({r["verdict"] for r in mu["l2"]}) > 1:
+        mu_text = "The L2 claim with other ridge weights of gamma*: "
+        mu_text += _mu_verdicts(mu["l2"], mu["main_mu"]) + " "
     return (
         f"In short, over {s['population']['n']} random plants ({s['run']['mode']} run): {head}. "
-        f"With every baseline tuned to the CNN law's torque budget on C1, the lowest steady "
+        + mu_text
+        + f"With every baseline tuned to the CNN law's torque budget on C1, the lowest steady "
         f"error is {short('C1')}'s on C1, {short('C1_visible')}'s under the visible "
         f"disturbance, {short('C1_rest')}'s from rest and {short('MC')}'s over the plants."
     )
@@ -564,6 +570,21 @@ def _cells(case: Mapping[str, Any]) -> str:
     return nums if case.get("status", "success") == "success" else f"{nums} ({case['status']})"
 
 
+def _mu_verdicts(rows: Sequence[Mapping[str, Any]], main: float) -> str:
+    """Which verdict the L2 claim gets at which mu, and whether that is the main one."""
+    by: dict[str, list[str]] = {}
+    for r in rows:
+        by.setdefault(r["verdict"], []).append(f"{r['mu']:g}")
+    main_verdict = next(r["verdict"] for r in rows if r["mu"] == main)
+    text = "; ".join(f"'{v}' for mu = {', '.join(mus)}" for v, mus in by.items())
+    same = (
+        "the same verdict at every mu"
+        if len(by) == 1
+        else f"the verdict depends on mu (the record uses mu = {main:g}: '{main_verdict}')"
+    )
+    return f"{text}: {same}."
+
+
 def _mu_sensitivity(s: Mapping[str, Any]) -> list[Block]:
     m = s["gamma_mu_sensitivity"]
     rows = [
@@ -585,7 +606,8 @@ def _mu_sensitivity(s: Mapping[str, Any]) -> list[Block]:
             "p",
             f"The main value uses mu = {m['main_mu']:g} (spec section 3). C1 on the paper's plant "
             f"(the full run) for every mu; max / min over mu: {spread}. Below: the L2 claim "
-            "decided with each mu (its ratios over the Monte Carlo plants).",
+            "decided with each mu (its ratios over the Monte Carlo plants): "
+            + _mu_verdicts(m["l2"], m["main_mu"]),
         ),
         _table(
             ("mu", "window (s)", "gamma*_LS", "gamma*_LS (y = z1)", "||W1*||_F^2", "||W2*||_F^2"),

@@ -83,7 +83,7 @@ class Plan:
 
 
 FULL_PLAN = Plan(Population(n=100, n_long=20), bl.Tuning(generations=6))
-QUICK_PLAN = Plan(Population(n=30, n_long=6), bl.Tuning(generations=3))
+QUICK_PLAN = Plan(Population(n=30, n_long=6), bl.Tuning(generations=2))
 
 
 def n_steps() -> int:
