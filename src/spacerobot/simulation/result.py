@@ -26,8 +26,9 @@ __all__ = ["GAMMA_KEYS", "SPATIAL_KEYS", "SimulationResult", "metric_names", "ru
 
 Array = NDArray[np.float64]
 
-#: The L2-gain keys of planar runs (lambda = 1, mu = 1e-3, over the whole run).
-GAMMA_KEYS = ("gamma_star_ls", "gamma_star_resid", "gamma_star_taud")
+#: The L2-gain keys of planar runs (lambda = 1, mu = 1e-3, over the whole run; the ``ls_z1``
+#: variant has the output y = z1 alone).
+GAMMA_KEYS = ("gamma_star_ls", "gamma_star_resid", "gamma_star_taud", "gamma_star_ls_z1")
 #: Extra keys of spatial runs.
 SPATIAL_KEYS = (
     "rms_z1_second_half",
@@ -140,8 +141,9 @@ def run_metrics(scenario: Scenario, data: Mapping[str, Array], status: str) -> d
     -------
     dict
         :func:`~spacerobot.analysis.metrics.tracking_metrics` of the position error, plus, for
-        planar runs, ``gamma_star_ls``, ``gamma_star_resid``, ``gamma_star_taud`` and the
-        ridge fit's ``gamma_mu``, ``W1_ls_fro2``, ``W2_ls_fro2``; for spatial runs
+        planar runs, ``gamma_star_ls``, ``gamma_star_resid``, ``gamma_star_taud``,
+        ``gamma_star_ls_z1`` (the ls variant with y = z1 alone) and the ridge fit's
+        ``gamma_mu``, ``W1_ls_fro2``, ``W2_ls_fro2``; for spatial runs
         :data:`SPATIAL_KEYS`; and ``final_time`` and ``status``.
     """
     t = data["t"]
@@ -177,6 +179,7 @@ def _gamma(d: Mapping[str, Array]) -> dict[str, Any]:
         "gamma_star_ls": rep.ls,
         "gamma_star_resid": rep.resid,
         "gamma_star_taud": rep.taud,
+        "gamma_star_ls_z1": rep.ls_z1,
         "gamma_mu": rep.mu,
         "W1_ls_fro2": rep.W1_ls_fro2,
         "W2_ls_fro2": rep.W2_ls_fro2,

@@ -280,6 +280,16 @@ def _score(spec: TuneSpec, row: dict[str, Any]) -> float:
     return float(value) + (PENALTY * excess if excess > 0 else 0.0)
 
 
+def _feasible(spec: TuneSpec, row: dict[str, Any]) -> bool:
+    """Whether an evaluation succeeded, has its objective and meets every metric bound."""
+    m = row["metrics"]
+    value = m.get(spec.objective)
+    if row["status"] != "success" or value is None or not math.isfinite(value):
+        return False
+    bounds = spec.constraints.metric_bounds().items()
+    return all(m.get(k) is not None and m[k] <= limit for k, limit in bounds)
+
+
 def run_tune(
     path: str | Path,
     out: str | Path,
@@ -337,7 +347,9 @@ def run_tune(
             frame, cache = _search(spec, base, store, workers, scheduler, progress)
         finally:
             store.close()
-        frame["objective"] = [_score(spec, r) for r in cache_rows(frame, cache)]
+        rows = cache_rows(frame, cache)
+        frame["objective"] = [_score(spec, r) for r in rows]
+        frame["feasible"] = [_feasible(spec, r) for r in rows]
         _write_tables(out, frame)
         best = _best(spec, frame, metric_names(base))
         text = json.dumps(best, indent=2) + "\n"
@@ -440,8 +452,11 @@ def _theorem4_bounds(spec: TuneSpec) -> Any:
 
 
 def _best(spec: TuneSpec, frame: pd.DataFrame, names: tuple[str, ...]) -> dict[str, Any]:
-    """``best.json``: the feasible evaluation of least objective, or why there is none."""
-    ok = frame[frame["objective"] < PENALTY] if len(frame) else frame
+    """``best.json``: the feasible evaluation of least objective, or why there is none.
+
+    A penalised score can stay below PENALTY (a small relative excess), so feasibility is the
+    bounds themselves (the ``feasible`` column)."""
+    ok = frame[frame["feasible"]] if len(frame) else frame
     if ok.empty:
         return {"feasible": False, "objective": spec.objective, "message": "no feasible evaluation"}
     row = ok.loc[ok["objective"].idxmin()]
