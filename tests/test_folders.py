@@ -249,14 +249,16 @@ def test_a_link_to_a_file_or_a_looping_link_is_refused(tmp_path):
 
 @pytest.mark.parametrize("exchange", [True, False], ids=["renameat2", "two-renames"])
 def test_earlier_results_are_replaced_as_a_whole(tmp_path, monkeypatch, exchange):
+    from spacerobot import _fsops
+
     if not exchange:
-        monkeypatch.setattr(folders, "_renameat2", lambda: None)
-    elif folders._renameat2() is None:
+        monkeypatch.setattr(_fsops, "_renameat2", lambda: None)
+    elif _fsops._renameat2() is None:
         pytest.skip("no renameat2 here")
     out = results(tmp_path / "out", {"old.txt": "old", "data/old.csv": "old"})
     swaps: list[bool] = []
-    real = folders._exchange
-    monkeypatch.setattr(folders, "_exchange", lambda a, b: swaps.append(real(a, b)) or swaps[-1])
+    real = _fsops._exchange
+    monkeypatch.setattr(_fsops, "_exchange", lambda a, b: swaps.append(real(a, b)) or swaps[-1])
     write_results(out, fill_with(FILES), command="simulate", run="second")
     assert swaps == [exchange]  # one atomic exchange, or none and two renames
     assert sorted(str(p.relative_to(out)) for p in out.rglob("*")) == sorted(
@@ -413,8 +415,10 @@ def test_a_folder_that_cannot_be_renamed_is_replaced_in_place(tmp_path, monkeypa
         return real(src, dst)
 
     monkeypatch.setattr(os, "rename", busy)
+    from spacerobot import _fsops
+
     monkeypatch.setattr(
-        folders, "_exchange", lambda a, b: (_ for _ in ()).throw(OSError(code, "busy"))
+        _fsops, "_exchange", lambda a, b: (_ for _ in ()).throw(OSError(code, "busy"))
     )
     write_results(out, fill_with(FILES), command="simulate", run="second")
     assert out.stat().st_ino == inode

@@ -41,9 +41,9 @@ _EXPORTS: dict[str, str] = {
     "planar_robot": "spacerobot.planar.model",
     "paper2015": "spacerobot.planar.model",
     "SpatialRobot": "spacerobot.spatial.model",
-    "spatial_robot": "spacerobot.spatial.model",
-    "random_spatial_robot": "spacerobot.spatial.model",
-    "from_planar": "spacerobot.spatial.model",
+    "spatial_robot": "spacerobot.spatial.build",
+    "random_spatial_robot": "spacerobot.spatial.build",
+    "from_planar": "spacerobot.spatial.build",
     "load_urdf": "spacerobot.spatial.urdf",
     "model_path": "spacerobot.spatial.urdf",
     "satellite_7dof": "spacerobot.spatial.urdf",
@@ -146,11 +146,7 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
     from spacerobot.simulation.result import SimulationResult
     from spacerobot.simulation.runner import simulate, simulate_batch
     from spacerobot.simulation.scenario import InitialCondition, Scenario
-    from spacerobot.spatial.model import (
-        SpatialRobot,
-        from_planar,
-        random_spatial_robot,
-        spatial_robot,
-    )
+    from spacerobot.spatial.build import from_planar, random_spatial_robot, spatial_robot
+    from spacerobot.spatial.model import SpatialRobot
     from spacerobot.spatial.urdf import load_urdf, model_path, satellite_7dof, satellite_two_arms
     from spacerobot.uncertainty import true_robot

@@ -26,23 +26,29 @@ Failures of the file system (a full disk, a name too long, an unwritable parent)
 from __future__ import annotations
 
 import contextlib
-import ctypes
 import dataclasses
 import datetime
-import errno
 import json
 import os
-import re
-import secrets
-import shutil
-import signal
-import sys
-import threading
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
 
 from spacerobot._errors import InputError
+from spacerobot._fsops import (
+    _NEW,
+    MARKER,
+    _fill_inside,
+    _install,
+    _make_folder,
+    _make_folders,
+    _os_message,
+    _remove,
+    _shielded,
+    _swap_inside,
+    _unmake,
+    _walk,
+    _writable,
+)
 
 __all__ = [
     "MARKER",
@@ -53,20 +59,6 @@ __all__ = [
     "read_marker",
     "write_results",
 ]
-
-#: Name of the marker file in every results folder.
-MARKER = ".spacerobot"
-_NEW, _OLD = ".spacerobot-new-", ".spacerobot-old-"
-#: A rename of the folder itself fails with these where it is busy or on another file system.
-_NO_RENAME = frozenset({errno.EBUSY, errno.EXDEV, errno.EPERM, errno.EACCES})
-_HINTS = {
-    errno.ENOSPC: "free some space or choose another folder",
-    errno.EDQUOT: "free some space or choose another folder",
-    errno.ENAMETOOLONG: "use a shorter name",
-    errno.EACCES: "choose a folder you can write to",
-    errno.EPERM: "choose a folder you can write to",
-    errno.EROFS: "the file system is read-only; choose another folder",
-}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -253,10 +245,6 @@ def _check_writable(out: str | Path, target: Path) -> None:
         raise InputError(f"--out: cannot write under {anchor}; choose a folder you can write to")
 
 
-def _writable(folder: Path) -> bool:
-    return os.access(folder, os.W_OK | os.X_OK)
-
-
 def _reason(out: str | Path, target: Path, command: str, ignore: str = "") -> str | None:
     """:func:`_not_ours`, with a folder that cannot be read refused as one line."""
     try:
@@ -290,22 +278,6 @@ def _is_empty(folder: Path, ignore: str = "") -> bool:
 def _first_entry(folder: Path, ignore: str = "") -> str:
     with os.scandir(folder) as it:
         return min(e.name for e in it if e.name != ignore)
-
-
-def _walk(folder: Path, skip: str = "") -> Iterator[str]:
-    """Every entry below ``folder`` as a relative POSIX path, except the top-level ``skip``;
-    links are not followed."""
-    todo = [""]
-    while todo:
-        rel = todo.pop()
-        with os.scandir(folder / rel if rel else folder) as it:
-            for entry in it:
-                if not rel and entry.name == skip:
-                    continue
-                name = f"{rel}/{entry.name}" if rel else entry.name
-                yield name
-                if entry.is_dir(follow_symlinks=False):
-                    todo.append(name)
 
 
 def _unlisted(folder: Path, listed: set[str], skip: str = "") -> str | None:
@@ -401,202 +373,10 @@ def _write(
     return target
 
 
-def _make_folders(folder: Path) -> list[Path]:
-    """Create ``folder`` and its missing parents (modes as the umask allows); returns those
-    made, outermost first."""
-    missing = []
-    probe = folder
-    while not os.path.lexists(probe):
-        missing.append(probe)
-        probe = probe.parent
-    made: list[Path] = []
-    for path in reversed(missing):
-        try:
-            os.mkdir(path)
-        except FileExistsError:  # made meanwhile by another run
-            continue
-        except OSError:
-            _unmake(made)
-            raise
-        made.append(path)
-    return made
-
-
-def _unmake(made: list[Path]) -> None:
-    """Remove the folders :func:`_make_folders` made, innermost first, if they are still empty."""
-    for path in reversed(made):
-        with contextlib.suppress(OSError):
-            path.rmdir()
-
-
-def _fill_inside(target: Path) -> bool:
-    """Whether ``target`` must be filled in place: it exists but cannot be renamed."""
-    if not target.is_dir():
-        return False
-    try:
-        here = Path(os.path.realpath(os.getcwd()))
-    except OSError:
-        here = None
-    return target == here or os.path.ismount(target) or not _writable(target.parent)
-
-
-def _install(work: Path, target: Path) -> None:
-    """Put the finished folder ``work`` (beside ``target``) in place of ``target``."""
-    if not os.path.lexists(target):
-        os.rename(work, target)
-        return
-    try:
-        if _exchange(work, target):  # ``work`` now holds the old results
-            return
-        old = _fresh(target.parent, _OLD)
-        os.rename(target, old)
-    except OSError as exc:
-        if exc.errno not in _NO_RENAME:
-            raise
-        _copy_inside(work, target)  # a mount point or a busy folder: swap its entries instead
-        return
-    try:
-        os.rename(work, target)
-    except BaseException:
-        os.rename(old, target)
-        raise
-    _remove(old)
-
-
-def _copy_inside(work: Path, target: Path) -> None:
-    inner = _make_folder(target, _NEW)
-    try:
-        for entry in os.listdir(work):
-            src, dst = work / entry, inner / entry
-            if src.is_dir() and not src.is_symlink():
-                shutil.copytree(src, dst, symlinks=True)
-            else:
-                shutil.copy2(src, dst, follow_symlinks=False)
-        _swap_inside(inner, target)
-    finally:
-        _remove(inner)
-
-
-def _swap_inside(work: Path, target: Path) -> None:
-    """Swap the entries of ``target`` for those of ``work`` (a folder inside it), marker last.
-
-    The old entries go into a hidden folder first (the marker first of all, so that a swap cut
-    short is never taken for complete results) and are removed once the new ones are in place;
-    on an error every entry goes back where it was.
-    """
-    old = _make_folder(target, _OLD)
-    moved_old: list[str] = []
-    moved_new: list[str] = []
-    try:
-        names = sorted(os.listdir(target), key=lambda n: n != MARKER)
-        for name in names:
-            if name not in (work.name, old.name):
-                os.rename(target / name, old / name)
-                moved_old.append(name)
-        for name in sorted(os.listdir(work), key=lambda n: n == MARKER):
-            os.rename(work / name, target / name)
-            moved_new.append(name)
-    except BaseException:
-        for name in reversed(moved_new):
-            os.rename(target / name, work / name)
-        for name in reversed(moved_old):
-            os.rename(old / name, target / name)
-        old.rmdir()  # empty again; were it not, the old results would stay there, not be lost
-        raise
-    _remove(old)
-
-
-def _exchange(a: Path, b: Path) -> bool:
-    """Swap two paths atomically (Linux ``renameat2``); False where that is not available."""
-    func = _renameat2()
-    if func is None:
-        return False
-    at_fdcwd, rename_exchange = -100, 2
-    if func(at_fdcwd, os.fsencode(a), at_fdcwd, os.fsencode(b), rename_exchange) == 0:
-        return True
-    code = ctypes.get_errno()
-    if code in (errno.EINVAL, errno.ENOSYS, errno.ENOTSUP, errno.EOPNOTSUPP):
-        return False  # the file system or kernel cannot exchange: two renames instead
-    raise OSError(code, os.strerror(code), os.fspath(b))
-
-
-_RENAMEAT2: list[Any] = []
-
-
-def _renameat2() -> Any:
-    if not _RENAMEAT2:
-        func = None
-        if sys.platform.startswith("linux"):
-            try:
-                func = ctypes.CDLL(None, use_errno=True).renameat2
-                func.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p]
-                func.argtypes += [ctypes.c_uint]
-                func.restype = ctypes.c_int
-            except (OSError, AttributeError):
-                func = None
-        _RENAMEAT2.append(func)
-    return _RENAMEAT2[0]
-
-
-def _fresh(parent: Path, prefix: str) -> Path:
-    return parent / f"{prefix}{secrets.token_hex(4)}"
-
-
-def _make_folder(parent: Path, prefix: str) -> Path:
-    """A new folder with a unique name; its mode is what the umask allows (not 0700)."""
-    for _ in range(100):
-        path = _fresh(parent, prefix)
-        try:
-            os.mkdir(path)
-        except FileExistsError:
-            continue
-        return path
-    raise FileExistsError(errno.EEXIST, "no free temporary name", os.fspath(parent))
-
-
 def _write_marker(folder: Path, marker: Marker) -> None:
     tmp = folder / f"{MARKER}.tmp"
     tmp.write_text(marker.to_json(), encoding="utf-8")
     os.replace(tmp, folder / MARKER)
-
-
-def _remove(path: Path) -> None:
-    """Remove a folder this module made, if it is still there."""
-    if os.path.lexists(path):
-        shutil.rmtree(path, ignore_errors=True)
-
-
-@contextlib.contextmanager
-def _shielded() -> Iterator[None]:
-    """Hold Ctrl-C back while a few renames or a clean-up run; it takes effect right after."""
-    if not hasattr(signal, "pthread_sigmask") or threading.current_thread() is not (
-        threading.main_thread()
-    ):
-        yield
-        return
-    previous = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-    try:
-        yield
-    finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
-
-
-def _os_message(out: str | Path, exc: OSError) -> str:
-    code = exc.errno
-    if code is None:  # e.g. pyarrow: "[Errno 28] No space left on device"
-        found = re.search(r"\[Errno (\d+)\]", str(exc))
-        code = int(found.group(1)) if found else None
-    if code is None:
-        reason, hint = str(exc) or type(exc).__name__, "choose another folder"
-    else:
-        reason = os.strerror(code) + (
-            f" ({errno.errorcode[code]})" if code in errno.errorcode else ""
-        )
-        hint = _HINTS.get(code, "choose another folder")
-    return f"--out: cannot write {out}: {reason}; {hint}; nothing was changed there"
-
-
-# ----------------------------------------------------------------------- study and tune
 
 
 def open_workspace(

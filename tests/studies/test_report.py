@@ -20,7 +20,8 @@ import pandas as pd
 import pytest
 
 from spacerobot.studies import StudySpec, expand, load_study, run_study
-from spacerobot.studies import report as rep
+from spacerobot.studies import figures as rep_figures
+from spacerobot.studies import summary as rep
 from spacerobot.studies.report import STATUSES, write_study_outputs
 from spacerobot.studies.spec import scenario_dict_of
 
@@ -124,7 +125,9 @@ def test_the_heatmap_figure_shows_the_medians_in_display_units(tmp_path):
     frame = results(spec, failed={3, 4})
     layout = rep._layout(spec, frame)
     f = rep._prepared(frame, layout)
-    figures = {fig.name: fig.figure for fig in rep._heatmaps(f, rep._stats(f, layout), layout)}
+    figures = {
+        fig.name: fig.figure for fig in rep_figures._heatmaps(f, rep._stats(f, layout), layout)
+    }
     image = figures["heatmap_iae_z1.png"].axes[0].images[0].get_array()
     expected = medians(frame, ["controller.k1", "controller.k2"], "iae_z1")
     want = [[expected[(k1, k2)] * 1e3 for k1 in (1.0, 3.0, 10.0, 15.0)] for k2 in (5.0, 50.0)]

@@ -44,13 +44,11 @@ Featherstone (2008), *Rigid Body Dynamics Algorithms*, ch. 4 (kinematic trees); 
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 
-from spacerobot.planar.model import PlanarRobot
 from spacerobot.spatial import _packing as _k
 
 __all__ = [
@@ -58,9 +56,8 @@ __all__ = [
     "LoadReport",
     "SingularMassMatrixError",
     "SpatialRobot",
-    "from_planar",
-    "random_spatial_robot",
-    "spatial_robot",
+    "full_coupling",
+    "tree_states",
 ]
 
 Array = NDArray[np.float64]
@@ -136,7 +133,7 @@ class SpatialRobot:
 
     Without followers (``mimic``) the number of joint coordinates n equals n_t.
 
-    Use :func:`spatial_robot` or :func:`~spacerobot.spatial.load_urdf` to build one; arrays are
+    Use :func:`~spacerobot.spatial.build.spatial_robot` or :func:`~spacerobot.load_urdf` to build one; arrays are
     stored read-only.
 
     Parameters
@@ -219,7 +216,9 @@ class SpatialRobot:
         object.__setattr__(self, "_coupling", coupling)
         object.__setattr__(self, "_G", G)
         object.__setattr__(self, "_offset", offset)
-        _check_regular(self)
+        from spacerobot.spatial.regularity import check_regular
+
+        check_regular(self)
 
     @property
     def n_joints(self) -> int:
@@ -517,90 +516,6 @@ def full_coupling(robot: SpatialRobot) -> Array:
     return G
 
 
-# --------------------------------------------------------------------------- regularity
-
-
-def _degenerate(robot: SpatialRobot) -> bool:
-    """Whether some body has no mass or a singular rotational inertia (else H is regular)."""
-    for i in range(robot.n_bodies):
-        I = robot.inertias[i]
-        scale = max(1.0, float(np.abs(I).max()))
-        if robot.masses[i] <= 0 or np.linalg.eigvalsh(I).min() <= _PSD_TOL * scale:
-            return True
-    return False
-
-
-def _test_configurations(robot: SpatialRobot) -> Array:
-    """The neutral and one seeded random coordinate configuration, (2, 7+n)."""
-    rng = np.random.default_rng(0)
-    Q = np.tile(robot.neutral_configuration(), (2, 1))
-    quat = rng.standard_normal(4)
-    Q[1, 3:7] = quat / np.linalg.norm(quat)
-    Q[1, 7:] = rng.uniform(-np.pi, np.pi, robot.n_joints)
-    return Q
-
-
-def _coordinate_label(robot: SpatialRobot, k: int) -> str:
-    if k < 6:
-        return "the base (with the links fixed to it)"
-    name = robot.coordinate_names[k - 6]
-    body = robot.body_names[robot.joint_names.index(name) + 1]
-    return f"joint {name!r} (moving body {body!r})"
-
-
-def _listed(labels: list[str], most: int = 4) -> str:
-    """``a``, ``a and b``, ..., at most ``most`` names and then a count."""
-    names = list(dict.fromkeys(labels))
-    if len(names) > most:
-        names = [*names[: most - 1], f"{len(names) - most + 1} more"]
-    return " and ".join(names)
-
-
-def _singular_detail(robot: SpatialRobot, H: Array) -> str | None:
-    """None for a regular H, else the coordinates that move no mass or inertia.
-
-    Scale-free: H is regular when its diagonal is positive (relative to the largest entry)
-    and the correlation matrix ``D^-1/2 H D^-1/2`` has a Cholesky factor with pivots above
-    the tolerance; otherwise the eigenvector of its least eigenvalue names the culprits."""
-    d = np.diag(H).copy()
-    top = float(d.max())
-    if not top > 0 or robot.total_mass <= 0:
-        return "the robot has no mass"
-    weak = [_coordinate_label(robot, k) for k in range(d.size) if d[k] <= _SINGULAR_TOL * top]
-    if weak:
-        return f"{_listed(weak)} {'moves' if len(weak) == 1 else 'move'} no mass or inertia"
-    C = H / np.sqrt(np.outer(d, d))
-    try:
-        if np.diag(np.linalg.cholesky(C)).min() ** 2 > _SINGULAR_TOL * d.size:
-            return None
-    except np.linalg.LinAlgError:
-        pass
-    w, U = np.linalg.eigh(C)
-    if w[0] > _SINGULAR_TOL * d.size:
-        return None
-    u = np.abs(U[:, 0])
-    names = [_coordinate_label(robot, k) for k in range(d.size) if u[k] >= 0.25 * u.max()]
-    return f"{_listed(names)} move together without inertia"
-
-
-def _check_regular(robot: SpatialRobot) -> None:
-    """Refuse a singular mass matrix, checked where it can happen (massless or inertia-free
-    bodies), at the neutral and at a random configuration."""
-    if not _degenerate(robot):
-        return
-    from spacerobot.spatial import _kernels  # compiled: only robots with massless bodies
-
-    tree, geom, _ = robot.packed
-    QT, _ = tree_states(robot, _test_configurations(robot))
-    H = np.empty((QT.shape[0], 6 + robot.n_tree_joints, 6 + robot.n_tree_joints))
-    _kernels.batch_crba(tree, geom, np.ascontiguousarray(QT), H)
-    G = full_coupling(robot)
-    for Hk, where in zip(H, ("the neutral configuration", "a random configuration"), strict=True):
-        detail = _singular_detail(robot, G.T @ Hk @ G)
-        if detail is not None:
-            raise SingularMassMatrixError(f"at {where}, {detail}")
-
-
 # --------------------------------------------------------------------------- packing
 
 
@@ -634,228 +549,3 @@ def _pack(robot: SpatialRobot) -> tuple[NDArray[np.int64], Array, Array]:
     for arr in (tree, geom, frames):
         arr.setflags(write=False)
     return tree, geom, frames
-
-
-# --------------------------------------------------------------------------- constructors
-
-
-def spatial_robot(
-    parents: Sequence[int],
-    joint_types: Sequence[str],
-    joint_axes: ArrayLike,
-    joint_origins: ArrayLike,
-    masses: ArrayLike,
-    coms: ArrayLike,
-    inertias: ArrayLike,
-    *,
-    body_names: Sequence[str] | None = None,
-    joint_names: Sequence[str] | None = None,
-    frames: Mapping[str, tuple[int, ArrayLike]] | None = None,
-    end_effectors: Sequence[str] | None = None,
-    name: str = "spatial",
-    mimic: Sequence[tuple[str, str, float, float]] = (),
-) -> SpatialRobot:
-    """Build a spatial free-floating robot from plain numbers (SI units).
-
-    Parameters
-    ----------
-    parents : sequence of int, length n
-        Parent body of each body 1..n (0 is the base); each smaller than its child.
-    joint_types : sequence of str, length n
-        ``"revolute"``, ``"continuous"`` or ``"prismatic"``.
-    joint_axes : array_like, shape (n, 3)
-        Joint axes in the joint frames (normalised here).
-    joint_origins : array_like, shape (n, 4, 4)
-        Joint frame placements in the parent body frames at zero joint position.
-    masses : array_like, shape (n + 1,)
-        Body masses in kg, base first; zero is allowed where the mass matrix stays regular.
-    coms : array_like, shape (n + 1, 3)
-        CoMs in the body frames (m).
-    inertias : array_like, shape (n + 1, 3, 3)
-        Inertias about the CoMs in body axes (kg m^2).
-    body_names, joint_names : sequence of str, optional
-        Default ``base, body1..bodyn`` and ``joint1..jointn``.
-    frames : dict, optional
-        Extra frames, ``name -> (body, placement (4, 4))``.
-    end_effectors : sequence of str, optional
-        End-effector frame names; default the leaf bodies.
-    name : str, optional
-        A label.
-    mimic : sequence of (str, str, float, float), optional
-        Followers ``(joint, master, multiplier, offset)``; see :class:`SpatialRobot`.
-
-    Returns
-    -------
-    SpatialRobot
-    """
-    n = len(parents)
-    frames = frames or {}
-    return SpatialRobot(
-        body_names=tuple(body_names or ["base", *(f"body{i}" for i in range(1, n + 1))]),
-        parents=tuple(parents),
-        joint_names=tuple(joint_names or [f"joint{i}" for i in range(1, n + 1)]),
-        joint_types=tuple(joint_types),
-        joint_axes=np.asarray(joint_axes, dtype=np.float64).reshape(-1, 3),
-        joint_origins=np.asarray(joint_origins, dtype=np.float64).reshape(-1, 4, 4),
-        masses=np.asarray(masses, dtype=np.float64),
-        coms=np.asarray(coms, dtype=np.float64),
-        inertias=np.asarray(inertias, dtype=np.float64),
-        frame_names=tuple(frames),
-        frame_bodies=tuple(b for b, _ in frames.values()),
-        frame_placements=np.array([T for _, T in frames.values()], dtype=np.float64).reshape(
-            len(frames), 4, 4
-        ),
-        end_effectors=tuple(end_effectors or ()),
-        name=name,
-        mimic=tuple(mimic),
-    )
-
-
-def _random_rotation(rng: np.random.Generator) -> Array:
-    Q, R = np.linalg.qr(rng.standard_normal((3, 3)))
-    Q = Q * np.sign(np.diag(R))
-    return Q if np.linalg.det(Q) > 0 else -Q
-
-
-def _random_placement(rng: np.random.Generator, reach: float) -> Array:
-    T = np.eye(4)
-    T[:3, :3] = _random_rotation(rng)
-    T[:3, 3] = rng.uniform(-reach, reach, 3)
-    return T
-
-
-def _random_inertia(rng: np.random.Generator, scale: float) -> Array:
-    """R diag(d) R^T with principal moments that satisfy the triangle inequality."""
-    x = rng.uniform(0.2, 1.0, 3) * scale  # second moments of the mass distribution
-    d = np.array([x[1] + x[2], x[0] + x[2], x[0] + x[1]])
-    R = _random_rotation(rng)
-    return R @ np.diag(d) @ R.T
-
-
-def _random_preorder_parents(rng: np.random.Generator, n: int) -> list[int]:
-    """Random parents with bodies numbered depth-first (every subtree is a contiguous range).
-
-    Each body hangs from a random body on the path from the root to the previous body, which
-    is the order Pinocchio's algorithms require.
-    """
-    parents: list[int] = []
-    path = [0]
-    for i in range(1, n + 1):
-        parent = path[int(rng.integers(0, len(path)))]
-        parents.append(parent)
-        path = [*path[: path.index(parent) + 1], i]
-    return parents
-
-
-def random_spatial_robot(
-    rng: np.random.Generator,
-    n_joints: int,
-    *,
-    parents: Sequence[int] | None = None,
-    prismatic: float = 0.2,
-    name: str | None = None,
-) -> SpatialRobot:
-    """A random tree: random parents, joint types, axes, placements and inertial data.
-
-    Masses: base 100-500 kg, links 2-10 kg; joint origins rotated at random and offset up to
-    0.5 m per axis; CoMs offset up to 0.3 m (the base up to 0.1 m); inertias rotated, with
-    principal moments satisfying the triangle inequality. Each leaf body carries an extra
-    frame ``ee<k>`` at a random placement, and these are the end-effectors.
-
-    Parameters
-    ----------
-    rng : numpy.random.Generator
-        The only source of randomness.
-    n_joints : int
-        n >= 1.
-    parents : sequence of int, optional
-        Fix the topology (``parents[i - 1] < i``); default random, bodies numbered
-        depth-first (each subtree a contiguous range of indices, as Pinocchio needs).
-    prismatic : float, optional
-        Probability that a joint is prismatic (the others are revolute or continuous).
-    name : str, optional
-        A label; default ``random-<n>``.
-
-    Returns
-    -------
-    SpatialRobot
-    """
-    n = int(n_joints)
-    if n < 1:
-        raise ValueError(f"n_joints: expected a positive integer, got {n_joints!r}")
-    par = _random_preorder_parents(rng, n) if parents is None else list(parents)
-    types = [
-        "prismatic" if rng.uniform() < prismatic else str(rng.choice(["revolute", "continuous"]))
-        for _ in range(n)
-    ]
-    masses = np.concatenate([[rng.uniform(100.0, 500.0)], rng.uniform(2.0, 10.0, n)])
-    coms = np.concatenate([rng.uniform(-0.1, 0.1, (1, 3)), rng.uniform(-0.3, 0.3, (n, 3))])
-    inertias = [_random_inertia(rng, 0.5 * masses[0])] + [
-        _random_inertia(rng, 0.05 * m) for m in masses[1:]
-    ]
-    leaves = [i for i in range(n + 1) if i not in set(par)]
-    frames = {f"ee{k}": (b, _random_placement(rng, 0.3)) for k, b in enumerate(leaves)}
-    return spatial_robot(
-        par,
-        types,
-        rng.standard_normal((n, 3)),
-        [_random_placement(rng, 0.5) for _ in range(n)],
-        masses,
-        coms,
-        inertias,
-        frames=frames,
-        end_effectors=tuple(frames),
-        name=name or f"random-{n}",
-    )
-
-
-def from_planar(robot: PlanarRobot, *, out_of_plane_inertia: float | None = None) -> SpatialRobot:
-    """A planar robot as a spatial one: revolute-z joints in the base's xy-plane.
-
-    Body 0 (``base``) has its frame at the base CoM; joint 1 sits at ``(b0, 0, 0)`` turned by
-    the mount angle about z; joint i+1 at ``(L_i, 0, 0)`` in link i; link i's CoM at
-    ``(a_i, 0, 0)``; the end-effector frame ``end_effector`` at ``(L_n, 0, 0)`` in link n.
-    Planar motion is the special case ``q = [x0, y0, 0, 0, 0, sin(theta0/2), cos(theta0/2),
-    q_m]`` with ``v`` having no z, roll or pitch components.
-
-    Parameters
-    ----------
-    robot : PlanarRobot
-    out_of_plane_inertia : float, optional
-        Ixx = Iyy of every body in kg m^2 (they cannot affect planar motion); default each
-        body's Izz.
-
-    Returns
-    -------
-    SpatialRobot
-    """
-    n = robot.n_joints
-    izz = (robot.base_inertia, *robot.link_inertias)
-    inertias = [np.diag([out_of_plane_inertia or I, out_of_plane_inertia or I, I]) for I in izz]
-    origins = []
-    for i in range(n):
-        T = np.eye(4)
-        if i == 0:
-            c, s = np.cos(robot.mount_angle), np.sin(robot.mount_angle)
-            T[:2, :2] = [[c, -s], [s, c]]
-            T[0, 3] = robot.b0
-        else:
-            T[0, 3] = robot.link_lengths[i - 1]
-        origins.append(T)
-    tip = np.eye(4)
-    tip[0, 3] = robot.link_lengths[-1]
-    coms = np.zeros((n + 1, 3))
-    coms[1:, 0] = robot.a
-    return spatial_robot(
-        list(range(n)),
-        ["revolute"] * n,
-        np.tile([0.0, 0.0, 1.0], (n, 1)),
-        origins,
-        np.array([robot.base_mass, *robot.link_masses]),
-        coms,
-        inertias,
-        body_names=["base", *(f"link{i}" for i in range(1, n + 1))],
-        frames={"end_effector": (n, tip)},
-        end_effectors=("end_effector",),
-        name=f"{robot.name}-spatial",
-    )
