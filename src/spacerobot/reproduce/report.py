@@ -6,12 +6,8 @@ embeds every figure as a base64 PNG (and the animation as a base64 GIF), so it i
 
 from __future__ import annotations
 
-import base64
-import dataclasses
-import html
 import itertools
 from collections.abc import Mapping, Sequence
-from pathlib import Path
 from typing import Any
 
 __all__ = [
@@ -26,6 +22,16 @@ __all__ = [
     "render_markdown",
     "verdict_summary",
 ]
+
+from spacerobot.reproduce.blocks import Block, ci, fmt, render_html, render_markdown, table
+from spacerobot.reproduce.wording import (
+    README_BEGIN,
+    README_END,
+    mu_verdicts,
+    readme_block,
+    verdict_summary,
+    winners,
+)
 
 #: Units of the case metrics (as shown in the report).
 METRIC_UNITS = {
@@ -64,51 +70,6 @@ METRIC_UNITS = {
 }
 
 
-@dataclasses.dataclass(frozen=True)
-class Block:
-    """One element of the report.
-
-    Attributes
-    ----------
-    kind : {"h2", "h3", "p", "table", "figure", "pre"}
-    text : str
-        Heading, paragraph or preformatted text, or the figure caption.
-    headers : tuple of str
-        Table headers.
-    rows : tuple of tuple of str
-        Table cells, already formatted.
-    path : str
-        Figure path relative to the report.
-    """
-
-    kind: str
-    text: str = ""
-    headers: tuple[str, ...] = ()
-    rows: tuple[tuple[str, ...], ...] = ()
-    path: str = ""
-
-
-def fmt(v: Any) -> str:
-    """A value for a table cell: None as "n/a", floats to 4 significant digits."""
-    if v is None:
-        return "n/a"
-    if isinstance(v, bool):
-        return "yes" if v else "no"
-    if isinstance(v, float):
-        return f"{v:.4g}"
-    if isinstance(v, list | tuple):
-        return ", ".join(fmt(x) for x in v)
-    if isinstance(v, dict):
-        return "; ".join(f"{k}: {fmt(x)}" for k, x in v.items())
-    return str(v)
-
-
-def _table(headers: Sequence[str], rows: Sequence[Sequence[Any]]) -> Block:
-    return Block(
-        "table", headers=tuple(headers), rows=tuple(tuple(fmt(c) for c in r) for r in rows)
-    )
-
-
 def _intro(s: Mapping[str, Any]) -> list[Block]:
     run = s["run"]
     return [
@@ -136,15 +97,6 @@ def _intro(s: Mapping[str, Any]) -> list[Block]:
             ),
         ),
     ]
-
-
-def _ci(estimate: Any, ci: Sequence[Any], scale: float = 1.0) -> str:
-    if estimate is None:
-        return "n/a"
-    lo, hi = ci
-    if lo is None or hi is None or lo == hi:
-        return f"{scale * estimate:.3g}"
-    return f"{scale * estimate:.3g} [{scale * lo:.3g}, {scale * hi:.3g}]"
 
 
 def _verdict_sentence(c: Mapping[str, Any]) -> str:
@@ -183,7 +135,7 @@ def _claims_overview(s: Mapping[str, Any]) -> list[Block]:
             "otherwise. The paper's nominal plant (one run per setting) is decided by the same "
             "rule and shown beside the population; it decides nothing.",
         ),
-        _table(
+        table(
             ("claim", "verdict", "headline part (claimed)", "estimate [95 % CI]", "n", "why"), rows
         ),
     ]
@@ -195,7 +147,7 @@ def _parameters(s: Mapping[str, Any]) -> list[Block]:
     ]
     return [
         Block("h2", "Parameters and their source"),
-        _table(("symbol", "value", "unit", "meaning", "source"), rows),
+        table(("symbol", "value", "unit", "meaning", "source"), rows),
     ]
 
 
@@ -221,7 +173,7 @@ def _cases(s: Mapping[str, Any]) -> list[Block]:
     return [
         Block("h2", "Cases"),
         Block("p", _shared_gains(s["cases"])),
-        _table(head, rows),
+        table(head, rows),
     ]
 
 
@@ -265,7 +217,7 @@ def _metrics(s: Mapping[str, Any]) -> list[Block]:
         rows = [
             [k, METRIC_UNITS.get(k, "")] + [s["cases"][c]["metrics"][k] for c in ids] for k in keys
         ]
-        out += [Block("h3", title), _table(("metric", "unit", *ids), rows)]
+        out += [Block("h3", title), table(("metric", "unit", *ids), rows)]
     return out
 
 
@@ -284,7 +236,7 @@ def _gamma(s: Mapping[str, Any]) -> list[Block]:
             "index is dominated by the initial transient (V(0) in eq. 31); the window from 5 s "
             "excludes it. n/a: int ||Gamma||^2 = 0.",
         ),
-        _table(
+        table(
             (
                 "case",
                 "from t (s)",
@@ -347,8 +299,8 @@ def _theorem4(s: Mapping[str, Any]) -> list[Block]:
             "Margins k - rhs are evaluated at gamma = the run's gamma*_LS: a negative margin "
             "means the sufficient conditions do not certify the attenuation the run achieved.",
         ),
-        _table(("bounds", "Delta_J", "sigma_J", "Delta_Minv", "min |det J_G0|"), b_rows),
-        _table(head, rows),
+        table(("bounds", "Delta_J", "sigma_J", "Delta_Minv", "min |det J_G0|"), b_rows),
+        table(head, rows),
     ]
 
 
@@ -370,7 +322,7 @@ def _claims_detail(s: Mapping[str, Any]) -> list[Block]:
             Block("p", f"Claim: {c['text']}"),
             Block("p", f"Rule: {c['rule']}."),
             Block("p", f"Conditions: {conds}."),
-            _table(head, [_part_row(p) for p in c["parts"]]),
+            table(head, [_part_row(p) for p in c["parts"]]),
             Block("p", f"Conclusion: {c['conclusion']}"),
         ]
     return out
@@ -394,134 +346,8 @@ def _population(s: Mapping[str, Any]) -> list[Block]:
                 else ""
             ),
         ),
-        _table(("setting", "runs", "failed"), rows),
+        table(("setting", "runs", "failed"), rows),
     ]
-
-
-def _mm(v: Any) -> str:
-    return "n/a" if v is None else f"{1e3 * v:.3g} mm"
-
-
-def _ratio_words(e: Mapping[str, Any]) -> str:
-    lo, hi = e["ci95"]
-    if lo is None or hi is None:
-        return "no estimate"
-    side = "smaller" if hi < 1 else ("larger" if lo > 1 else "not clearly different")
-    return f"{e['estimate']:.3g} x CNN-L2's (95 % CI {lo:.3g} to {hi:.3g}): {side}"
-
-
-def _wins(b: Mapping[str, Any]) -> list[str]:
-    """Sentences: which controller tracks best in each case, and the paired Monte Carlo ratios."""
-    ctrls = b["controllers"]
-    label = lambda n: ctrls[n]["label"]
-    out = []
-    for case in b["cases"]:
-        vals = sorted(
-            ((n, e["cases"][case]["rms_z1_5_10"]) for n, e in ctrls.items()),
-            key=lambda x: float("inf") if x[1] is None else x[1],
-        )
-        rest = ", ".join(f"{label(n)} {_mm(v)}" for n, v in vals[1:])
-        where = _CASE_WORDS.get(case, case)
-        out.append(
-            f"{where}: {label(vals[0][0])} tracks best ({_mm(vals[0][1])} rms |z1| on [5, 10] s); "
-            f"then {rest}."
-        )
-    ratios = [
-        f"{label(n)} {_ratio_words(e['cases']['MC']['ratio_to_cnn_l2'])}"
-        for n, e in ctrls.items()
-        if "ratio_to_cnn_l2" in e["cases"]["MC"]
-    ]
-    out.append(
-        "Paired over the Monte Carlo plants, each baseline's error is " + "; ".join(ratios) + "."
-    )
-    return out
-
-
-_CASE_WORDS = {
-    "C1": "On C1 (the paper's plant and tau_d)",
-    "C1_visible": "Under the visible disturbance (C1_visible)",
-    "C1_rest": "From rest (C1_rest)",
-    "MC": "Over the Monte Carlo plants (medians)",
-}
-
-
-def _winners(s: Mapping[str, Any]) -> list[Block]:
-    b = s["baselines"]
-    return [Block("h2", "Which controller wins where"), Block("p", " ".join(_wins(b)))]
-
-
-_VERBS = {  # verdict -> (one claim, several claims)
-    "holds": ("holds", "hold"),
-    "holds only under a condition": ("holds only under a condition", "hold only under a condition"),
-    "does not hold": ("does not hold", "do not hold"),
-    "inconclusive": ("is inconclusive", "are inconclusive"),
-}
-
-
-def _and(items: Sequence[str]) -> str:
-    return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
-
-
-def _why(c: Mapping[str, Any]) -> str:
-    """Why a claim did not simply hold: its conditions, or its failing or straddling parts."""
-    if c["verdict"] == "holds only under a condition":
-        yes = [g["label"] for g in c["groups"] if g["outcome"] == "pass"]
-        no = [g["label"] for g in c["groups"] if g["outcome"] != "pass"]
-        return f"{_and(yes)}, not {_and(no)}"
-    wanted = "fail" if c["verdict"] == "does not hold" else "inconclusive"
-    bad = [p for p in c["parts"] if p["outcome"] == wanted]
-    text = " and ".join(
-        f"{p['name']} {p['display']} against {p['threshold_text']}" for p in bad[:2]
-    )
-    text += f" and {len(bad) - 2} more" if len(bad) > 2 else ""
-    good = [p["name"] for p in c["parts"] if p["outcome"] == "pass"]
-    return text + (f"; {_and(good)} {'passes' if len(good) == 1 else 'pass'}" if good else "")
-
-
-def verdict_summary(s: Mapping[str, Any]) -> str:
-    """The verdicts, their sensitivity to mu and the baselines in a few sentences, from the summary.
-
-    The report's opening paragraph and the README's summary (:func:`readme_block`).
-    """
-    by: dict[str, list[str]] = {}
-    for c in s["claims"]:
-        why = "" if c["verdict"] == "holds" else f" ({_why(c)})"
-        by.setdefault(c["verdict"], []).append(f'"{c["short"]}"{why}')
-    head = "; ".join(
-        f"{_and(items)} {_VERBS[v][len(items) > 1]}" for v, items in _ordered(by).items()
-    )
-    b = s["baselines"]
-    w, short = b["winners"], lambda case: b["controllers"][w[case]]["short"]
-    mu = s["gamma_mu_sensitivity"]
-    mu_text = ""
-    if len({r["verdict"] for r in mu["l2"]}) > 1:
-        mu_text = "The L2 claim with other ridge weights of gamma*: "
-        mu_text += _mu_verdicts(mu["l2"], mu["main_mu"]) + " "
-    return (
-        f"In short, over {s['population']['n']} random plants ({s['run']['mode']} run): {head}. "
-        + mu_text
-        + f"With every baseline tuned to the CNN law's torque budget on C1, the lowest steady "
-        f"error is {short('C1')}'s on C1, {short('C1_visible')}'s under the visible "
-        f"disturbance, {short('C1_rest')}'s from rest and {short('MC')}'s over the plants."
-    )
-
-
-def _ordered(by: Mapping[str, list[str]]) -> dict[str, list[str]]:
-    return {v: by[v] for v in _VERBS if v in by}
-
-
-def _cap(text: str) -> str:
-    return text[:1].upper() + text[1:]
-
-
-#: The markers of the README's summary of the verdicts.
-README_BEGIN = "<!-- verdicts: written by scripts/update_docs_report.sh from docs/reproduction/summary.json -->"
-README_END = "<!-- /verdicts -->"
-
-
-def readme_block(s: Mapping[str, Any]) -> str:
-    """The README's summary of the verdicts between its markers (a link to the report first)."""
-    return "\n".join([README_BEGIN, verdict_summary(s), README_END])
 
 
 def _baselines(s: Mapping[str, Any]) -> list[Block]:
@@ -557,7 +383,7 @@ def _baselines(s: Mapping[str, Any]) -> list[Block]:
             + ". The Monte Carlo column gives medians over the plants (same plants for every "
             "controller).",
         ),
-        _table(head, rows),
+        table(head, rows),
     ]
 
 
@@ -568,21 +394,6 @@ def _cells(case: Mapping[str, Any]) -> str:
         for k, f in (("rms_z1_5_10", 1e3), ("rms_tau", 1.0), ("max_abs_tau", 1.0))
     )
     return nums if case.get("status", "success") == "success" else f"{nums} ({case['status']})"
-
-
-def _mu_verdicts(rows: Sequence[Mapping[str, Any]], main: float) -> str:
-    """Which verdict the L2 claim gets at which mu, and whether that is the main one."""
-    by: dict[str, list[str]] = {}
-    for r in rows:
-        by.setdefault(r["verdict"], []).append(f"{r['mu']:g}")
-    main_verdict = next(r["verdict"] for r in rows if r["mu"] == main)
-    text = "; ".join(f"'{v}' for mu = {', '.join(mus)}" for v, mus in by.items())
-    same = (
-        "the same verdict at every mu"
-        if len(by) == 1
-        else f"the verdict depends on mu (the record uses mu = {main:g}: '{main_verdict}')"
-    )
-    return f"{text}: {same}."
 
 
 def _mu_sensitivity(s: Mapping[str, Any]) -> list[Block]:
@@ -596,7 +407,7 @@ def _mu_sensitivity(s: Mapping[str, Any]) -> list[Block]:
     l2 = []
     for r in m["l2"]:
         parts = "; ".join(
-            f"{tid} {_ci(t['estimate'], t['ci95'])} ({t['outcome']})"
+            f"{tid} {ci(t['estimate'], t['ci95'])} ({t['outcome']})"
             for tid, t in r["tests"].items()
         )
         l2.append((r["mu"], r["verdict"], parts))
@@ -607,13 +418,13 @@ def _mu_sensitivity(s: Mapping[str, Any]) -> list[Block]:
             f"The main value uses mu = {m['main_mu']:g} (spec section 3). C1 on the paper's plant "
             f"(the full run) for every mu; max / min over mu: {spread}. Below: the L2 claim "
             "decided with each mu (its ratios over the Monte Carlo plants): "
-            + _mu_verdicts(m["l2"], m["main_mu"]),
+            + mu_verdicts(m["l2"], m["main_mu"]),
         ),
-        _table(
+        table(
             ("mu", "window (s)", "gamma*_LS", "gamma*_LS (y = z1)", "||W1*||_F^2", "||W2*||_F^2"),
             rows,
         ),
-        _table(("mu", "L2 verdict", "parts: estimate [95 % CI] (outcome)"), l2),
+        table(("mu", "L2 verdict", "parts: estimate [95 % CI] (outcome)"), l2),
     ]
 
 
@@ -670,7 +481,7 @@ def _grid(s: Mapping[str, Any]) -> list[Block]:
             f"{feasible} of {n}); certified: the conditions hold at the run's own gamma*_LS. "
             + _grid_facts(g["rows"]),
         ),
-        _table(
+        table(
             (
                 "k1",
                 "k2",
@@ -713,7 +524,7 @@ def build_blocks(summary: Mapping[str, Any], figures: Sequence[Mapping[str, str]
         *_intro(summary),
         *_short(summary),
         *_claims_overview(summary),
-        *_winners(summary),
+        *winners(summary),
         *_population(summary),
         *_baselines(summary),
         *_parameters(summary),
@@ -726,76 +537,3 @@ def build_blocks(summary: Mapping[str, Any], figures: Sequence[Mapping[str, str]
         *_claims_detail(summary),
         *_figures(figures),
     ]
-
-
-def _md_cell(x: str) -> str:
-    return x.replace("|", "\\|").replace("\n", " ")
-
-
-def render_markdown(blocks: Sequence[Block]) -> str:
-    """The blocks as GitHub-flavoured Markdown (figures linked by relative path)."""
-    out: list[str] = []
-    for b in blocks:
-        if b.kind in ("h2", "h3"):
-            out.append(("## " if b.kind == "h2" else "### ") + b.text)
-        elif b.kind == "p":
-            out.append(b.text)
-        elif b.kind == "pre":
-            out.append("```\n" + b.text + "\n```")
-        elif b.kind == "figure":
-            out.append(f"![{b.text}]({b.path})\n\n*{b.text}*")
-        elif b.kind == "table":
-            lines = [
-                "| " + " | ".join(map(_md_cell, b.headers)) + " |",
-                "|" + "---|" * len(b.headers),
-            ]
-            lines += ["| " + " | ".join(map(_md_cell, r)) + " |" for r in b.rows]
-            out.append("\n".join(lines))
-    return "\n\n".join(out) + "\n"
-
-
-_CSS = """
-body { font-family: sans-serif; max-width: 70em; margin: 2em auto; padding: 0 1em; color: #222; }
-table { border-collapse: collapse; margin: 0.8em 0; font-size: 0.85em; }
-th, td { border: 1px solid #bbb; padding: 0.2em 0.5em; text-align: left; vertical-align: top; }
-th { background: #eee; }
-figure { display: inline-block; margin: 0.5em; vertical-align: top; max-width: 32em; }
-figure img { max-width: 100%; }
-figcaption { font-size: 0.85em; }
-"""
-
-
-def _data_uri(path: Path) -> str:
-    mime = "image/gif" if path.suffix == ".gif" else "image/png"
-    return f"data:{mime};base64," + base64.b64encode(path.read_bytes()).decode("ascii")
-
-
-def render_html(blocks: Sequence[Block], root: Path) -> str:
-    """The blocks as one self-contained HTML page (figures read from ``root`` and embedded)."""
-    e = html.escape
-    out = [
-        "<!DOCTYPE html>",
-        '<html lang="en"><head><meta charset="utf-8">',
-        "<title>spacerobot: reproduction of Zhang et al. (2015)</title>",
-        f"<style>{_CSS}</style></head><body>",
-    ]
-    for b in blocks:
-        if b.kind in ("h2", "h3"):
-            out.append(f"<{b.kind}>{e(b.text)}</{b.kind}>")
-        elif b.kind == "p":
-            out.append(f"<p>{e(b.text)}</p>")
-        elif b.kind == "pre":
-            out.append(f"<pre>{e(b.text)}</pre>")
-        elif b.kind == "figure":
-            out.append(
-                f'<figure><img src="{_data_uri(root / b.path)}" alt="{e(b.text)}">'
-                f"<figcaption>{e(b.text)} ({e(b.path)})</figcaption></figure>"
-            )
-        elif b.kind == "table":
-            head = "".join(f"<th>{e(h)}</th>" for h in b.headers)
-            body = "".join(
-                "<tr>" + "".join(f"<td>{e(c)}</td>" for c in r) + "</tr>" for r in b.rows
-            )
-            out.append(f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>")
-    out.append("</body></html>")
-    return "\n".join(out) + "\n"
