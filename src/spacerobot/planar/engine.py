@@ -20,7 +20,6 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-from numba import njit, prange
 from numpy.typing import NDArray
 
 from spacerobot.control.controllers import CNNL2Controller
@@ -37,7 +36,15 @@ from spacerobot.simulation._shared import (
 from spacerobot.simulation.result import SimulationResult, run_metrics
 from spacerobot.simulation.scenario import Scenario
 
-__all__ = ["initial_state", "prepare", "simulate", "simulate_many"]
+__all__ = [
+    "MIN_LANES",
+    "initial_state",
+    "lanes",
+    "prepare",
+    "simulate",
+    "simulate_many",
+    "structure",
+]
 
 Array = NDArray[np.float64]
 
@@ -100,11 +107,15 @@ class Prepared:
     n_rows: int
 
 
-def prepare(s: Scenario) -> Prepared:
-    """Tabulate and pack a scenario for the compiled loop (stage grid t_j = j dt / 2)."""
+def prepare(s: Scenario, tables: dict[Any, Any] | None = None) -> Prepared:
+    """Tabulate and pack a scenario for the compiled loop (stage grid t_j = j dt / 2).
+
+    ``tables``, optional: a cache of the time tables shared by the scenarios of a batch (see
+    :func:`~spacerobot.simulation._shared.stage_tables`).
+    """
     n = s.robot.n_joints
     steps = s.n_steps
-    ref, taud, eff, bias = stage_tables(s)
+    ref, taud, eff, bias = stage_tables(s, cache=tables)
     ctrl = s.controller
     L = layout.network_size(ctrl, n)
     p_inputs, ip = 0, np.zeros(layout.IP_SIZE)
@@ -148,50 +159,79 @@ def simulate(s: Scenario) -> SimulationResult:
     return finish(s, p, int(code), int(n_log), int(k), x, log)
 
 
-@njit(cache=True, parallel=True)
-def _run_batch(  # type: ignore[no-untyped-def]
-    PT, PN, CP, IP, SO, REF, TAUD, EFF, BIAS, X0, n_steps, log_every, L, p_inputs, lo, LOG, OUT, XF
-):
-    for b in prange(PT.shape[0]):
-        code, n_log, k, x = _cl.run(
-            PT[b], PN[b], CP[b], IP[b], SO[b], REF[b], TAUD[b], EFF[b], BIAS[b], X0[b],
-            n_steps, log_every, L, p_inputs, lo, LOG[b],
-        )  # fmt: skip
-        OUT[b, 0] = code
-        OUT[b, 1] = n_log
-        OUT[b, 2] = k
-        XF[b] = x
+#: The fewest runs of one structure that go through the lockstep kernel together (fewer lanes
+#: do not pay for its per-loop overhead: they run one by one).
+MIN_LANES = 4
+
+
+def lanes() -> int:
+    """Runs per lockstep batch on this machine (:func:`spacerobot.planar._lockstep.lanes_for_machine`)."""
+    from spacerobot.planar import _lockstep
+
+    return int(_lockstep.lanes_for_machine())
 
 
 def structure(s: Scenario) -> tuple[Any, ...]:
-    """What scenarios must share to run in one compiled batch."""
+    """What the runs of one lockstep batch share: n, the controller's type and the options its
+    kernel branches on (networks, derivative, order, input map), the network size, the number
+    of steps and the log layout. Everything else may differ run by run."""
     n = s.robot.n_joints
-    return (
-        n, layout.n_states(s.controller, n), s.n_steps, s.log_every, s.log_theta,
-        s.log_weights,
-    )  # fmt: skip
+    ctrl = s.controller
+    L = layout.network_size(ctrl, n)
+    family: tuple[Any, ...] = (type(ctrl).__qualname__,)
+    if isinstance(ctrl, CNNL2Controller):
+        family += (ctrl.networks, ctrl.derivative, ctrl.order, ctrl.input_map.kind)
+    log = (s.log_theta and L > 0, s.log_weights and L > 0)
+    return (n, family, L, layout.n_states(ctrl, n), s.n_steps, s.log_every, *log)
 
 
 def simulate_many(items: Sequence[Scenario]) -> list[SimulationResult]:
-    """Run scenarios of one :func:`structure` together in the compiled engine, on all the
-    threads numba allows; the same results as :func:`simulate` of each, in order."""
-    preps = [prepare(s) for s in items]
-    if len({(p.L, p.p_inputs, p.width) for p in preps}) != 1:
+    """Run scenarios of one :func:`structure`; the same results as :func:`simulate` of each,
+    bit for bit, in order. From :data:`MIN_LANES` scenarios on they advance together as the
+    lanes of one call of the lockstep kernel (:mod:`spacerobot.planar._lockstep`), else one
+    by one."""
+    if len(items) < MIN_LANES:
         return [simulate(s) for s in items]
+    if len({structure(s) for s in items}) != 1:
+        raise ValueError("simulate_many: the scenarios differ in structure (see structure())")
+    from spacerobot.planar import _lockstep
+
+    tables: dict[Any, Any] = {}
+    preps = [prepare(s, tables) for s in items]
     p0 = preps[0]
+    B = len(items)
 
     def stack(name: str) -> Array:
-        return np.ascontiguousarray(np.stack([getattr(p, name) for p in preps]))
+        return np.ascontiguousarray(np.stack([getattr(p, name) for p in preps], axis=-1))
 
-    LOG = np.zeros((len(items), p0.n_rows, p0.width))
-    OUT = np.zeros((len(items), 3), dtype=np.int64)
-    XF = np.zeros((len(items), p0.x0.size))
-    _run_batch(
-        stack("pt"), stack("pn"), stack("cp"), stack("ip"), stack("so"), stack("ref"),
-        stack("taud"), stack("eff"), stack("bias"), stack("x0"), items[0].n_steps,
-        items[0].log_every, p0.L, p0.p_inputs, p0.offsets, LOG, OUT, XF,
+    TI = np.zeros((3, B), dtype=np.int64)  # lane -> its column of REF, TAUD and EFF/BIAS
+
+    def columns(name: str, row: int) -> Array:
+        """Each distinct table once (the cache shares equal ones); lane b's in TI[row, b]."""
+        seen: dict[int, int] = {}
+        distinct: list[Array] = []
+        for b, p in enumerate(preps):
+            table = getattr(p, name)
+            if id(table) not in seen:
+                seen[id(table)] = len(distinct)
+                distinct.append(table)
+            TI[row, b] = seen[id(table)]
+        return np.ascontiguousarray(np.stack(distinct, axis=-1))
+
+    REF, TAUD, EFF, BIAS = (
+        columns("ref", 0), columns("taud", 1), columns("eff", 2), columns("bias", 2)
     )  # fmt: skip
+    LOG = np.zeros((p0.n_rows, p0.width, B))
+    OUT = np.zeros((3, B), dtype=np.int64)
+    XF = np.zeros((p0.x0.size, B))
+    _lockstep.run(
+        stack("pt"), stack("pn"), stack("cp"), stack("ip"), stack("so"), REF, TAUD, EFF, BIAS,
+        stack("x0"), items[0].n_steps, items[0].log_every, p0.L, p0.p_inputs, p0.offsets, LOG,
+        OUT, XF, TI,
+    )  # fmt: skip
+    logs = np.ascontiguousarray(LOG.transpose(2, 0, 1))  # lane-major: contiguous rows below
+    del LOG
     return [
-        finish(s, p, int(o[0]), int(o[1]), int(o[2]), xf, log)
-        for s, p, o, xf, log in zip(items, preps, OUT, XF, LOG, strict=True)
+        finish(s, p, int(OUT[0, b]), int(OUT[1, b]), int(OUT[2, b]), XF[:, b].copy(), logs[b])
+        for b, (s, p) in enumerate(zip(items, preps, strict=True))
     ]

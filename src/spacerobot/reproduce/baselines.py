@@ -217,8 +217,9 @@ def tune(
 ) -> Tuned:
     """Tune one baseline with ``spacerobot tune`` in ``folder`` (created; must not exist).
 
-    Runs in this process (``workers = 1``): a process pool forked from a process that has used
-    numba's OpenMP threads cannot run parallel code.
+    Runs in this process (``workers = 1``): each generation's candidates go through
+    ``simulate_batch`` in lockstep batches on numba's threads (no fork, no pickling, no
+    second load of the kernels).
 
     Returns
     -------

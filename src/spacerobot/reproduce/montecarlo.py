@@ -223,7 +223,7 @@ def run_population(
         rows: list[dict[str, Any]] = []
         for start in range(0, len(items), BLOCK):
             block = list(items[start : start + BLOCK])
-            rows += [_row(r, horizon, want) for r in simulate_batch(block, chunk=BLOCK)]
+            rows += [_row(r, horizon, want) for r in simulate_batch(block)]
         out[sid] = pd.DataFrame.from_records(rows)
     return out
 

@@ -38,10 +38,17 @@ def vector(name: str, value: ArrayLike, size: int) -> Array:
     return arr
 
 
-def stage_tables(s: Any, rows: int | None = None) -> tuple[Array, Array, Array, Array]:
+def stage_tables(
+    s: Any, rows: int | None = None, cache: dict[Any, Any] | None = None
+) -> tuple[Array, Array, Array, Array]:
     """The time-only signals of scenario ``s`` on the RK4 stage grid ``t_j = j dt / 2``:
     the reference (T, 4, dim), the disturbance (T, n) and the actuator-fault effectiveness and
     bias (T, n), for the ``rows`` first stage times (default all ``2 n_steps + 1``).
+
+    ``cache``, optional: tables shared by the scenarios of a batch. A reference, disturbance
+    or set of faults equal, field for field and bit for bit, to one already tabulated on the
+    same grid reuses that table (the same read-only array) instead of evaluating it again;
+    sources that hold anything but numbers, strings and tuples of them are never shared.
 
     Raises
     ------
@@ -51,16 +58,66 @@ def stage_tables(s: Any, rows: int | None = None) -> tuple[Array, Array, Array, 
     from spacerobot.disturbances import fault_tables
 
     n = s.robot.n_joints
-    tj = np.arange(2 * s.n_steps + 1 if rows is None else rows) * (0.5 * s.dt)
-    ref = np.ascontiguousarray(s.reference.evaluate(tj), dtype=np.float64)
-    if s.disturbance is None:
-        taud = np.zeros((tj.size, n))
-    else:
-        taud = np.ascontiguousarray(s.disturbance.evaluate(tj, n), dtype=np.float64)
-        if taud.shape != (tj.size, n):
+    T = 2 * s.n_steps + 1 if rows is None else rows
+    grid = (float(s.dt).hex(), T, n)
+
+    def tj() -> Array:
+        return np.arange(T) * (0.5 * s.dt)
+
+    def reference() -> Array:
+        return np.ascontiguousarray(s.reference.evaluate(tj()), dtype=np.float64)
+
+    def disturbance() -> Array:
+        if s.disturbance is None:
+            return np.zeros((T, n))
+        taud = np.ascontiguousarray(s.disturbance.evaluate(tj(), n), dtype=np.float64)
+        if taud.shape != (T, n):
             raise ValueError(f"disturbance: evaluate returned shape {taud.shape}")
-    eff, bias = fault_tables(s.faults, tj, n)
-    return ref, taud, np.ascontiguousarray(eff), np.ascontiguousarray(bias)
+        return taud
+
+    def faults() -> tuple[Array, Array]:
+        eff, bias = fault_tables(s.faults, tj(), n)
+        return np.ascontiguousarray(eff), np.ascontiguousarray(bias)
+
+    ref = _cached(cache, ("ref", table_key(s.reference), grid), reference)
+    taud = _cached(cache, ("taud", table_key(s.disturbance), grid), disturbance)
+    eff, bias = _cached(cache, ("faults", table_key(s.faults), grid), faults)
+    return ref, taud, eff, bias
+
+
+def _cached(cache: dict[Any, Any] | None, key: tuple[Any, ...], make: Any) -> Any:
+    """``cache[key]``, made once by ``make()`` with its arrays read-only; without a cache or
+    for a key that holds None (a source that is not shared), ``make()``."""
+    if cache is None or any(part is None for part in key):
+        return make()
+    if key not in cache:
+        value = make()
+        for a in value if isinstance(value, tuple) else (value,):
+            a.setflags(write=False)
+        cache[key] = value
+    return cache[key]
+
+
+def table_key(obj: Any) -> Any:
+    """A hashable key of a time-table source ``obj`` (a reference, a disturbance, a tuple of
+    faults): its type and fields, floats as exact hex strings (so that -0.0 and 0.0, and NaNs
+    of different payloads, differ). None where a field is anything else (an array, a function,
+    an object of another kind): such a source is never shared."""
+    import dataclasses
+
+    if obj is None or isinstance(obj, bool | int | str):
+        return ("v", type(obj).__name__, obj)
+    if isinstance(obj, float):
+        return ("f", obj.hex())
+    if isinstance(obj, tuple):
+        items = tuple(table_key(v) for v in obj)
+        return None if any(v is None for v in items) else ("t", items)
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        fields = tuple(table_key(getattr(obj, f.name)) for f in dataclasses.fields(obj))
+        if any(v is None for v in fields):
+            return None
+        return (type(obj).__module__, type(obj).__qualname__, fields)
+    return None
 
 
 def stop_options(s: Any) -> Array:

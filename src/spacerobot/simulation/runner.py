@@ -12,7 +12,7 @@ never raises.
 from __future__ import annotations
 
 import importlib
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from types import ModuleType
 from typing import Any
 
@@ -49,35 +49,73 @@ def simulate(scenario: Scenario) -> SimulationResult:
     return result
 
 
-def simulate_batch(scenarios: Iterable[Scenario], *, chunk: int = 16) -> list[SimulationResult]:
-    """Run many scenarios, batched into the compiled engines on all threads numba allows.
+def simulate_batch(
+    scenarios: Iterable[Scenario], *, chunk: int | None = None, threads: int | None = None
+) -> list[SimulationResult]:
+    """Run many scenarios through the compiled engines; the results are identical, bit for
+    bit, to :func:`simulate` of each one, in the input order.
 
-    Scenarios of one engine that share their structure (robot size, controller states, time
-    grid, log layout) run together, ``chunk`` at a time (bounding memory); the results are
-    identical to :func:`simulate` of each one, in the input order.
+    Scenarios of one engine that share their structure (robot size, controller type and
+    options, network size, time grid, log layout) run together, ``chunk`` at a time: a planar
+    group advances in lockstep, one run per vector lane (:mod:`spacerobot.planar._lockstep`),
+    a spatial group one run after the other. The batches run on ``threads`` threads (the
+    compiled kernels release the GIL).
 
     Parameters
     ----------
     scenarios : iterable of Scenario
-    chunk : int
-        Scenarios per compiled call.
+    chunk : int, optional
+        Scenarios per compiled call, at least 1; by default the lanes of this machine's
+        lockstep kernel (16 with AVX2) for planar groups and 1 for spatial ones.
+    threads : int, optional
+        Threads to run the batches on, at least 1; by default numba's thread count
+        (``NUMBA_NUM_THREADS``, the number of cores unless set).
 
     Returns
     -------
     list of SimulationResult
     """
-    if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
-        raise ValueError(f"chunk: expected a positive integer, got {chunk!r}")
+    for name, value in (("chunk", chunk), ("threads", threads)):
+        if value is not None and (
+            isinstance(value, bool) or not isinstance(value, int) or value < 1
+        ):
+            raise ValueError(f"{name}: expected a positive integer, got {value!r}")
     items = list(scenarios)
     results: list[SimulationResult | None] = [None] * len(items)
     groups: dict[tuple[Any, ...], list[int]] = {}
     for i, s in enumerate(items):
         engine = engine_of(s)
         groups.setdefault((engine.__name__, *engine.structure(s)), []).append(i)
+    jobs: list[tuple[ModuleType, Sequence[int]]] = []
     for key, idx in groups.items():
         engine = importlib.import_module(key[0])
-        for start in range(0, len(idx), chunk):
-            part: Sequence[int] = idx[start : start + chunk]
-            for i, r in zip(part, engine.simulate_many([items[i] for i in part]), strict=True):
-                results[i] = r
+        size = chunk if chunk is not None else engine.lanes()
+        jobs.extend((engine, idx[start : start + size]) for start in range(0, len(idx), size))
+    jobs.sort(key=lambda job: len(job[1]), reverse=True)  # the longest first: balance
+
+    def run(job: tuple[ModuleType, Sequence[int]]) -> list[SimulationResult]:
+        engine, part = job
+        out: list[SimulationResult] = engine.simulate_many([items[i] for i in part])
+        return out
+
+    for (_, part), out in zip(jobs, _map_threads(run, jobs, threads), strict=True):
+        for i, r in zip(part, out, strict=True):
+            results[i] = r
     return [r for r in results if r is not None]
+
+
+def _map_threads(fn: Callable[[Any], Any], jobs: Sequence[Any], threads: int | None) -> list[Any]:
+    """``[fn(job) for job in jobs]`` on up to ``threads`` threads (default numba's thread
+    count, read from its configuration without starting its threading layer: a process that
+    forks, as the studies engine's pool does, must not have started it)."""
+    if threads is None:
+        import numba
+
+        threads = int(numba.config.NUMBA_NUM_THREADS)  # type: ignore[attr-defined]
+    workers = min(len(jobs), threads)
+    if workers <= 1:
+        return [fn(job) for job in jobs]
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        return list(pool.map(fn, jobs))

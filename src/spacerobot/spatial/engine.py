@@ -54,6 +54,7 @@ __all__ = [
     "base_attitude_angle",
     "control_signals",
     "initial_state",
+    "lanes",
     "simulate",
     "simulate_many",
     "task_jacobian",
@@ -247,6 +248,12 @@ def structure(s: Scenario) -> tuple[Any, ...]:
     """What scenarios must share to run in one compiled batch."""
     n, m = s.robot.n_joints, s.task_dim
     return n, m, layout.n_states(s.controller, n, m), s.n_steps, s.log_every
+
+
+def lanes() -> int:
+    """Runs per batch: 1 (the spatial engine has no lockstep kernel; a batch of one lets the
+    threads of ``simulate_batch`` share the runs evenly)."""
+    return 1
 
 
 def simulate_many(items: Sequence[Scenario]) -> list[SimulationResult]:

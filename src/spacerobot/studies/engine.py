@@ -36,7 +36,14 @@ from spacerobot.studies._files import folder_lock, write_atomic
 from spacerobot.studies.spec import RunSpec, expand, load_study, scenario_dict_of, study_hash
 from spacerobot.studies.store import ResultStore, StoreError
 
-__all__ = ["WORKERS_PER_CORE", "results_frame", "run_chunk", "run_study", "worker_count"]
+__all__ = [
+    "WORKERS_PER_CORE",
+    "chunk_size",
+    "results_frame",
+    "run_chunk",
+    "run_study",
+    "worker_count",
+]
 
 #: Local workers are capped at this many per core (and at the number of runs to do).
 WORKERS_PER_CORE = 4
@@ -62,29 +69,47 @@ def simulate_dict(d: dict[str, Any]) -> tuple[str, str, dict[str, Any], dict[str
     return result.status, result.message, result.metrics, scenario_to_dict(spec, scenario)
 
 
-def run_chunk(base: dict[str, Any], runs: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
-    """Simulate a chunk of runs (executed in a worker); returns one row per run.
+def run_chunk(
+    base: dict[str, Any], runs: Sequence[dict[str, Any]], threads: int | None = 1
+) -> list[dict[str, Any]]:
+    """Simulate a chunk of runs (executed in a worker); returns one row per run, in order.
 
-    A run that fails (singularity, NaN, divergence, torque limit) is a row with its status; an
-    invalid run is a row with status "invalid": nothing here raises for one bad run.
+    The chunk's valid runs go through :func:`~spacerobot.simulation.runner.simulate_batch`
+    together (planar runs of one structure advance in lockstep on the vector lanes; the
+    results are those of ``simulate``, bit for bit). A run that fails (singularity, NaN,
+    divergence, torque limit) is a row with its status; an invalid run is a row with status
+    "invalid": nothing here raises for one bad run. A run's ``elapsed`` is its own validation
+    and description time plus its share of the batch's simulation time. ``threads``: those of
+    ``simulate_batch`` (1 in a pool's worker, None for numba's count in the parent).
     """
     from threadpoolctl import threadpool_limits
 
-    # one BLAS thread per worker: the workers already fill the cores, and small solves (the
-    # gamma* ridge fit) slow down by 100x when BLAS threads compete for them
+    from spacerobot.simulation.runner import simulate_batch
+
+    rows: list[dict[str, Any] | None] = [None] * len(runs)
+    valid = []  # (position, run, scenario, spec, seconds so far)
+    for pos, raw in enumerate(runs):
+        run = RunSpec.model_validate(raw)
+        t0 = time.perf_counter()
+        d = scenario_dict_of(base, run)
+        try:
+            scenario, spec = scenario_from_dict(d)
+        except InputError as exc:
+            rows[pos] = _row(run, d, "invalid", str(exc), {}, time.perf_counter() - t0)
+            continue
+        valid.append((pos, run, scenario, spec, time.perf_counter() - t0))
+    # one BLAS thread: the workers (or the batches' threads) already fill the cores, and small
+    # solves (the gamma* ridge fit) slow down by 100x when BLAS threads compete for them
     with threadpool_limits(limits=1, user_api="blas"):
-        return [_run_one(base, raw) for raw in runs]
-
-
-def _run_one(base: dict[str, Any], raw: dict[str, Any]) -> dict[str, Any]:
-    run = RunSpec.model_validate(raw)
-    t0 = time.perf_counter()
-    d = scenario_dict_of(base, run)
-    try:
-        status, message, metrics, resolved = simulate_dict(d)
-    except InputError as exc:
-        return _row(run, d, "invalid", str(exc), {}, time.perf_counter() - t0)
-    return _row(run, resolved, status, message, metrics, time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        results = simulate_batch([v[2] for v in valid], threads=threads)
+        share = (time.perf_counter() - t0) / max(len(valid), 1)
+    for (pos, run, scenario, spec, spent), result in zip(valid, results, strict=True):
+        t1 = time.perf_counter()
+        resolved = scenario_to_dict(spec, scenario)
+        elapsed = spent + share + time.perf_counter() - t1
+        rows[pos] = _row(run, resolved, result.status, result.message, result.metrics, elapsed)
+    return [r for r in rows if r is not None]
 
 
 def _row(
@@ -108,15 +133,50 @@ def _chunks(runs: Sequence[RunSpec], size: int) -> Iterator[list[dict[str, Any]]
 
 
 def _warm_up(base: dict[str, Any], run: RunSpec) -> None:
-    """Compile (or load) the kernels once in the parent, so forked workers inherit them."""
+    """Compile (or load) the kernels once in the parent, so forked workers inherit them: the
+    single-run kernel and, for a planar study, the lockstep kernel (a batch of two steps)."""
+    from spacerobot.simulation.runner import engine_of, simulate_batch
+
     d = scenario_dict_of(base, run)
     d["t_final"] = 2 * float(d.get("dt", 1e-3))
     if d.get("log_every", 1) > 1:
         d["log_every"] = 1
     try:
-        simulate_dict(d)
+        scenario, _ = scenario_from_dict(d)
     except InputError:
         return
+    engine = engine_of(scenario)
+    simulate_batch([scenario] * getattr(engine, "MIN_LANES", 1), threads=1)
+
+
+def chunk_size(
+    base: dict[str, Any], todo: Sequence[RunSpec], workers: int, scheduler: str | None
+) -> int:
+    """Runs per chunk: in this process, a full batch of the study's engine per thread; in a
+    pool, a full batch for large studies and at least 4 chunks a worker otherwise (balance;
+    a chunk is committed as a whole, so it is also what an interruption can cost)."""
+    lanes = _lanes(base, todo[0]) if todo else 1
+    if workers <= 1 and scheduler is None:
+        return lanes * _threads()
+    return max(1, min(lanes, math.ceil(len(todo) / (workers * 4))))
+
+
+def _lanes(base: dict[str, Any], run: RunSpec) -> int:
+    """Runs per chunk that fill a batch of the study's engine (1 where the first run is
+    invalid: its row is all the chunk gives)."""
+    from spacerobot.simulation.runner import engine_of
+
+    try:
+        scenario, _ = scenario_from_dict(scenario_dict_of(base, run))
+    except InputError:
+        return 1
+    return int(engine_of(scenario).lanes())
+
+
+def _threads() -> int:
+    import numba
+
+    return max(1, int(numba.config.NUMBA_NUM_THREADS))  # type: ignore[attr-defined]
 
 
 def _executor(workers: int, scheduler: str | None) -> tuple[cf.Executor, Callable[[], None]]:
@@ -300,12 +360,12 @@ def _execute(
     try:
         if not todo:
             return
+        size = chunk_size(base, todo, workers, scheduler)
         if workers <= 1 and scheduler is None:
-            for chunk in _chunks(todo, 1):
-                commit(run_chunk(base, chunk))
+            for chunk in _chunks(todo, size):
+                commit(run_chunk(base, chunk, threads=None))
             return
         _warm_up(base, todo[0])
-        size = max(1, min(8, math.ceil(len(todo) / (workers * 8))))
         executor, close = _executor(workers, scheduler)
         try:
             _pump(

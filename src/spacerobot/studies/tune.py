@@ -372,6 +372,7 @@ def _search(
         _executor,
         _pump,
         _warm_up,
+        chunk_size,
         results_frame,
         run_chunk,
         worker_count,
@@ -405,10 +406,13 @@ def _search(
                 store.add(chunk)
                 rows.extend(chunk)
 
-            chunks = [[r.model_dump()] for r in todo]
+            size = chunk_size(base, todo, n_workers, scheduler)
+            chunks = [
+                [r.model_dump() for r in todo[i : i + size]] for i in range(0, len(todo), size)
+            ]
             if executor is None:
                 for c in chunks:
-                    commit(run_chunk(base, c))
+                    commit(run_chunk(base, c, threads=None))
             else:
                 _pump(executor, base, chunks, 2 * n_workers, commit)
             counter[0] += len(todo)
