@@ -1,20 +1,29 @@
 """Study throughput: a Monte Carlo of the paper's case C1 on the local process pool.
 
-Run ``python benchmarks/bench_study.py`` (options: ``--help``; ``--runs 64`` for a quick look).
-Prints the machine, then, in this one process:
+Run ``python benchmarks/bench_study.py`` (options: ``--help``; ``--runs 64 --mujoco-runs 0``
+for a quick look). Prints the machine and the lockstep kernel's lanes, then, in this one
+process:
 
-* the single-run rate: the median of 3 warm ``simulate(paper_scenario("C1"))`` runs of 20 s
-  (the controller benchmark's run: compiled RK4 at dt = 1e-3 plus every metric and gamma*);
+* the single-run rate: the median of 5 warm ``simulate(paper_scenario("C1"))`` runs of 20 s
+  (the controller benchmark's run: compiled RK4 at dt = 1e-3 plus every metric and gamma*),
+  with one BLAS thread, as in the study's workers;
 * a ``--runs``-run Monte Carlo of C1 (20 s each, ``true_robot.uncertainty = "random"`` with
   delta = 0.3, ``replicates = --runs``; metrics only, no time series kept) through
   ``spacerobot.studies.run_study(..., workers=--workers)`` into a temporary folder: its wall
   time, runs per second and their ratio to the single-run rate, and the peak memory of this
   process and its workers;
 * where the time goes: the stages of ``run_study`` (timed by wrapping its helpers, nothing in
-  ``src`` changed) and the mean in-worker time of one run (the table's ``elapsed_s``).
+  ``src`` changed) and the mean in-worker time of one run (the table's ``elapsed_s``; a
+  batched run's share of its lockstep batch);
+* the peer line: MuJoCo's ``mujoco.rollout`` of the bare planar plant (free-floating base on
+  slide x, slide y, hinge z; two hinge links with the masses, inertias and lengths of Table 1,
+  b0 = 0.5 m; no gravity; RK4 at dt = 1 ms; constant joint torques, no controller) for
+  ``--mujoco-runs`` x ``--mujoco-steps`` steps (default 1,000 x 20,000) on
+  ``--mujoco-threads`` threads (default 2), after checking that its mass matrix at q0 equals
+  spacerobot's. MuJoCo is in the ``bench`` extra: ``pip install spacerobot[bench]``.
 
-Targets (issue): 1,000 runs in at most 120 s, peak memory under 1 GiB, and runs per second at
-least 1.6 times the single-run rate (two cores).
+Targets (issue 13): 1,000 runs in at most 30 s, peak memory under 1 GiB, and runs per second
+at least 5 times the single-run rate (two cores).
 
 BLAS threads: numpy's OpenBLAS uses every core by default, in the parent and in each forked
 worker; ``OPENBLAS_NUM_THREADS=1 python benchmarks/bench_study.py`` shows what the gamma*
@@ -49,7 +58,19 @@ from spacerobot.simulation.runner import simulate
 from spacerobot.studies import engine, report, run_study
 
 MiB = 1024 * 1024
-TARGET_SECONDS, TARGET_MEMORY, TARGET_RATIO = 120.0, 1024 * MiB, 1.6
+TARGET_SECONDS, TARGET_MEMORY, TARGET_RATIO = 30.0, 1024 * MiB, 5.0
+
+
+def lanes() -> str:
+    """The lockstep kernel's lanes on this machine and the vector width they come from."""
+    from spacerobot.planar import _lockstep
+
+    width = _lockstep._host_doubles_per_vector()
+    return (
+        f"lockstep lanes B = {_lockstep.lanes_for_machine()} ({width} float64 per SIMD "
+        f"register as llvmlite reports the host CPU; noalias helpers: "
+        f"{'yes' if _lockstep._noalias_option() else 'no'})"
+    )
 
 
 def machine() -> str:
@@ -74,17 +95,108 @@ def load_average() -> str:
         return "n/a"
 
 
-def single_run_rate(repeats: int = 3) -> tuple[float, list[float]]:
-    """Runs per second of one warm 20-s C1 run (median of ``repeats``), and the times."""
+def warm_lockstep() -> float:
+    """Seconds to load (or compile) the lockstep kernel, so that the study's start-up does not
+    hide a cold compile (the study's parent warms it again, from the cache then)."""
+    import dataclasses
+
+    from spacerobot.planar.engine import MIN_LANES
+    from spacerobot.simulation.runner import simulate_batch
+
+    t0 = time.perf_counter()
+    simulate_batch([dataclasses.replace(paper_scenario("C1"), t_final=0.01)] * MIN_LANES)
+    return time.perf_counter() - t0
+
+
+def single_run_rate(repeats: int = 5) -> tuple[float, list[float]]:
+    """Runs per second of one warm 20-s C1 run (median of ``repeats``), and the times.
+
+    One BLAS thread, as in the study's workers: after each call OpenBLAS' idle threads spin
+    for a while and take the second core from the next run (RESULTS.md, closed loop).
+    """
+    from threadpoolctl import threadpool_limits
+
     scenario = paper_scenario("C1")
-    simulate(scenario)  # warm-up: loads or compiles the kernels
     times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        result = simulate(scenario)
-        times.append(time.perf_counter() - t0)
-        assert result.status == "success", result.message
+    with threadpool_limits(limits=1, user_api="blas"):
+        simulate(scenario)  # warm-up: loads or compiles the kernels
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            result = simulate(scenario)
+            times.append(time.perf_counter() - t0)
+            assert result.status == "success", result.message
     return 1.0 / statistics.median(times), times
+
+
+MUJOCO_PLANT = """
+<mujoco model="planar_free_floating_2link">
+  <option timestep="{dt}" integrator="RK4" gravity="0 0 0"/>
+  <worldbody>
+    <body name="base">
+      <joint name="x0" type="slide" axis="1 0 0"/>
+      <joint name="y0" type="slide" axis="0 1 0"/>
+      <joint name="theta0" type="hinge" axis="0 0 1"/>
+      <inertial pos="0 0 0" mass="{m0}" diaginertia="{I0} {I0} {I0}"/>
+      <body name="link1" pos="{b0} 0 0">
+        <joint name="q1" type="hinge" axis="0 0 1"/>
+        <inertial pos="{a1} 0 0" mass="{m1}" diaginertia="{I1} {I1} {I1}"/>
+        <body name="link2" pos="{l1} 0 0">
+          <joint name="q2" type="hinge" axis="0 0 1"/>
+          <inertial pos="{a2} 0 0" mass="{m2}" diaginertia="{I2} {I2} {I2}"/>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+  <actuator><motor joint="q1"/><motor joint="q2"/></actuator>
+</mujoco>
+"""
+
+
+def mujoco_rollout(runs: int, steps: int, threads: int, chunk: int = 50) -> dict[str, Any] | None:
+    """Seconds of ``mujoco.rollout`` of the bare plant for ``runs`` x ``steps`` RK4 steps on
+    ``threads`` threads, from the paper's q0 at rest under 0.1 N m joint torques; None
+    without MuJoCo. Runs go ``chunk`` at a time (the states it returns take 88 bytes a step)."""
+    try:
+        import mujoco
+        from mujoco import rollout
+    except ImportError:
+        return None
+    import numpy as np
+
+    from spacerobot import dynamics
+    from spacerobot.planar.model import paper2015
+    from spacerobot.simulation.scenario import PAPER_Q0
+
+    r = paper2015()
+    (m1, m2), (I1, I2), (a1, a2), (b1, _) = r.link_masses, r.link_inertias, r.a, r.b
+    xml = MUJOCO_PLANT.format(dt=1e-3, m0=r.base_mass, I0=r.base_inertia, b0=r.b0, m1=m1,
+                              I1=I1, a1=a1, l1=a1 + b1, m2=m2, I2=I2, a2=a2)  # fmt: skip
+    model = mujoco.MjModel.from_xml_string(xml)
+    data = mujoco.MjData(model)
+    data.qpos[:] = PAPER_Q0
+    mujoco.mj_forward(model, data)
+    H = np.zeros((model.nv, model.nv))
+    try:
+        mujoco.mj_fullM(model, data, H)  # MuJoCo 4
+    except TypeError:
+        mujoco.mj_fullM(model, H, data.qM)  # MuJoCo 3
+    dev = float(np.abs(H - dynamics.mass_matrix(r, np.array(PAPER_Q0))).max())
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state = np.zeros(mujoco.mj_stateSize(model, spec))
+    mujoco.mj_getState(model, data, state, spec)
+    datas = [mujoco.MjData(model) for _ in range(threads)]
+    size = min(chunk, runs)
+    x0 = np.tile(state, (size, 1))
+    control = np.full((size, steps, model.nu), 0.1)
+    out = np.empty((size, steps, state.size))
+    rollout.rollout(model, datas, x0[:1], control[:1, :10], state=out[:1, :10])  # warm-up
+    t0 = time.perf_counter()
+    for start in range(0, runs, size):
+        n = min(size, runs - start)
+        rollout.rollout(model, datas, x0[:n], control[:n], state=out[:n])
+    seconds = time.perf_counter() - t0
+    return {"seconds": seconds, "runs": runs, "steps": steps, "threads": threads,
+            "mass_matrix_dev": dev, "version": mujoco.__version__}  # fmt: skip
 
 
 def study_text(runs: int, seed: int) -> str:
@@ -318,9 +430,19 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--seed", type=int, default=2015, help="root seed of the study (default: %(default)s)"
     )
+    parser.add_argument("--mujoco-runs", type=int, default=1000,
+                        help="runs of the MuJoCo peer line, 0 to skip (default: %(default)s)")  # fmt: skip
+    parser.add_argument("--mujoco-steps", type=int, default=20000,
+                        help="RK4 steps of each MuJoCo run (default: %(default)s)")  # fmt: skip
+    parser.add_argument("--mujoco-threads", type=int, default=2,
+                        help="threads of mujoco.rollout (default: %(default)s)")  # fmt: skip
     args = parser.parse_args(argv)
 
     print(f"machine: {machine()}")
+    print(lanes())
+    print(
+        f"lockstep kernel ready (loaded from numba's disk cache, or compiled): {warm_lockstep():.1f} s"
+    )
     print(f"load average before: {load_average()}")
     rate1, times = single_run_rate()
     print(f"single run (simulate(paper_scenario('C1')), 20 s): median {1e3 / rate1:.0f} ms "
@@ -332,7 +454,26 @@ def main(argv: list[str] | None = None) -> int:
     print(f"study: {len(frame)} runs of 20 s on {args.workers} workers ({statuses})")
     _print_targets(len(frame), wall, rate1, args.workers, res["memory"])
     _print_where(frame, wall, rate1, args.workers, res["stages"], res["cpu"])
+    if args.mujoco_runs > 0:
+        _print_mujoco(args, len(frame), wall)
+    print(f"load average at the end: {load_average()}")
     return 0
+
+
+def _print_mujoco(args: argparse.Namespace, n_runs: int, wall: float) -> None:
+    peer = mujoco_rollout(args.mujoco_runs, args.mujoco_steps, args.mujoco_threads)
+    if peer is None:
+        print("peer: MuJoCo is not installed (pip install spacerobot[bench])")
+        return
+    steps = peer["runs"] * peer["steps"]
+    print(f"peer: MuJoCo {peer['version']} mujoco.rollout of the bare plant (no controller), "
+          f"{peer['runs']} x {peer['steps']} RK4 steps on {peer['threads']} threads: "
+          f"{peer['seconds']:.1f} s = {1e9 * peer['seconds'] / steps:.0f} ns a step "
+          f"(mass matrix at q0 equals spacerobot's to {peer['mass_matrix_dev']:.1e})")  # fmt: skip
+    ours = n_runs * 20_000
+    print(f"  spacerobot's study above: {wall:.1f} s for {n_runs} x 20000 closed-loop steps "
+          f"(plant, nominal model, CNN law, metrics) = {1e9 * wall / ours:.0f} ns a step; "
+          f"{(peer['seconds'] / steps) / (wall / ours):.1f} x MuJoCo's rate")  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -27,25 +27,36 @@ single-run kernel returns them; its log rows are complete by then. The lane then
 initial state until the batch ends (its arithmetic stays finite and cheap, and what it writes
 lies past its recorded rows), while the other lanes go on.
 
-Aliasing
---------
+Aliasing and structure
+----------------------
 A vectorized lane loop is only fast when LLVM knows that what it stores does not overlap what
 it loads. Numba does not say so, so LLVM either versions each loop with run-time overlap checks
-or gives up (measured: 2.4x slower lane loops). The helpers here are compiled with numba's
-internal ``noalias`` flag (which marks every pointer argument ``noalias``, as C's ``restrict``),
-enabled by :func:`_noalias_option`. The contract: no two array arguments of a helper overlap in
-memory that the helper writes. The helpers take disjoint rows and slots of the workspace as
-separate arguments, and only borrowed views (no reference counts to update) are passed. Where
-numba lacks the flag, the helpers compile without it: the same results, slower.
+or gives up (measured: 2.4x slower lane loops, and "too many memory checks" where a loop
+writes several rows of one array). The stage functions (``_LANE``: the plant's kinematics, the
+nominal model, the network, the command, the plant's dynamics, ...) are compiled with numba's
+internal ``noalias`` flag (every pointer argument ``noalias``, as C's ``restrict``), enabled by
+:func:`_noalias_option`, and take the rows of the workspace they write as separate arguments
+(tuples of rows are flattened into arguments too). The contract: no two array arguments of a
+stage overlap in memory that the stage writes, and only borrowed views (no reference counts to
+update) are passed. Where numba lacks the flag, the stages compile without it: the same
+results, slower. The small helpers (``_SEQ``) are inlined by numba into the stages, and the
+stages' compositions (the right-hand side, the RK4 loop) into the kernels: each numba
+function costs about 0.3 s of compilation, and numba re-optimizes every callee in each
+caller's module, so the call tree is kept flat. Each controller family (the CNN L2 law with
+the exact dqbar/dt, with the command filter, the baselines) is a kernel of its own, compiled
+on first use.
 
 Layouts (lane axis last, B lanes)
 ---------------------------------
 Parameters ``PT``, ``PN`` (4 n + 4, B); ``CP`` (CP_SIZE, B); ``IP`` (IP_SIZE, B); ``SO``
-(SO_SIZE, B); tables ``REF`` (J, 4, 2, B), ``TAUD``, ``EFF``, ``BIAS`` (J, n, B) on the stage grid
-of the single-run kernel; states ``X0`` (N, B); log ``LOG`` (rows, width, B); outputs ``OUT``
-(3, B) int64 (status, rows logged, steps done) and ``XF`` (N, B) (final states). The workspace
-mirrors the single-run one with a lane axis appended, plus ``S`` (S_ROWS, B): the per-lane
-scalars of one right-hand side (the single-run kernel keeps them in registers).
+(SO_SIZE, B); tables ``REF`` (J, 4, 2, U), ``TAUD``, ``EFF``, ``BIAS`` (J, n, U) on the stage grid
+of the single-run kernel, with ``TI`` (3, B) giving each lane's column (tables shared by lanes
+are stored once and each stage gathers the lanes' rows); states ``X0`` (N, B); log ``LOG``
+(rows, width, B); outputs ``OUT`` (3, B) int64 (status, rows logged, steps done) and ``XF``
+(N, B) (final states). The workspace mirrors the single-run one with a lane axis appended,
+plus ``S`` (S_ROWS, B): the per-lane scalars of one right-hand side (the single-run kernel
+keeps them in registers). The log row is written lane by lane by the single-run kernel's own
+``_log_row`` (compiled and cached once for both) from contiguous copies.
 
 Glossary
 --------
@@ -219,8 +230,10 @@ def lanes_for_machine(doubles_per_vector: int | None = None) -> int:
     -------
     int
         ``min(16, max(4, 4 * doubles_per_vector))``: 16 with AVX2. Measured on AVX2
-        (``benchmarks/RESULTS.md``): four vectors of lanes amortise each lane loop's entry,
-        and beyond 16 the per-batch workspace outgrows the L2 cache.
+        (``benchmarks/RESULTS.md``): a lane loop's entry costs about as much as four vectors
+        of work, so the kernel's speed-up over the single-run kernel grows with B (4: 1.0x,
+        8: 1.8x, 12: 2.2x, 16: 2.7x); 32 lanes ran the kernel alone faster (3.4x) but saved
+        about 5 % of a study's CPU time for 18 % more memory, and issue 13 caps B at 16.
     """
     if doubles_per_vector is None:
         doubles_per_vector = _host_doubles_per_vector()
