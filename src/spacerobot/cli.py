@@ -160,18 +160,24 @@ def main(argv: Sequence[str] | None = None) -> int:
     code 130. Called as the console script (``argv`` None), a Ctrl-C after the command has
     finished is ignored, so the interpreter's shutdown prints no traceback.
     """
+    previous = None
     try:
         try:
+            previous = _note_interrupts()
             return _main(argv)
         except KeyboardInterrupt:
             return _interrupted()
         except Exception as exc:
-            if not _caused_by_interrupt(exc):
+            if not (_INTERRUPT_SEEN or _caused_by_interrupt(exc)):
                 raise
             return _interrupted()
         finally:
             if argv is None:  # this process is the command: nothing is left to interrupt
                 _ignore_interrupts()
+            elif previous is not None:  # called from Python: the caller's handler back
+                import signal
+
+                signal.signal(signal.SIGINT, previous)
     except KeyboardInterrupt:  # a second Ctrl-C while the first was being reported
         return EXIT_INTERRUPTED
 
@@ -180,6 +186,38 @@ def _interrupted() -> int:
     sys.stderr.write("spacerobot: interrupted\n")
     sys.stderr.flush()
     return EXIT_INTERRUPTED
+
+
+_INTERRUPT_SEEN = False
+
+
+def _note_interrupts() -> Any:
+    """Make Ctrl-C raise KeyboardInterrupt as usual, and remember that it came.
+
+    Compiled code may swallow the KeyboardInterrupt and raise an unrelated error in its place:
+    numpy, interrupted while its C extension imports ``datetime``, raises ``ImportError:
+    PyCapsule_Import could not import module "datetime"`` with no trace of the interrupt. An
+    error after a Ctrl-C is reported as the interruption it is. Returns the handler replaced
+    (None where none was: not the main thread, or Ctrl-C handled otherwise).
+    """
+    import signal
+    import threading
+
+    global _INTERRUPT_SEEN
+    _INTERRUPT_SEEN = False
+
+    def on_interrupt(signum: int, frame: Any) -> None:
+        global _INTERRUPT_SEEN
+        _INTERRUPT_SEEN = True
+        raise KeyboardInterrupt
+
+    if threading.current_thread() is not threading.main_thread():
+        return None
+    previous = signal.getsignal(signal.SIGINT)
+    if previous is not signal.default_int_handler:
+        return None
+    signal.signal(signal.SIGINT, on_interrupt)
+    return previous
 
 
 def _caused_by_interrupt(exc: BaseException) -> bool:

@@ -448,3 +448,39 @@ def test_an_interrupt_wrapped_by_compiled_code_is_exit_130(
     with pytest.raises(ZeroDivisionError):
         cli("simulate", path, "--out", tmp_path / "out")
     assert names(tmp_path) == [path.name]
+
+
+def test_an_interrupt_swallowed_by_compiled_code_is_exit_130(
+    tmp_path, scenario_file, cli, monkeypatch
+):
+    """numpy, interrupted while its C extension imports ``datetime``, loses the
+    KeyboardInterrupt and raises ``ImportError: PyCapsule_Import could not import module
+    "datetime"`` with nothing chained (seen by CI in the subprocess test above): an error after
+    a real Ctrl-C (SIGINT to this process) is the interruption. Without one, it stays an error,
+    and the caller's SIGINT handler is back after each call."""
+    import signal
+
+    import spacerobot.simulation.runner as closed_loop
+
+    def swallowed(*args, **kwargs):
+        try:
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(5)
+        except KeyboardInterrupt:
+            pass
+        raise ImportError('PyCapsule_Import could not import module "datetime"')
+
+    before = signal.getsignal(signal.SIGINT)
+    path = scenario_file(SCENARIO)
+    monkeypatch.setattr(closed_loop, "simulate", swallowed)
+    run = cli("simulate", path, "--out", tmp_path / "out")
+    assert (run.rc, run.out, run.err) == (130, "", "spacerobot: interrupted\n")
+    assert signal.getsignal(signal.SIGINT) is before
+    def broken(*args, **kwargs):
+        raise ImportError("a real import error")
+
+    monkeypatch.setattr(closed_loop, "simulate", broken)
+    with pytest.raises(ImportError, match="a real import error"):
+        cli("simulate", path, "--out", tmp_path / "out")
+    assert signal.getsignal(signal.SIGINT) is before
+    assert names(tmp_path) == [path.name]

@@ -127,7 +127,7 @@ def test_a_batch_shorter_than_B_and_chunks_of_it(mixed) -> None:
 def test_a_singular_start_stops_at_once(mixed) -> None:
     s = replace(_base(), singularity_threshold=0.5)  # |det J_G0| = 0.433 at the start
     scenarios = [s, *mixed[0][: MIN_LANES - 1]]
-    batch = simulate_batch(scenarios)
+    batch = simulate_batch(scenarios, chunk=len(scenarios))  # one lockstep batch
     assert batch[0].status == "singularity" and batch[0].data["t"].size == 1
     for a, b in zip(batch, [simulate(x) for x in scenarios], strict=True):
         assert_same(a, b)
@@ -153,7 +153,7 @@ def test_every_controller_family(controller) -> None:
         replace(s, torque_limit=6.0),
         replace(s, initial_condition=InitialCondition(kind="rest"), log_weights=True),
     ]
-    batch = simulate_batch(scenarios)
+    batch = simulate_batch(scenarios, chunk=len(scenarios))  # one lockstep batch
     for a, b in zip(batch, [simulate(x) for x in scenarios], strict=True):
         assert_same(a, b)
 
@@ -206,3 +206,28 @@ def test_the_studies_engine_rows_are_unchanged() -> None:
         expected = studies._row(run, resolved, status, message, metrics, 0.0)
         assert {**row, "elapsed": 0.0} == expected
     assert [r["status"] for r in rows] == ["success"] * 5 + ["invalid"]
+
+
+def test_default_batches_give_every_thread_work(monkeypatch) -> None:
+    """Without ``chunk``, a group is split so that every thread gets a batch; batches that
+    would be under MIN_LANES lanes become single runs spread over the threads."""
+    s = _base()
+    plants = [
+        replace(s, true_robot=true_robot(s.robot, "random", delta=0.2, seed=i)) for i in range(20)
+    ] * 2
+    lanes: list[int] = []
+    run = _lockstep.run
+    monkeypatch.setattr(_lockstep, "run", lambda *a: lanes.append(a[9].shape[1]) or run(*a))
+    cases = ((1, 6, [6]), (2, 6, []), (2, 20, [10, 10]), (2, 40, [16, 16, 8]))
+    for threads, group, expected in cases:
+        lanes.clear()
+        batch = simulate_batch(plants[:group], threads=threads)
+        assert sorted(lanes, reverse=True) == expected
+        assert [r.final_state.tolist() for r in batch] == [
+            r.final_state.tolist() for r in simulate_batch(plants[:group], chunk=1)
+        ]
+
+
+def test_threads_must_be_a_positive_integer() -> None:
+    with pytest.raises(ValueError, match="threads"):
+        simulate_batch([_base()], threads=0)

@@ -5,7 +5,9 @@ gamma*, Theorem 4, claims), write the tables, draw the figures and the animation
 ``summary.json`` and the report. Everything is written into a temporary folder and swapped in
 for the target only when complete (:func:`spacerobot.folders.write_results`), so an interrupted
 run never leaves a half-written folder under the target name, and a folder holding files
-spacerobot did not write is never replaced without ``force``.
+spacerobot did not write is never replaced without ``force``. While the cases run, a child
+process compiles (or, from a warm cache, loads) the verdict stage's lockstep kernels on the
+other core (:mod:`spacerobot.simulation.precompile`).
 
 Output layout::
 
@@ -44,6 +46,7 @@ from spacerobot.reproduce.cases import PAPER_CASE_IDS, CaseSpec, case_specs, gai
 from spacerobot.reproduce.figures import FigureJob
 from spacerobot.reproduce.parameters import parameter_rows
 from spacerobot.reproduce.progress import Progress
+from spacerobot.simulation import precompile
 from spacerobot.simulation.result import SimulationResult
 from spacerobot.simulation.runner import simulate
 
@@ -441,16 +444,18 @@ def run(
     bar = Progress(_n_steps(len(specs)), enabled=progress)
 
     def fill(tmp: Path) -> None:
-        outputs = _Outputs(tmp, settings, specs)
-        finished: dict[str, _Run] = {}
-        _execute(specs, outputs.tasks(finished), finished, bar)
-        runs = {s.id: finished[s.id] for s in specs}
-        bar.step("evaluating gamma* and Theorem 4")
-        metrics = {cid: outputs.metrics[cid] for cid in runs}
-        c1 = runs["C1"]
-        bounds = evaluation.run_bounds(c1.spec.scenario.robot, c1.result.data["q"])
-        summary = {"run": _run_info(settings, runs, bar)}
-        summary |= _evaluate(runs, metrics, settings, bounds)
+        with precompile.in_background() as kernels:  # the verdict stage's, on the other core
+            outputs = _Outputs(tmp, settings, specs)
+            finished: dict[str, _Run] = {}
+            _execute(specs, outputs.tasks(finished), finished, bar)
+            runs = {s.id: finished[s.id] for s in specs}
+            bar.step("evaluating gamma* and Theorem 4")
+            metrics = {cid: outputs.metrics[cid] for cid in runs}
+            c1 = runs["C1"]
+            bounds = evaluation.run_bounds(c1.spec.scenario.robot, c1.result.data["q"])
+            summary = {"run": _run_info(settings, runs, bar)}
+            summary |= _evaluate(runs, metrics, settings, bounds)
+            kernels.wait()
         found = _verdicts(runs, bounds, settings, outputs, bar)
         summary["run"]["verdict_time_s"] = found.pop("verdict_time_s")
         summary |= found

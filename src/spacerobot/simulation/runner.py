@@ -65,8 +65,10 @@ def simulate_batch(
     ----------
     scenarios : iterable of Scenario
     chunk : int, optional
-        Scenarios per compiled call, at least 1; by default the lanes of this machine's
-        lockstep kernel (16 with AVX2) for planar groups and 1 for spatial ones.
+        Scenarios per compiled call, at least 1. By default, for a planar group, the lanes of
+        this machine's lockstep kernel (16 with AVX2), or fewer so that each thread gets a
+        batch, and single runs where such a batch would have fewer than 4 lanes; 1 for a
+        spatial group.
     threads : int, optional
         Threads to run the batches on, at least 1; by default numba's thread count
         (``NUMBA_NUM_THREADS``, the number of cores unless set).
@@ -86,10 +88,11 @@ def simulate_batch(
     for i, s in enumerate(items):
         engine = engine_of(s)
         groups.setdefault((engine.__name__, *engine.structure(s)), []).append(i)
+    n_threads = _thread_count(threads)
     jobs: list[tuple[ModuleType, Sequence[int]]] = []
     for key, idx in groups.items():
         engine = importlib.import_module(key[0])
-        size = chunk if chunk is not None else engine.lanes()
+        size = chunk if chunk is not None else _batch_size(engine, len(idx), n_threads)
         jobs.extend((engine, idx[start : start + size]) for start in range(0, len(idx), size))
     jobs.sort(key=lambda job: len(job[1]), reverse=True)  # the longest first: balance
 
@@ -98,20 +101,34 @@ def simulate_batch(
         out: list[SimulationResult] = engine.simulate_many([items[i] for i in part])
         return out
 
-    for (_, part), out in zip(jobs, _map_threads(run, jobs, threads), strict=True):
+    for (_, part), out in zip(jobs, _map_threads(run, jobs, n_threads), strict=True):
         for i, r in zip(part, out, strict=True):
             results[i] = r
     return [r for r in results if r is not None]
 
 
-def _map_threads(fn: Callable[[Any], Any], jobs: Sequence[Any], threads: int | None) -> list[Any]:
-    """``[fn(job) for job in jobs]`` on up to ``threads`` threads (default numba's thread
-    count, read from its configuration without starting its threading layer: a process that
-    forks, as the studies engine's pool does, must not have started it)."""
-    if threads is None:
-        import numba
+def _thread_count(threads: int | None) -> int:
+    """``threads``, by default numba's thread count (read from its configuration without
+    starting its threading layer: a process that forks, as the studies engine's pool does,
+    must not have started it)."""
+    if threads is not None:
+        return threads
+    import numba
 
-        threads = int(numba.config.NUMBA_NUM_THREADS)  # type: ignore[attr-defined]
+    return max(1, int(numba.config.NUMBA_NUM_THREADS))  # type: ignore[attr-defined]
+
+
+def _batch_size(engine: ModuleType, group: int, threads: int) -> int:
+    """Runs per batch for a group of ``group`` runs of one structure: the engine's lanes, or
+    fewer so that every thread gets a batch; 1 where a batch per thread would be too small
+    for the engine's batched kernel (``MIN_LANES``), so that the runs spread over the
+    threads one by one."""
+    size = min(int(engine.lanes()), -(-group // threads))
+    return size if size >= getattr(engine, "MIN_LANES", 1) else 1
+
+
+def _map_threads(fn: Callable[[Any], Any], jobs: Sequence[Any], threads: int) -> list[Any]:
+    """``[fn(job) for job in jobs]`` on up to ``threads`` threads."""
     workers = min(len(jobs), threads)
     if workers <= 1:
         return [fn(job) for job in jobs]
