@@ -476,6 +476,7 @@ def test_an_interrupt_swallowed_by_compiled_code_is_exit_130(
     run = cli("simulate", path, "--out", tmp_path / "out")
     assert (run.rc, run.out, run.err) == (130, "", "spacerobot: interrupted\n")
     assert signal.getsignal(signal.SIGINT) is before
+
     def broken(*args, **kwargs):
         raise ImportError("a real import error")
 
