@@ -160,10 +160,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     code 130. Called as the console script (``argv`` None), a Ctrl-C after the command has
     finished is ignored, so the interpreter's shutdown prints no traceback.
     """
-    previous = None
+    restore = None
     try:
         try:
-            previous = _note_interrupts()
+            restore = _note_interrupts()
             return _main(argv)
         except KeyboardInterrupt:
             return _interrupted()
@@ -174,10 +174,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         finally:
             if argv is None:  # this process is the command: nothing is left to interrupt
                 _ignore_interrupts()
-            elif previous is not None:  # called from Python: the caller's handler back
-                import signal
-
-                signal.signal(signal.SIGINT, previous)
+            elif restore is not None:  # called from Python: the caller's handlers back
+                restore()
     except KeyboardInterrupt:  # a second Ctrl-C while the first was being reported
         return EXIT_INTERRUPTED
 
@@ -191,14 +189,17 @@ def _interrupted() -> int:
 _INTERRUPT_SEEN = False
 
 
-def _note_interrupts() -> Any:
-    """Make Ctrl-C raise KeyboardInterrupt as usual, and remember that it came.
+def _note_interrupts() -> Callable[[], None] | None:
+    """Make Ctrl-C raise KeyboardInterrupt as usual, remember that it came, and never lose it.
 
     Compiled code may swallow the KeyboardInterrupt and raise an unrelated error in its place:
     numpy, interrupted while its C extension imports ``datetime``, raises ``ImportError:
     PyCapsule_Import could not import module "datetime"`` with no trace of the interrupt. An
-    error after a Ctrl-C is reported as the interruption it is. Returns the handler replaced
-    (None where none was: not the main thread, or Ctrl-C handled otherwise).
+    error after a Ctrl-C is reported as the interruption it is. An interrupt raised inside a C
+    callback (llvmlite's object-cache hook, while numba loads a kernel) cannot propagate, and
+    Python would print it as "Exception ignored" with a traceback: the signal is sent again
+    10 ms later, once the callback has returned. Returns a function that puts the previous handlers back (None
+    where nothing was changed: not the main thread, or Ctrl-C handled otherwise).
     """
     import signal
     import threading
@@ -216,8 +217,29 @@ def _note_interrupts() -> Any:
     previous = signal.getsignal(signal.SIGINT)
     if previous is not signal.default_int_handler:
         return None
+    previous_hook = sys.unraisablehook
+
+    main = threading.main_thread().ident
+    assert main is not None
+
+    def again() -> None:
+        signal.pthread_kill(main, signal.SIGINT)
+
+    def on_unraisable(unraisable: Any) -> None:
+        if isinstance(unraisable.exc_value, KeyboardInterrupt):  # again once out of C
+            timer = threading.Timer(0.01, again)
+            timer.daemon = True
+            timer.start()
+            return
+        previous_hook(unraisable)
+
+    def restore() -> None:
+        signal.signal(signal.SIGINT, previous)
+        sys.unraisablehook = previous_hook
+
     signal.signal(signal.SIGINT, on_interrupt)
-    return previous
+    sys.unraisablehook = on_unraisable
+    return restore
 
 
 def _caused_by_interrupt(exc: BaseException) -> bool:
@@ -291,13 +313,21 @@ def _lines(text: str) -> None:
 def _validate(args: argparse.Namespace) -> int:
     from spacerobot.config import load_scenario
 
-    scenario, _ = load_scenario(args.scenario)
+    scenario, spec = load_scenario(args.scenario)
     echo(f"{args.scenario}: valid ({scenario.name}: {scenario.kind} {scenario.robot.name}, "
          f"{scenario.controller.name}, {scenario.reference.name}, {scenario.t_final:g} s at "
          f"dt = {scenario.dt:g} s)")  # fmt: skip
     report = getattr(scenario.robot, "load_report", None)
     if report is not None:  # a URDF robot: what the loader merged, locked or ignored
         echo(report.summary())
+    if scenario.kind == "spatial" and spec.initial_condition.q0 is None and scenario.home is None:
+        from spacerobot.spatial.closed_form import start_configuration
+
+        note = start_configuration(scenario.robot, frame=scenario.frame,
+                                   task_joints=scenario.task_joints,
+                                   threshold=scenario.singularity_threshold)[1]  # fmt: skip
+        if note is not None:  # the start was bent away from a singular neutral configuration
+            echo(note)
     return EXIT_OK
 
 

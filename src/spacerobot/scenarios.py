@@ -170,7 +170,9 @@ def circle_scenario(
 ) -> Scenario:
     """A 3-D circle in the comfortable workspace of a spatial robot, started near the tool.
 
-    The arm starts at its home configuration (base at the origin, identity attitude); the
+    The arm starts at its home configuration (base at the origin, identity attitude; bent
+    where the tool is singular at zero and no home is given: :func:`spacerobot.spatial.
+    closed_form.start_configuration`); the
     circle has the given radius and normal, and its first point lies ``initial_error`` from
     the tool along the in-plane axis u (a radial start error, as in spec 5.3):
     ``c = x(q_home) - (R - initial_error) u``, phi0 = 0.
@@ -202,14 +204,16 @@ def circle_scenario(
     -------
     Scenario
     """
-    from spacerobot.spatial.closed_form import frame_pose
+    from spacerobot.spatial.closed_form import frame_pose, start_configuration
 
     nominal, defaults = _spatial_robot(robot)
     for key, value in defaults.items():
         options.setdefault(key, value)
-    q0 = nominal.neutral_configuration()
-    if options.get("home") is not None:
-        q0[7:] = options["home"]
+    q0, _ = start_configuration(
+        nominal, options.get("home"), frame=options.get("frame"),
+        task_joints=options.get("task_joints"),
+        threshold=options.get("singularity_threshold", 1e-3),
+    )  # fmt: skip
     probe = Circle3D(centre=(0.0, 0.0, 0.0), radius=radius, normal=normal, omega=omega)
     u = probe.in_plane_axes[0]
     x0 = frame_pose(nominal, q0, options.get("frame"))[:3, 3]

@@ -485,3 +485,32 @@ def test_an_interrupt_swallowed_by_compiled_code_is_exit_130(
         cli("simulate", path, "--out", tmp_path / "out")
     assert signal.getsignal(signal.SIGINT) is before
     assert names(tmp_path) == [path.name]
+
+
+def test_an_interrupt_inside_a_c_callback_is_exit_130(tmp_path, scenario_file, cli, monkeypatch):
+    """Ctrl-C while a C callback runs (llvmlite's object-cache hook, as numba loads a kernel,
+    seen under load): the KeyboardInterrupt cannot leave the callback, and Python would print
+    "Exception ignored ..." with a traceback and carry on. It is raised again after the
+    callback: exit 130, one line; the caller's unraisable hook is back after the call."""
+    import ctypes
+    import signal
+    import sys
+
+    import spacerobot.simulation.runner as closed_loop
+
+    def in_callback():
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(5)
+
+    callback = ctypes.CFUNCTYPE(None)(in_callback)
+
+    def interrupted_in_c(*args, **kwargs):
+        callback()
+        time.sleep(5)
+        raise AssertionError("the interrupt was lost")
+
+    before = sys.unraisablehook
+    monkeypatch.setattr(closed_loop, "simulate", interrupted_in_c)
+    run = cli("simulate", scenario_file(SCENARIO), "--out", tmp_path / "out")
+    assert (run.rc, run.out, run.err) == (130, "", "spacerobot: interrupted\n")
+    assert sys.unraisablehook is before

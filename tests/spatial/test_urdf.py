@@ -71,7 +71,7 @@ def test_satellite_two_arms_structure() -> None:
     branch = robot.body_names.index("left_link3")
     children = [robot.body_names[i + 1] for i, p in enumerate(robot.parents) if p == branch]
     assert children == ["boom", "left_link4"]
-    assert robot.end_effectors == ("boom_tip", "left_tool", "right_tool")
+    assert robot.end_effectors == ("left_tool", "right_tool", "boom_tip")  # the most joints first
     assert robot.total_mass == pytest.approx(562.5)
 
 

@@ -205,7 +205,7 @@ def test_tool_frame_on_a_fixed_joint_is_the_default_end_effector() -> None:
     """tool="tool0" puts the zero-mass tool frame first: the default frame of the kinematics
     is its Pinocchio placement and Jacobian; end_effectors keeps working beside it."""
     robot = sp.load_urdf(ARM, tool="tool0")
-    assert robot.end_effectors == ("tool0", "base", "camera_optical_frame")
+    assert robot.end_effectors == ("tool0", "camera_optical_frame", "base")
     both = sp.load_urdf(ARM, tool="tool0", end_effectors=["camera_link", "tool0"])
     assert both.end_effectors == ("tool0", "camera_link")
     model = pin_model(ARM)

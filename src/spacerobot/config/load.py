@@ -430,7 +430,11 @@ def _spatial(spec: S.ScenarioFile, base_dir: Path) -> Scenario:
         if task[key] is not None:
             task[key] = tuple(task[key])
     ic = common["initial_condition"]
-    q0 = ic.q0 if ic.q0 is not None else _home_configuration(nominal, task["home"])
+    if ic.q0 is not None:
+        q0 = ic.q0
+    else:
+        q0 = _home_configuration(nominal, task["home"], task["frame"], task["task_joints"],
+                                 common["singularity_threshold"])  # fmt: skip
     if len(q0) != nominal.nq:
         raise InputError(f"initial_condition.q0: needs {nominal.nq} values [p0 (3), quat0 (4), "
                          f"q_m ({nominal.n_joints})], got {len(q0)}")  # fmt: skip
@@ -445,13 +449,20 @@ def _spatial(spec: S.ScenarioFile, base_dir: Path) -> Scenario:
     )  # fmt: skip
 
 
-def _home_configuration(robot: Any, home: tuple[float, ...] | None) -> tuple[float, ...]:
-    q = [float(v) for v in robot.neutral_configuration()]
-    if home is not None:
-        if len(home) != robot.n_joints:
-            raise InputError(f"home: expected {robot.n_joints} numbers, got {len(home)}")
-        q[7:] = home
-    return tuple(q)
+def _home_configuration(
+    robot: Any, home: tuple[float, ...] | None, frame: str | None,
+    task_joints: tuple[int, ...] | None, threshold: float,
+) -> tuple[float, ...]:  # fmt: skip
+    from spacerobot.spatial.closed_form import start_configuration
+
+    if home is not None and len(home) != robot.n_joints:
+        raise InputError(f"home: expected {robot.n_joints} numbers, got {len(home)}")
+    try:
+        return start_configuration(
+            robot, home, frame=frame, task_joints=task_joints, threshold=threshold
+        )[0]
+    except ValueError as exc:  # an unknown frame or task joint
+        raise InputError(first_line(str(exc))) from None
 
 
 def _spatial_reference(ref: Any, robot: Any, q0: tuple[float, ...], frame: str | None) -> Reference:

@@ -525,7 +525,10 @@ class ScenarioFile(_Model):
         description="Spatial: joints serving the task, from 0 (default: all, or the preset's).",
     )
     home: list[FiniteFloat] | None = Field(
-        None, description="Spatial: q_home of the null-space term, rad (default: the start)."
+        None,
+        description="Spatial: the joints' start (unless initial_condition.q0 is given) and q_home "
+        "of the null-space term, rad (default: zero, or bent +-0.5 rad where the tool is "
+        "singular at zero; validate says so).",
     )
     desired_attitude: list[FiniteFloat] | None = Field(
         None, description="Spatial pose task: R_d, 9 numbers row-major (default: the start's)."

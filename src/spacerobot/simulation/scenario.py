@@ -335,10 +335,12 @@ def _start(s: Scenario) -> tuple[float, ...]:
     if s.kind == "planar":
         return PAPER_Q0 if q0 is None else q0
     if q0 is None:
-        q = [float(v) for v in s.robot.neutral_configuration()]
-        if s.home is not None:
-            q[7:] = s.home
-        return tuple(q)
+        from spacerobot.spatial.closed_form import start_configuration
+
+        return start_configuration(
+            s.robot, s.home, frame=s.frame, task_joints=s.task_joints,
+            threshold=s.singularity_threshold,
+        )[0]  # fmt: skip
     import numpy as np
 
     arr = np.array(q0)

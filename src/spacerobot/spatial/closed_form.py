@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["frame_pose"]
+__all__ = ["START_BENDS", "START_MARGIN", "frame_pose", "position_sigma_min", "start_configuration"]
 
 from spacerobot.spatial._packing import G_A as _G_A
 from spacerobot.spatial._packing import G_B as _G_B
@@ -92,3 +92,81 @@ def frame_pose(robot: Any, q: Sequence[float], frame: str | None = None) -> NDAr
         T[r, 3] = (p[r] + R[3 * r] * fr[10] + R[3 * r + 1] * fr[11] + R[3 * r + 2] * fr[12]) + qs[r]
     T[3, 3] = 1.0
     return T
+
+
+# The bends tried, in order, where the neutral configuration is singular for the task:
+# every revolute coordinate at +a, -a, +a, ... rad (prismatic ones stay at 0).
+START_BENDS = (0.5, 1.0, 0.25)
+START_MARGIN = 10.0  # the start must clear the run's singularity threshold this many times
+_FD_STEP = 1e-6
+
+
+def position_sigma_min(
+    robot: Any, q: Sequence[float], frame: str | None = None,
+    task_joints: Sequence[int] | None = None,
+) -> float:  # fmt: skip
+    """Smallest singular value of the tool position's Jacobian over the task joints, with the
+    base held still (central differences of :func:`frame_pose`, step 1e-6), m/rad.
+
+    Zero where the arm is stretched or folded so that the tool cannot move in some direction;
+    the free-floating J0 of the run loses the same direction there (the base's reaction moves
+    the tool only as the joints do).
+    """
+    n = robot.n_joints
+    cols = range(n) if task_joints is None else task_joints
+    J = np.zeros((3, len(cols)))
+    for c, j in enumerate(cols):
+        qp, qm = [float(v) for v in q], [float(v) for v in q]
+        qp[7 + j] += _FD_STEP
+        qm[7 + j] -= _FD_STEP
+        J[:, c] = (frame_pose(robot, qp, frame)[:3, 3] - frame_pose(robot, qm, frame)[:3, 3]) / (
+            2 * _FD_STEP
+        )
+    if J.shape[1] < 3:
+        return 0.0
+    return float(np.linalg.svd(J, compute_uv=False)[-1])
+
+
+def start_configuration(
+    robot: Any, home: Sequence[float] | None = None, *, frame: str | None = None,
+    task_joints: Sequence[int] | None = None, threshold: float = 1e-3,
+) -> tuple[tuple[float, ...], str | None]:  # fmt: skip
+    """The default start of a spatial run: the base at the origin with identity attitude and
+    the joints at ``home``, else at zero, else bent.
+
+    Where no ``home`` is given and the neutral configuration is singular for the task (the
+    position Jacobian's smallest singular value below ``START_MARGIN`` times the run's
+    singularity threshold, as for most arms at zero: stretched out), the joints start at the
+    first bend of :data:`START_BENDS` that is not (revolute coordinates at +a, -a, +a, ...
+    rad); if none is, at zero (the run then stops with status "singularity"). Robots whose
+    coordinates are coupled to their tree joints (mimic followers, locked joints) keep the
+    neutral configuration.
+
+    Returns
+    -------
+    q0 : tuple of float, (7 + n,)
+    note : str or None
+        One line saying where the run starts and why, when bent; else None.
+    """
+    q = [float(v) for v in robot.neutral_configuration()]
+    if home is not None:
+        q[7:] = [float(v) for v in home]
+        return tuple(q), None
+    if robot.n_joints == 0 or robot.n_joints != len(robot.joint_types):  # coupled coordinates
+        return tuple(q), None
+    need = START_MARGIN * threshold
+    s0 = position_sigma_min(robot, q, frame, task_joints)
+    if not s0 < need:
+        return tuple(q), None
+    revolute = [t != "prismatic" for t in robot.joint_types]
+    for a in START_BENDS:
+        bent = q[:7] + [a * (-1) ** i if revolute[i] else 0.0 for i in range(robot.n_joints)]
+        s = position_sigma_min(robot, bent, frame, task_joints)
+        if s >= need:
+            shown = ", ".join(f"{v:g}" for v in bent[7:])
+            return tuple(bent), (
+                f"start: the tool is singular at the neutral configuration (sigma_min "
+                f"{s0:.2g} < {need:g}); the joints start bent, home = [{shown}] (sigma_min "
+                f"{s:.2g}); set home or initial_condition.q0 to choose"
+            )
+    return tuple(q), None

@@ -354,7 +354,17 @@ def _end_effectors(
         isinstance(end_effectors, str) or not all(isinstance(e, str) for e in end_effectors)
     ):
         raise ValueError(f"end_effectors: expected a sequence of link names, got {end_effectors!r}")
-    ee = tuple(end_effectors) if end_effectors is not None else tuple(builder.leaves)
+    if end_effectors is not None:
+        ee = tuple(end_effectors)
+    else:  # the leaves behind the most joints first: a frame fixed to the base is no tool
+
+        def depth(leaf: str) -> int:
+            body, joints = builder.frames[leaf][0], 0
+            while body > 0:
+                body, joints = builder.bodies[body].parent, joints + 1
+            return joints
+
+        ee = tuple(sorted(builder.leaves, key=depth, reverse=True))  # stable: depth-first ties
     for e in ee:
         if e not in builder.frames:
             raise ValueError(f"end_effectors: no link named {e!r}")
@@ -492,7 +502,9 @@ def load_urdf(
     tool : str, optional
         The default end-effector (tool) frame, any link; it becomes the first end-effector.
     end_effectors : sequence of str, optional
-        Link names of the end-effector frames; default the leaf links, depth-first.
+        Link names of the end-effector frames; default the leaf links, those behind the most
+        joints first (ties depth-first): the default tool is the tip of the longest arm, not a
+        frame of the spacecraft (such as a UR arm's ``base``) or a sensor on the forearm.
     lock_joints : mapping of str to float, optional
         Joints fixed at these positions (rad or m) and merged like fixed joints.
     mimic : {"independent", "follow", "lock"}, optional
