@@ -151,11 +151,16 @@ def _stacked(momentum: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
     return np.concatenate([P, np.asarray(L)[..., None]], axis=-1)
 
 
+# The frames of the end-effector functions: the loader's first end-effector when the reference
+# was saved (now the two-arm robot's first is left_tool, the leaf behind the most joints).
+_FRAMES = {"sat7": "tool", "two_arms": "boom_tip"}
+
+
 def _spatial_dynamics(out: Arrays) -> None:
     rng = np.random.default_rng(11)
     for label, robot in (("sat7", sr.load_urdf(sr.model_path("satellite_7dof"))),
                          ("two_arms", sr.load_urdf(sr.model_path("satellite_two_arms")))):  # fmt: skip
-        n = robot.n_joints
+        n, frame = robot.n_joints, _FRAMES[label]
         Q = np.tile(robot.neutral_configuration(), (20, 1))
         Q[:, :3] = rng.normal(size=(20, 3))
         quat = rng.normal(size=(20, 4))
@@ -167,10 +172,10 @@ def _spatial_dynamics(out: Arrays) -> None:
             "mass_matrix": sr.mass_matrix(robot, Q),
             "nonlinear_terms": sr.nonlinear_terms(robot, Q, V),
             "forward_dynamics": sr.forward_dynamics(robot, Q, V, TAU),
-            "end_effector_pose": sr.end_effector_pose(robot, Q),
-            "end_effector": sr.end_effector(robot, Q),
-            "end_effector_jacobian": sr.end_effector_jacobian(robot, Q),
-            "generalized_jacobian": sr.generalized_jacobian(robot, Q),
+            "end_effector_pose": sr.end_effector_pose(robot, Q, frame=frame),
+            "end_effector": sr.end_effector(robot, Q, frame=frame),
+            "end_effector_jacobian": sr.end_effector_jacobian(robot, Q, frame=frame),
+            "generalized_jacobian": sr.generalized_jacobian(robot, Q, frame=frame),
             "reduced_inertia": sr.reduced_inertia(robot, Q),
             "reduced_nonlinear_terms": sr.reduced_nonlinear_terms(robot, Q, V[:, 6:]),
             "zero_momentum_base_velocity": sr.zero_momentum_base_velocity(robot, Q, V[:, 6:]),
