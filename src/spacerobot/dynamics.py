@@ -83,7 +83,7 @@ def _resolve(robot: Any) -> ModuleType:
 def end_effector(robot: Any, q: ArrayLike, *, frame: str | None = None) -> Array:
     """End-effector (or ``frame``) position in the world frame, (2,) or (3,) per state."""
     if frame is None:
-        out: Array = _engine(robot).end_effector(robot, q)
+        out: Array = (_BY_TYPE.get(type(robot)) or _resolve(robot)).end_effector(robot, q)
         return out
     return _engine(robot, frame=(frame, None)).end_effector(robot, q, frame=frame)
 
@@ -92,7 +92,7 @@ def end_effector_pose(robot: Any, q: ArrayLike, *, frame: str | None = None) -> 
     """Homogeneous pose (4, 4) of the end-effector (or ``frame``) per state; planar robots
     turn about the world z axis in the z = 0 plane."""
     if frame is None:
-        out: Array = _engine(robot).end_effector_pose(robot, q)
+        out: Array = (_BY_TYPE.get(type(robot)) or _resolve(robot)).end_effector_pose(robot, q)
         return out
     return _engine(robot, frame=(frame, None)).end_effector_pose(robot, q, frame=frame)
 
@@ -112,19 +112,19 @@ def end_effector_jacobian(
 
 def mass_matrix(robot: Any, q: ArrayLike) -> Array:
     """Generalized inertia H(q), symmetric positive definite, (nv, nv) per state."""
-    out: Array = _engine(robot).mass_matrix(robot, q)
+    out: Array = (_BY_TYPE.get(type(robot)) or _resolve(robot)).mass_matrix(robot, q)
     return out
 
 
 def nonlinear_terms(robot: Any, q: ArrayLike, qd: ArrayLike) -> Array:
     """Coriolis, centrifugal (and gyroscopic) terms c(q, qd), (nv,) per state; no gravity."""
-    out: Array = _engine(robot).nonlinear_terms(robot, q, qd)
+    out: Array = (_BY_TYPE.get(type(robot)) or _resolve(robot)).nonlinear_terms(robot, q, qd)
     return out
 
 
 def forward_dynamics(robot: Any, q: ArrayLike, qd: ArrayLike, tau: ArrayLike) -> Array:
     """Accelerations under joint torques tau (n,), base unactuated: ``H qdd + c = [0, tau]``."""
-    out: Array = _engine(robot).forward_dynamics(robot, q, qd, tau)
+    out: Array = (_BY_TYPE.get(type(robot)) or _resolve(robot)).forward_dynamics(robot, q, qd, tau)
     return out
 
 
@@ -142,44 +142,50 @@ def generalized_jacobian(
 
 def reduced_inertia(robot: Any, q: ArrayLike) -> Array:
     """Reduced (zero-momentum) inertia ``H* = H_m - H_bm^T H_b^-1 H_bm``, (n, n) per state."""
-    out: Array = _engine(robot).reduced_inertia(robot, q)
+    out: Array = (_BY_TYPE.get(type(robot)) or _resolve(robot)).reduced_inertia(robot, q)
     return out
 
 
 def reduced_nonlinear_terms(robot: Any, q: ArrayLike, qd_m: ArrayLike) -> Array:
     """Reduced bias ``c* = c_m - H_bm^T H_b^-1 c_b`` at the zero-momentum base rates, (n,)."""
-    out: Array = _engine(robot).reduced_nonlinear_terms(robot, q, qd_m)
+    out: Array = (_BY_TYPE.get(type(robot)) or _resolve(robot)).reduced_nonlinear_terms(
+        robot, q, qd_m
+    )
     return out
 
 
 def zero_momentum_base_velocity(robot: Any, q: ArrayLike, qd_m: ArrayLike) -> Array:
     """Base velocity that makes the total momentum zero for joint rates qd_m: planar (3,)
     ``[x0', y0', theta0']``, spatial (6,) base twist in the base frame."""
-    out: Array = _engine(robot).zero_momentum_base_velocity(robot, q, qd_m)
+    out: Array = (_BY_TYPE.get(type(robot)) or _resolve(robot)).zero_momentum_base_velocity(
+        robot, q, qd_m
+    )
     return out
 
 
 def momentum(robot: Any, q: ArrayLike, qd: ArrayLike) -> tuple[Array, Array]:
     """Linear momentum P and angular momentum L about the world origin: planar (2,) and ();
     spatial (3,) and (3,), per state."""
-    out: tuple[Array, Array] = _engine(robot).momentum(robot, q, qd)
+    out: tuple[Array, Array] = (_BY_TYPE.get(type(robot)) or _resolve(robot)).momentum(robot, q, qd)
     return out
 
 
 def center_of_mass(robot: Any, q: ArrayLike) -> Array:
     """System centre of mass r_G, (2,) or (3,) per state."""
-    out: Array = _engine(robot).center_of_mass(robot, q)
+    out: Array = (_BY_TYPE.get(type(robot)) or _resolve(robot)).center_of_mass(robot, q)
     return out
 
 
 def kinetic_energy(robot: Any, q: ArrayLike, qd: ArrayLike) -> Array:
     """Kinetic energy ``T = 1/2 qd^T H qd`` in J, () per state."""
-    out: Array = _engine(robot).kinetic_energy(robot, q, qd)
+    out: Array = (_BY_TYPE.get(type(robot)) or _resolve(robot)).kinetic_energy(robot, q, qd)
     return out
 
 
 def configuration_derivative(robot: Any, q: ArrayLike, qd: ArrayLike) -> Array:
     """dq/dt for the velocity qd: planar robots qd itself; spatial ones map the base twist and
     the quaternion rate (see :func:`spacerobot.spatial.dynamics.configuration_derivative`)."""
-    out: Array = _engine(robot).configuration_derivative(robot, q, qd)
+    out: Array = (_BY_TYPE.get(type(robot)) or _resolve(robot)).configuration_derivative(
+        robot, q, qd
+    )
     return out
