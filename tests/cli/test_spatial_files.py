@@ -210,3 +210,19 @@ def test_a_scenario_file_on_the_bare_urdf_runs_from_the_bent_start(tmp_path, cli
     assert run.rc == 0 and "success" in run.out, run
     scenario, _ = sr.load_scenario(path)
     assert scenario.initial_condition.q0[7:] == tuple(0.5 * (-1) ** i for i in range(7))
+
+
+def test_a_circle_beside_the_tool_of_a_robot_with_mimic_followers(tmp_path, cli) -> None:
+    """``mimic = "follow"``: the file's circle is placed from the tool pose with the followers
+    set from their masters (this was an IndexError traceback)."""
+    urdf = Path(__file__).parents[1] / "spatial" / "urdfs" / "gripper_mimic.urdf"
+    path = tmp_path / "mimic.toml"
+    path.write_text(
+        f'kind = "spatial"\nt_final = 0.05\n[robot]\nurdf = "{urdf}"\nmimic = "follow"\n'
+        '[controller]\ntype = "cnn_l2"\n[reference]\ntype = "circle"\n'
+    )
+    run = cli("validate", path)
+    assert run.rc == 0 and "valid" in run.out, run
+    scenario, _ = sr.load_scenario(path)
+    api = sr.circle_scenario(scenario.robot)
+    assert scenario.reference.centre == api.reference.centre

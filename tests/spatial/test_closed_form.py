@@ -7,18 +7,24 @@ frame pose agrees bit for bit (and a file's circle equals the API's).
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 import spacerobot as sr
 from spacerobot.spatial import closed_form as cf
 
+# followers set from their masters (coordinates fewer than tree joints: it used to IndexError)
+MIMIC = Path(__file__).parent / "urdfs" / "gripper_mimic.urdf"
+
 
 @pytest.mark.parametrize(
     "make",
     [sr.satellite_7dof, sr.satellite_two_arms,
-     lambda: sr.random_spatial_robot(np.random.default_rng(3), 6, prismatic=0.5)],
-    ids=["satellite_7dof", "satellite_two_arms", "random_prismatic"],
+     lambda: sr.random_spatial_robot(np.random.default_rng(3), 6, prismatic=0.5),
+     lambda: sr.load_urdf(MIMIC, mimic="follow")],
+    ids=["satellite_7dof", "satellite_two_arms", "random_prismatic", "mimic_follow"],
 )  # fmt: skip
 def test_frame_poses_bit_identical(make):
     robot = make()

@@ -79,8 +79,15 @@ def _bodies(robot: Any, q: Sequence[float]) -> list[tuple[list[float], list[floa
 
 
 def frame_pose(robot: Any, q: Sequence[float], frame: str | None = None) -> NDArray[np.float64]:
-    """World placement (4, 4) of a frame (default the first end-effector) at one q (7 + n,)."""
+    """World placement (4, 4) of a frame (default the first end-effector) at one q (7 + n,)
+    (the coordinates: a robot's mimic followers are set from their masters first)."""
     _, _, frames = robot.packed
+    if robot.coupled:
+        from spacerobot.spatial.model import tree_states
+
+        q = tree_states(robot, np.asarray(q, dtype=np.float64).reshape(1, -1), np.zeros((1, 0)))[0][
+            0
+        ]
     qs = [float(v) for v in q]
     f = robot.frame_id(frame)
     fr = [float(x) for x in frames[f]]
@@ -138,9 +145,8 @@ def start_configuration(
     position Jacobian's smallest singular value below ``START_MARGIN`` times the run's
     singularity threshold, as for most arms at zero: stretched out), the joints start at the
     first bend of :data:`START_BENDS` that is not (revolute coordinates at +a, -a, +a, ...
-    rad); if none is, at zero (the run then stops with status "singularity"). Robots whose
-    coordinates are coupled to their tree joints (mimic followers, locked joints) keep the
-    neutral configuration.
+    rad); if none is, at zero (the run then stops with status "singularity"). Robots with
+    mimic followers (fewer coordinates than tree joints) keep the neutral configuration.
 
     Returns
     -------
@@ -152,7 +158,7 @@ def start_configuration(
     if home is not None:
         q[7:] = [float(v) for v in home]
         return tuple(q), None
-    if robot.n_joints == 0 or robot.n_joints != len(robot.joint_types):  # coupled coordinates
+    if robot.n_joints == 0 or robot.coupled:
         return tuple(q), None
     need = START_MARGIN * threshold
     s0 = position_sigma_min(robot, q, frame, task_joints)
