@@ -164,7 +164,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         try:
             restore = _note_interrupts()
-            return _main(argv)
+            code = _main(argv)
+            return _interrupted() if _INTERRUPT_SEEN else code  # a Ctrl-C lost in C code
         except KeyboardInterrupt:
             return _interrupted()
         except Exception as exc:
@@ -181,12 +182,21 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _interrupted() -> int:
+    _cancel_resend()  # the interrupt is being reported: it needs no second sending
     sys.stderr.write("spacerobot: interrupted\n")
     sys.stderr.flush()
     return EXIT_INTERRUPTED
 
 
 _INTERRUPT_SEEN = False
+_RESEND: list[Any] = []  # timers re-sending a Ctrl-C that was lost inside a C callback
+
+
+def _cancel_resend() -> None:
+    while _RESEND:
+        timer = _RESEND.pop()
+        timer.cancel()
+        timer.join()
 
 
 def _note_interrupts() -> Callable[[], None] | None:
@@ -221,6 +231,7 @@ def _note_interrupts() -> Callable[[], None] | None:
 
     main = threading.main_thread().ident
     assert main is not None
+    timers = _RESEND
 
     def again() -> None:
         signal.pthread_kill(main, signal.SIGINT)
@@ -229,11 +240,13 @@ def _note_interrupts() -> Callable[[], None] | None:
         if isinstance(unraisable.exc_value, KeyboardInterrupt):  # again once out of C
             timer = threading.Timer(0.01, again)
             timer.daemon = True
+            timers.append(timer)
             timer.start()
             return
         previous_hook(unraisable)
 
     def restore() -> None:
+        _cancel_resend()  # no interrupt reaches the caller after main() has returned
         signal.signal(signal.SIGINT, previous)
         sys.unraisablehook = previous_hook
 

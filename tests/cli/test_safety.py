@@ -514,3 +514,40 @@ def test_an_interrupt_inside_a_c_callback_is_exit_130(tmp_path, scenario_file, c
     run = cli("simulate", scenario_file(SCENARIO), "--out", tmp_path / "out")
     assert (run.rc, run.out, run.err) == (130, "", "spacerobot: interrupted\n")
     assert sys.unraisablehook is before
+
+
+def test_an_interrupt_lost_in_a_command_that_then_returns_is_exit_130(cli, monkeypatch):
+    """A Ctrl-C whose KeyboardInterrupt is lost (raised in a ``__del__``, as in a C callback)
+    in a command that returns at once: exit 130, not 0, and nothing reaches the caller after
+    main() has returned (the re-sending timer is cancelled)."""
+    import signal
+
+    import spacerobot.cli as cli_module
+
+    class Dropped:
+        def __del__(self):  # the handler runs here: its KeyboardInterrupt is unraisable
+            signal.getsignal(signal.SIGINT)(signal.SIGINT, None)
+
+    def listing(args):
+        Dropped()
+        return 0
+
+    monkeypatch.setattr(cli_module, "_list", listing)
+    run = cli("list")
+    assert (run.rc, run.out, run.err) == (130, "", "spacerobot: interrupted\n")
+    time.sleep(0.1)  # a stray re-sent SIGINT would raise KeyboardInterrupt here
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+def test_the_compiling_child_imports_nothing_from_the_current_folder(tmp_path, monkeypatch):
+    """``python -P``: a ``numba.py`` in the folder where the user runs the job is not imported
+    by the child that compiles the lockstep kernels (it would run the user's code)."""
+    from spacerobot.simulation import precompile
+
+    (tmp_path / "numba.py").write_text(
+        "import pathlib\npathlib.Path('imported-by-the-child').write_text('x')\n"
+    )
+    monkeypatch.chdir(tmp_path)
+    with precompile.in_background([["baseline"]]) as kernels:
+        assert kernels.wait(300.0)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["numba.py"]

@@ -226,3 +226,14 @@ def test_a_circle_beside_the_tool_of_a_robot_with_mimic_followers(tmp_path, cli)
     scenario, _ = sr.load_scenario(path)
     api = sr.circle_scenario(scenario.robot)
     assert scenario.reference.centre == api.reference.centre
+
+
+def test_a_task_joint_out_of_range_is_one_line(tmp_path, cli, assert_bad_input) -> None:
+    urdf = Path(__file__).parents[2] / "examples" / "urdf" / "arm_on_spacecraft.urdf"
+    path = tmp_path / "tj.toml"
+    path.write_text(
+        f'kind = "spatial"\ntask_joints = [0, 1, 6]\n[robot]\nurdf = "{urdf}"\n'
+        '[controller]\ntype = "cnn_l2"\n[reference]\ntype = "circle"\n'
+    )
+    assert_bad_input(cli("validate", path), file=path, field="task_joints", folder=tmp_path,
+                     keep=[path.name])  # fmt: skip

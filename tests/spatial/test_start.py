@@ -91,3 +91,21 @@ def test_fewer_than_three_task_joints_cannot_be_helped() -> None:
     assert position_sigma_min(robot, robot.neutral_configuration(), task_joints=(0, 1)) == 0.0
     q0, note = start_configuration(robot, task_joints=(0, 1))
     assert q0 == tuple(robot.neutral_configuration()) and note is None
+
+
+def test_a_task_joint_out_of_range_or_a_short_home_is_refused_naming_the_field() -> None:
+    arm = sr.load_urdf(EXAMPLE_ARM)
+    with pytest.raises(ValueError, match=r"task_joints: expected distinct joint indices in 0\.\.5"):
+        start_configuration(arm, task_joints=(0, 1, 6))
+    with pytest.raises(ValueError, match="home: expected 6 joint positions, got 2"):
+        start_configuration(arm, (0.1, 0.2))
+    with pytest.raises(ValueError, match="task_joints"):
+        sr.circle_scenario(arm, task_joints=(0, 1, 9))
+
+
+@pytest.mark.parametrize("options", [{}, {"mimic": "follow"}, {"mimic": "lock"}])
+def test_a_hands_prismatic_fingers_do_not_outrank_its_tool_point(options) -> None:
+    """Depth counts revolute joints that are not mimic followers, so the fixed tcp, behind the
+    arm's four, comes before the fingers on their prismatic joints, in every mimic mode."""
+    robot = sr.load_urdf(Path(__file__).parent / "urdfs" / "arm_with_hand.urdf", **options)
+    assert robot.end_effectors == ("tcp", "finger_l", "finger_r")

@@ -56,6 +56,8 @@ Array = NDArray[np.float64]
 
 #: Worker threads for the runs after the first (the machine this was sized for has 2 cores).
 SIM_THREADS = 2
+#: How long the verdict stage waits for the background compile (it takes about a minute).
+PRECOMPILE_WAIT_S = 600.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -455,7 +457,7 @@ def run(
             bounds = evaluation.run_bounds(c1.spec.scenario.robot, c1.result.data["q"])
             summary = {"run": _run_info(settings, runs, bar)}
             summary |= _evaluate(runs, metrics, settings, bounds)
-            kernels.wait()
+            kernels.wait(PRECOMPILE_WAIT_S)  # else they compile on first use, as always
         found = _verdicts(runs, bounds, settings, outputs, bar)
         summary["run"]["verdict_time_s"] = found.pop("verdict_time_s")
         summary |= found

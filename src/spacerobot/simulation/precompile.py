@@ -12,7 +12,8 @@ functions the families share, and made the cold reproduction slower on two cores
 against 101 s). With a warm cache the child only loads the kernels (about a second). A failed
 or killed child costs nothing but its time: the kernels then compile on first use, as always.
 
-The children die with their parent (``PR_SET_PDEATHSIG`` on Linux, and they are terminated
+The children run with ``-P`` (nothing from the current folder shadows a module: a user's
+``numba.py`` beside their results is never imported). The children die with their parent (``PR_SET_PDEATHSIG`` on Linux, and they are terminated
 when the job ends or fails); they write nothing but numba's cache files.
 """
 
@@ -127,8 +128,8 @@ def in_background(groups: Sequence[Sequence[str]] = GROUPS) -> Iterator[Backgrou
         for group in groups:
             try:
                 handle.processes.append(subprocess.Popen(
-                    [sys.executable, "-m", "spacerobot.simulation.precompile", str(os.getpid()),
-                     *group],
+                    [sys.executable, "-P", "-m", "spacerobot.simulation.precompile",
+                     str(os.getpid()), *group],
                     stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                     stderr=subprocess.DEVNULL, env=os.environ.copy(),
                 ))  # fmt: skip

@@ -154,10 +154,15 @@ def start_configuration(
     note : str or None
         One line saying where the run starts and why, when bent; else None.
     """
+    n = robot.n_joints
     q = [float(v) for v in robot.neutral_configuration()]
     if home is not None:
+        if len(home) != n:
+            raise ValueError(f"home: expected {n} joint positions, got {len(home)}")
         q[7:] = [float(v) for v in home]
         return tuple(q), None
+    if task_joints is not None and not all(0 <= int(j) < n for j in task_joints):
+        raise ValueError(f"task_joints: expected distinct joint indices in 0..{n - 1}")
     if robot.n_joints == 0 or robot.coupled:
         return tuple(q), None
     need = START_MARGIN * threshold

@@ -356,12 +356,16 @@ def _end_effectors(
         raise ValueError(f"end_effectors: expected a sequence of link names, got {end_effectors!r}")
     if end_effectors is not None:
         ee = tuple(end_effectors)
-    else:  # the leaves behind the most joints first: a frame fixed to the base is no tool
+    else:  # the leaves behind the most rotary joints first: a frame fixed to the base is no tool
 
         def depth(leaf: str) -> int:
+            """Revolute joints, not mimic followers, between the leaf and the base (so a
+            hand's prismatic or mimic fingers do not outrank its tool point)."""
             body, joints = builder.frames[leaf][0], 0
             while body > 0:
-                body, joints = builder.bodies[body].parent, joints + 1
+                j = builder.bodies[body].joint
+                joints += j is not None and j.type != "prismatic" and j.mimic is None
+                body = builder.bodies[body].parent
             return joints
 
         ee = tuple(sorted(builder.leaves, key=depth, reverse=True))  # stable: depth-first ties
@@ -503,8 +507,9 @@ def load_urdf(
         The default end-effector (tool) frame, any link; it becomes the first end-effector.
     end_effectors : sequence of str, optional
         Link names of the end-effector frames; default the leaf links, those behind the most
-        joints first (ties depth-first): the default tool is the tip of the longest arm, not a
-        frame of the spacecraft (such as a UR arm's ``base``) or a sensor on the forearm.
+        revolute joints first (not counting mimic followers; ties depth-first): the default
+        tool is the tip of the longest arm, not a frame of the spacecraft (such as a UR arm's
+        ``base``), a sensor on the forearm or a gripper's prismatic finger.
     lock_joints : mapping of str to float, optional
         Joints fixed at these positions (rad or m) and merged like fixed joints.
     mimic : {"independent", "follow", "lock"}, optional
