@@ -215,7 +215,6 @@ def _note_interrupts() -> Callable[[], None] | None:
     import threading
 
     global _INTERRUPT_SEEN
-    _INTERRUPT_SEEN = False
 
     def on_interrupt(signum: int, frame: Any) -> None:
         global _INTERRUPT_SEEN
@@ -224,6 +223,7 @@ def _note_interrupts() -> Callable[[], None] | None:
 
     if threading.current_thread() is not threading.main_thread():
         return None
+    _INTERRUPT_SEEN = False  # this call's own (a call on another thread leaves it alone)
     previous = signal.getsignal(signal.SIGINT)
     if previous is not signal.default_int_handler:
         return None

@@ -146,7 +146,8 @@ def start_configuration(
     singularity threshold, as for most arms at zero: stretched out), the joints start at the
     first bend of :data:`START_BENDS` that is not (revolute coordinates at +a, -a, +a, ...
     rad); if none is, at zero (the run then stops with status "singularity"). Robots with
-    mimic followers (fewer coordinates than tree joints) keep the neutral configuration.
+    mimic followers (fewer coordinates than tree joints) keep the neutral configuration. Only
+    the position rows are judged, for a pose task too (its attitude rows are not).
 
     Returns
     -------
