@@ -186,6 +186,17 @@ def nonlinear_terms(robot: SpatialRobot, q: ArrayLike, v: ArrayLike) -> Array:
     return _out(C, single)
 
 
+_ABA_ONE_READY = False
+
+
+def _aba_one_compiled() -> None:
+    """The single-state kernel has its one version: it compiles no other from now on."""
+    global _ABA_ONE_READY
+    if len(_k.aba_one.signatures) == 1:
+        _k.aba_one.disable_compile()
+        _ABA_ONE_READY = True
+
+
 def forward_dynamics(robot: SpatialRobot, q: ArrayLike, v: ArrayLike, tau: ArrayLike) -> Array:
     """Accelerations dv/dt of the free-floating robot under joint forces, base unactuated.
 
@@ -208,14 +219,32 @@ def forward_dynamics(robot: SpatialRobot, q: ArrayLike, v: ArrayLike, tau: Array
     ----------
     Featherstone (2008), table 7.1; Zhang et al. (2015), eq. (1) in 3-D.
     """
-    if (
-        type(q) is _ND and type(v) is _ND and type(tau) is _ND
-        and q.dtype is _F8 and v.dtype is _F8 and tau.dtype is _F8
-        and q.ndim == v.ndim == tau.ndim == 1 and not robot.mimic
-    ):  # fmt: skip
-        out = np.empty(v.shape[0])  # single-state fast path: one compiled call, which checks
-        if _k.aba_one(robot._tree, robot._geom, q, v, tau, out):  # type: ignore[attr-defined]
-            return out  # the lengths and values (else the general path says what is wrong)
+    # Single-state fast path: one compiled call. Once its one version (native float64, C
+    # contiguous, writable vectors) exists, the kernel compiles no other, so its dispatcher
+    # refuses any other input with a TypeError (cheaper than testing types, dtypes and ndim
+    # here); the kernel checks lengths and values. Anything refused takes the general path,
+    # which converts or says what is wrong.
+    fast = robot._aba_tree  # type: ignore[attr-defined]
+    if fast is not None:
+        if _ABA_ONE_READY:
+            out = np.empty(fast[2])
+            try:
+                if _k.aba_one(fast[0], fast[1], q, v, tau, out):
+                    return out
+            except TypeError:
+                pass
+        elif (
+            type(q) is _ND and type(v) is _ND and type(tau) is _ND
+            and q.dtype is _F8 and v.dtype is _F8 and tau.dtype is _F8
+            and q.ndim == v.ndim == tau.ndim == 1 and q.flags.c_contiguous
+            and v.flags.c_contiguous and tau.flags.c_contiguous
+            and q.flags.writeable and v.flags.writeable and tau.flags.writeable
+        ):  # fmt: skip
+            out = np.empty(v.shape[0])
+            ok = _k.aba_one(fast[0], fast[1], q, v, tau, out)
+            _aba_one_compiled()
+            if ok:
+                return out
     tree, geom, _ = robot.packed
     Q, single = _states(robot, q)
     V = _rows("v", v, Q.shape[0], robot.nv)

@@ -209,6 +209,8 @@ class SpatialRobot:
         object.__setattr__(self, "_tree", tree)
         object.__setattr__(self, "_geom", geom)
         object.__setattr__(self, "_frames", frames)
+        # the single-state ABA's tree and nv (None where followers need the coupled solve)
+        object.__setattr__(self, "_aba_tree", None if self.mimic else (tree, geom, self.nv))
         names = {name: i for i, name in enumerate(self.body_names + self.frame_names)}
         object.__setattr__(self, "_frame_index", names)
         coordinates, coupling, G, offset = _coupling(self)
