@@ -208,8 +208,9 @@ def _note_interrupts() -> Callable[[], None] | None:
     error after a Ctrl-C is reported as the interruption it is. An interrupt raised inside a C
     callback (llvmlite's object-cache hook, while numba loads a kernel) cannot propagate, and
     Python would print it as "Exception ignored" with a traceback: the signal is sent again
-    10 ms later, once the callback has returned. Returns a function that puts the previous handlers back (None
-    where nothing was changed: not the main thread, or Ctrl-C handled otherwise).
+    10 ms later, once the callback has returned. Returns a function that puts the previous
+    handlers back (None where nothing was changed: not the main thread, or Ctrl-C handled
+    otherwise).
     """
     import signal
     import threading
@@ -229,18 +230,17 @@ def _note_interrupts() -> Callable[[], None] | None:
         return None
     previous_hook = sys.unraisablehook
 
-    main = threading.main_thread().ident
-    assert main is not None
-    timers = _RESEND
+    main_id = threading.main_thread().ident
+    assert main_id is not None
 
     def again() -> None:
-        signal.pthread_kill(main, signal.SIGINT)
+        signal.pthread_kill(main_id, signal.SIGINT)
 
     def on_unraisable(unraisable: Any) -> None:
         if isinstance(unraisable.exc_value, KeyboardInterrupt):  # again once out of C
             timer = threading.Timer(0.01, again)
             timer.daemon = True
-            timers.append(timer)
+            _RESEND.append(timer)
             timer.start()
             return
         previous_hook(unraisable)

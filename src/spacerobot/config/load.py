@@ -455,13 +455,11 @@ def _home_configuration(
 ) -> tuple[float, ...]:  # fmt: skip
     from spacerobot.spatial.closed_form import start_configuration
 
-    if home is not None and len(home) != robot.n_joints:
-        raise InputError(f"home: expected {robot.n_joints} numbers, got {len(home)}")
     try:
         return start_configuration(
             robot, home, frame=frame, task_joints=task_joints, threshold=threshold
         )[0]
-    except ValueError as exc:  # an unknown frame or task joint
+    except ValueError as exc:  # a home of the wrong length, an unknown frame or task joint
         raise InputError(first_line(str(exc))) from None
 
 

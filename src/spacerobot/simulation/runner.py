@@ -124,7 +124,7 @@ def _batch_size(engine: ModuleType, group: int, threads: int) -> int:
     for the engine's batched kernel (``MIN_LANES``), so that the runs spread over the
     threads one by one."""
     size = min(int(engine.lanes()), -(-group // threads))
-    return size if size >= getattr(engine, "MIN_LANES", 1) else 1
+    return size if size >= engine.MIN_LANES else 1
 
 
 def _map_threads(fn: Callable[[Any], Any], jobs: Sequence[Any], threads: int) -> list[Any]:

@@ -85,9 +85,8 @@ def frame_pose(robot: Any, q: Sequence[float], frame: str | None = None) -> NDAr
     if robot.coupled:
         from spacerobot.spatial.model import tree_states
 
-        q = tree_states(robot, np.asarray(q, dtype=np.float64).reshape(1, -1), np.zeros((1, 0)))[0][
-            0
-        ]
+        QT, _ = tree_states(robot, np.asarray(q, dtype=np.float64).reshape(1, -1), np.zeros((1, 0)))
+        q = QT[0]
     qs = [float(v) for v in q]
     f = robot.frame_id(frame)
     fr = [float(x) for x in frames[f]]
@@ -164,7 +163,7 @@ def start_configuration(
         return tuple(q), None
     if task_joints is not None and not all(0 <= int(j) < n for j in task_joints):
         raise ValueError(f"task_joints: expected distinct joint indices in 0..{n - 1}")
-    if robot.n_joints == 0 or robot.coupled:
+    if n == 0 or robot.coupled:
         return tuple(q), None
     need = START_MARGIN * threshold
     s0 = position_sigma_min(robot, q, frame, task_joints)
@@ -172,7 +171,7 @@ def start_configuration(
         return tuple(q), None
     revolute = [t != "prismatic" for t in robot.joint_types]
     for a in START_BENDS:
-        bent = q[:7] + [a * (-1) ** i if revolute[i] else 0.0 for i in range(robot.n_joints)]
+        bent = q[:7] + [a * (-1) ** i if revolute[i] else 0.0 for i in range(n)]
         s = position_sigma_min(robot, bent, frame, task_joints)
         if s >= need:
             shown = ", ".join(f"{v:g}" for v in bent[7:])

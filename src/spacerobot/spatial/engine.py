@@ -51,6 +51,7 @@ from spacerobot.spatial.dynamics import (
 )
 
 __all__ = [
+    "MIN_LANES",
     "base_attitude_angle",
     "control_signals",
     "initial_state",
@@ -248,6 +249,10 @@ def structure(s: Scenario) -> tuple[Any, ...]:
     """What scenarios must share to run in one compiled batch."""
     n, m = s.robot.n_joints, s.task_dim
     return n, m, layout.n_states(s.controller, n, m), s.n_steps, s.log_every
+
+
+#: The fewest runs of one structure in a batch: 1 (no lockstep kernel, see :func:`lanes`).
+MIN_LANES = 1
 
 
 def lanes() -> int:

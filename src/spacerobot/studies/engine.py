@@ -146,7 +146,7 @@ def _warm_up(base: dict[str, Any], run: RunSpec) -> None:
     except InputError:
         return
     engine = engine_of(scenario)
-    simulate_batch([scenario] * getattr(engine, "MIN_LANES", 1), threads=1)
+    simulate_batch([scenario] * engine.MIN_LANES, threads=1)
 
 
 def chunk_size(
@@ -155,9 +155,11 @@ def chunk_size(
     """Runs per chunk: in this process, a full batch of the study's engine per thread; in a
     pool, a full batch for large studies and at least 4 chunks a worker otherwise (balance;
     a chunk is committed as a whole, so it is also what an interruption can cost)."""
+    from spacerobot.simulation.runner import _thread_count
+
     lanes = _lanes(base, todo[0]) if todo else 1
     if workers <= 1 and scheduler is None:
-        return lanes * _threads()
+        return lanes * _thread_count(None)
     return max(1, min(lanes, math.ceil(len(todo) / (workers * 4))))
 
 
@@ -171,12 +173,6 @@ def _lanes(base: dict[str, Any], run: RunSpec) -> int:
     except InputError:
         return 1
     return int(engine_of(scenario).lanes())
-
-
-def _threads() -> int:
-    import numba
-
-    return max(1, int(numba.config.NUMBA_NUM_THREADS))  # type: ignore[attr-defined]
 
 
 def _executor(workers: int, scheduler: str | None) -> tuple[cf.Executor, Callable[[], None]]:

@@ -369,6 +369,7 @@ def _search(
     from scipy.optimize import differential_evolution
 
     from spacerobot.studies.engine import (
+        _chunks,
         _executor,
         _pump,
         _warm_up,
@@ -407,9 +408,7 @@ def _search(
                 rows.extend(chunk)
 
             size = chunk_size(base, todo, n_workers, scheduler)
-            chunks = [
-                [r.model_dump() for r in todo[i : i + size]] for i in range(0, len(todo), size)
-            ]
+            chunks = list(_chunks(todo, size))
             if executor is None:
                 for c in chunks:
                     commit(run_chunk(base, c, threads=None))
