@@ -163,9 +163,8 @@ def mujoco_rollout(runs: int, steps: int, threads: int, chunk: int = 50) -> dict
         return None
     import numpy as np
 
-    from spacerobot import dynamics
+    from spacerobot import PAPER_Q0, dynamics
     from spacerobot.planar.model import paper2015
-    from spacerobot.simulation.scenario import PAPER_Q0
 
     r = paper2015()
     (m1, m2), (I1, I2), (a1, a2), (b1, _) = r.link_masses, r.link_inertias, r.a, r.b

@@ -27,7 +27,7 @@ _EXPORTS: dict[str, str] = {
     "InitialCondition": "spacerobot.simulation.scenario",
     "SimulationResult": "spacerobot.simulation.result",
     "simulate_plant": "spacerobot.plant",
-    "PlantResult": "spacerobot.plant",
+    "PlantResult": "spacerobot.simulation.result",
     # named scenarios, files, uncertainty
     "paper_scenario": "spacerobot.scenarios",
     "circle_scenario": "spacerobot.scenarios",
@@ -39,6 +39,7 @@ _EXPORTS: dict[str, str] = {
     # robots
     "PlanarRobot": "spacerobot.planar.model",
     "planar_robot": "spacerobot.planar.model",
+    "PAPER_Q0": "spacerobot.planar.model",
     "paper2015": "spacerobot.planar.model",
     "SpatialRobot": "spacerobot.spatial.model",
     "spatial_robot": "spacerobot.spatial.build",
@@ -131,8 +132,8 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
         reduced_nonlinear_terms,
         zero_momentum_base_velocity,
     )
-    from spacerobot.planar.model import PlanarRobot, paper2015, planar_robot
-    from spacerobot.plant import PlantResult, simulate_plant
+    from spacerobot.planar.model import PAPER_Q0, PlanarRobot, paper2015, planar_robot
+    from spacerobot.plant import simulate_plant
     from spacerobot.references import (
         CallableReference,
         Circle,
@@ -143,7 +144,7 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
         PointToPoint,
     )
     from spacerobot.scenarios import PAPER_CASES, ROBOT_PRESETS, circle_scenario, paper_scenario
-    from spacerobot.simulation.result import SimulationResult
+    from spacerobot.simulation.result import PlantResult, SimulationResult
     from spacerobot.simulation.runner import simulate, simulate_batch
     from spacerobot.simulation.scenario import InitialCondition, Scenario
     from spacerobot.spatial.build import from_planar, random_spatial_robot, spatial_robot

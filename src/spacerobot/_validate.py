@@ -33,6 +33,16 @@ def result(out: Array, scalar: bool) -> Array:
     return out[0] if scalar else out
 
 
+#: The most characters of a value that an error message shows.
+SHOWN_CHARACTERS = 200
+
+
+def shown(value: Any, limit: int = SHOWN_CHARACTERS) -> str:
+    """``repr(value)`` for an error message, cut to ``limit`` characters (with "...")."""
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 def set_field(obj: object, field: str, value: Any) -> None:
     """Set a field of a frozen dataclass (from ``__post_init__`` or ``__init__``)."""
     object.__setattr__(obj, field, value)

@@ -21,13 +21,16 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 from PIL import Image, ImageDraw
 
-from spacerobot.planar.model import PlanarRobot
+from spacerobot.dynamics import end_effector_pose
+
+if TYPE_CHECKING:
+    from spacerobot import PlanarRobot
 
 __all__ = ["chain_points", "write_animation", "write_gif", "write_spatial_gif"]
 
@@ -173,8 +176,6 @@ def _view_axes(azimuth: float, elevation: float) -> Array:
 
 def _body_poses(robot: Any, q: Array) -> Array:
     """World pose (T, n + 1, 4, 4) of every body frame of each sample."""
-    from spacerobot.spatial.dynamics import end_effector_pose
-
     return np.stack([end_effector_pose(robot, q, frame=b) for b in robot.body_names], axis=1)
 
 

@@ -324,6 +324,8 @@ def _lines(text: str) -> None:
 
 
 def _validate(args: argparse.Namespace) -> int:
+    import dataclasses
+
     from spacerobot.config import load_scenario
 
     scenario, spec = load_scenario(args.scenario)
@@ -333,12 +335,10 @@ def _validate(args: argparse.Namespace) -> int:
     report = getattr(scenario.robot, "load_report", None)
     if report is not None:  # a URDF robot: what the loader merged, locked or ignored
         echo(report.summary())
-    if scenario.kind == "spatial" and spec.initial_condition.q0 is None and scenario.home is None:
-        from spacerobot.spatial.closed_form import start_configuration
-
-        note = start_configuration(scenario.robot, frame=scenario.frame,
-                                   task_joints=scenario.task_joints,
-                                   threshold=scenario.singularity_threshold)[1]  # fmt: skip
+    if spec.initial_condition.q0 is None and scenario.home is None:
+        # the file leaves the start to the engine: say where it chose to start, if it says
+        ic = dataclasses.replace(scenario.initial_condition, q0=None)
+        note = dataclasses.replace(scenario, initial_condition=ic).start_note
         if note is not None:  # the start was bent away from a singular neutral configuration
             echo(note)
     return EXIT_OK
@@ -387,9 +387,9 @@ def _check_gains(args: argparse.Namespace) -> int:
     import json
     import math
 
+    from spacerobot import paper2015
     from spacerobot._errors import InputError
     from spacerobot.analysis import check_gains, model_bounds
-    from spacerobot.planar.model import paper2015
 
     for name in ("k1", "k2", "eta1", "eta2", "rho1", "lambda1", "lambda2", "W_M1", "W_M2", "gamma"):
         v = getattr(args, name)

@@ -3,8 +3,8 @@
 The free-floating robot (base unactuated) is integrated with fixed-step classic RK4, the torque
 evaluated at every stage; planar robots also offer DOP853 (``method = "adaptive"``) as the
 accuracy reference, and spatial robots renormalise the base quaternion after every step. The
-engines do the work (:mod:`spacerobot.planar.plant`, :mod:`spacerobot.spatial.plant`); the
-robot's type picks one. Both return a :class:`PlantResult`.
+robot's engine does the work (:func:`spacerobot.engines.engine_for`); both return a
+:class:`~spacerobot.simulation.result.PlantResult`.
 
 Glossary
 --------
@@ -21,17 +21,19 @@ Design specification, sections 1.5, 1.6 and 1.10.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from spacerobot.planar.model import PlanarRobot
+from spacerobot.engines import engine_for
 
-__all__ = ["PlantResult", "TorqueFunction", "sample_steps", "simulate_plant"]
+if TYPE_CHECKING:
+    from spacerobot.simulation.result import PlantResult
+
+__all__ = ["TorqueFunction", "sample_steps", "simulate_plant"]
 
 Array = NDArray[np.float64]
 TorqueFunction = Callable[[float, Array, Array], ArrayLike]
@@ -39,118 +41,6 @@ TorqueFunction = Callable[[float, Array, Array], ArrayLike]
 
 #: Relative tolerance for t_final being a whole number of steps.
 STEP_TOL = 1e-9
-
-
-@dataclasses.dataclass(frozen=True, eq=False)
-class PlantResult:
-    """Time series and invariants of one plant run (read-only arrays, T samples).
-
-    Parameters
-    ----------
-    t : ndarray, shape (T,)
-        Sample times in s: ``k dt`` at every ``log_every``-th step and at the final step.
-    q, qd : ndarray, shape (T, nq) and (T, nv)
-        Generalized coordinates and velocities (spatial: unit base quaternion; ``qd`` is v).
-    tau : ndarray, shape (T, n)
-        Joint torques applied at the samples (N m).
-    linear_momentum : ndarray, shape (T, 2) or (T, 3)
-        P (kg m/s), world frame.
-    angular_momentum : ndarray, shape (T,) or (T, 3)
-        L_O about the world origin (kg m^2/s).
-    center_of_mass : ndarray, shape (T, 2) or (T, 3)
-        r_G (m).
-    kinetic_energy : ndarray, shape (T,)
-        T (J).
-    total_mass : float
-        M, the robot's mass in kg.
-    status : int
-        0: reached ``t_final``; -1: stopped early (non-finite state or integrator failure),
-        the arrays then end at the last good sample.
-    message : str
-        What happened, in words.
-    nfev : int
-        Number of evaluations of the dynamics (right-hand side).
-    method : {"rk4", "adaptive"}
-        The integrator used.
-    quaternion_norm : ndarray, shape (T,), optional
-        Spatial robots: ``|quat0|`` of the stored configurations.
-
-    References
-    ----------
-    Spec sections 1.6 (invariants) and 1.10 (what to monitor).
-    """
-
-    t: Array
-    q: Array
-    qd: Array
-    tau: Array
-    linear_momentum: Array
-    angular_momentum: Array
-    center_of_mass: Array
-    kinetic_energy: Array
-    total_mass: float
-    status: int
-    message: str
-    nfev: int
-    method: str = "rk4"
-    quaternion_norm: Array | None = None
-
-    def __post_init__(self) -> None:
-        for field in dataclasses.fields(self):
-            value = getattr(self, field.name)
-            if isinstance(value, np.ndarray):
-                value.setflags(write=False)
-
-    @property
-    def v(self) -> Array:
-        """The generalized velocities, the same array as ``qd``."""
-        return self.qd
-
-    @property
-    def success(self) -> bool:
-        """Whether the run reached ``t_final``."""
-        return self.status == 0
-
-    @property
-    def center_of_mass_velocity(self) -> Array:
-        """``P(0) / M``, the constant CoM velocity of the exact motion (m/s)."""
-        out: Array = self.linear_momentum[0] / self.total_mass
-        return out
-
-    @property
-    def linear_momentum_drift(self) -> float:
-        """``max_t |P(t) - P(0)|`` in kg m/s."""
-        return float(np.linalg.norm(self.linear_momentum - self.linear_momentum[0], axis=1).max())
-
-    @property
-    def angular_momentum_drift(self) -> float:
-        """``max_t |L_O(t) - L_O(0)|`` in kg m^2/s."""
-        dl = self.angular_momentum - self.angular_momentum[0]
-        return float((np.abs(dl) if dl.ndim == 1 else np.linalg.norm(dl, axis=1)).max())
-
-    @property
-    def momentum_drift(self) -> float:
-        """The larger of :attr:`linear_momentum_drift` (kg m/s) and
-        :attr:`angular_momentum_drift` (kg m^2/s): a single pass/fail figure in mixed units."""
-        return max(self.linear_momentum_drift, self.angular_momentum_drift)
-
-    @property
-    def com_drift(self) -> float:
-        """``max_t |r_G(t) - r_G(0) - P(0) t / M|`` in m (zero for the exact dynamics)."""
-        line = self.center_of_mass[0] + np.outer(self.t - self.t[0], self.center_of_mass_velocity)
-        return float(np.linalg.norm(self.center_of_mass - line, axis=1).max())
-
-    @property
-    def energy_drift(self) -> float:
-        """``max_t |T(t) - T(0)|`` in J (conserved only when no torque acts)."""
-        return float(np.abs(self.kinetic_energy - self.kinetic_energy[0]).max())
-
-    @property
-    def quaternion_drift(self) -> float:
-        """Spatial robots: ``max_t | |quat0(t)| - 1 |``."""
-        if self.quaternion_norm is None:
-            raise ValueError("quaternion_drift: a planar robot has no base quaternion")
-        return float(np.abs(self.quaternion_norm - 1.0).max())
 
 
 def sample_steps(t_final: float, dt: float, log_every: int) -> NDArray[np.int64]:
@@ -231,12 +121,7 @@ def simulate_plant(
     ValueError
         For a bad argument; the message names it.
     """
-    if isinstance(robot, PlanarRobot):
-        from spacerobot.planar import plant as engine
-    else:
-        from spacerobot.spatial import plant as engine  # type: ignore[no-redef]
-    result: PlantResult = engine.simulate_plant(
+    return engine_for(robot).simulate_plant(
         robot, tau, q0=q0, qd_m0=qd_m0, qd0=qd0, t_final=t_final, dt=dt, log_every=log_every,
         **options,
     )  # fmt: skip
-    return result

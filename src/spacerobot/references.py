@@ -28,7 +28,7 @@ import abc
 import dataclasses
 import math
 from collections.abc import Callable
-from typing import Any, ClassVar, final
+from typing import TYPE_CHECKING, Any, ClassVar, final
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -44,8 +44,10 @@ from spacerobot._validate import (
     set_field,
     times,
 )
-from spacerobot.planar.closed_form import center_of_mass, end_effector
-from spacerobot.planar.model import PlanarRobot, paper2015
+from spacerobot.engines import engine_for
+
+if TYPE_CHECKING:
+    from spacerobot import PlanarRobot
 
 __all__ = [
     "REFERENCES",
@@ -64,8 +66,6 @@ Scale = tuple[Array, float, float]
 
 #: Smallest size (m) and speed (m/s) a reference reports in ``scale``.
 SCALE_FLOOR = 1e-3
-
-_PAPER_Q0 = (0.0, 0.0, 0.0, math.pi / 4, 2 * math.pi / 3)
 
 
 class Reference(abc.ABC):
@@ -146,7 +146,7 @@ class Circle(Reference):
         set_field(self, "phase", finite("phase", self.phase))
 
     @classmethod
-    def paper(cls, robot: PlanarRobot | None = None, q0: ArrayLike = _PAPER_Q0) -> Circle:
+    def paper(cls, robot: PlanarRobot | None = None, q0: ArrayLike | None = None) -> Circle:
         """The spec's default circle: centred on the nominal CoM, through-radial start error.
 
         Parameters
@@ -154,7 +154,8 @@ class Circle(Reference):
         robot : PlanarRobot, optional
             The nominal model; ``paper2015()`` if None.
         q0 : array_like, shape (3+n,), optional
-            The initial configuration; spec section 5.3: ``[0, 0, 0, pi/4, 2 pi/3]``.
+            The initial configuration; default the paper's, :data:`spacerobot.PAPER_Q0`
+            (spec section 5.3: ``[0, 0, 0, pi/4, 2 pi/3]``).
 
         Returns
         -------
@@ -166,9 +167,16 @@ class Circle(Reference):
         ----------
         Design specification, section 5.3.
         """
-        robot = paper2015() if robot is None else robot
-        c = center_of_mass(robot, q0)
-        d = end_effector(robot, q0) - c
+        import spacerobot
+
+        robot = spacerobot.paper2015() if robot is None else robot
+        q0 = spacerobot.PAPER_Q0 if q0 is None else q0
+        engine = engine_for(robot)
+        if engine.KIND != "planar":
+            raise ValueError("robot: the paper circle is planar; use Circle3D for a spatial robot")
+        kinematics = engine.closed_form  # compiles nothing
+        c = kinematics.center_of_mass(robot, q0)
+        d = kinematics.frame_pose(robot, q0)[:2, 3] - c
         phase = math.atan2(float(d[1]), float(d[0]))
         return cls(centre=(float(c[0]), float(c[1])), phase=phase)
 

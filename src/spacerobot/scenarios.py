@@ -29,9 +29,10 @@ import math
 from collections.abc import Callable
 from typing import Any
 
+from spacerobot._validate import shown
 from spacerobot.control.controllers import CNNL2Controller, Controller
 from spacerobot.disturbances import PaperDisturbance
-from spacerobot.planar.model import PlanarRobot, paper2015
+from spacerobot.engines import engine_for
 from spacerobot.references import Circle, Circle3D
 from spacerobot.simulation.scenario import InitialCondition, Scenario
 from spacerobot.uncertainty import true_robot
@@ -48,16 +49,16 @@ PAPER_CASES: dict[str, dict[str, float | bool]] = {
 }
 
 
-def _satellite_7dof() -> Any:
-    from spacerobot.spatial.urdf import satellite_7dof
+def _preset(name: str) -> Callable[[], Any]:
+    """The builder of a shipped robot: ``spacerobot.<name>()``, imported when called."""
 
-    return satellite_7dof()
+    def build() -> Any:
+        import spacerobot
 
+        return getattr(spacerobot, name)()
 
-def _satellite_two_arms() -> Any:
-    from spacerobot.spatial.urdf import satellite_two_arms
-
-    return satellite_two_arms()
+    build.__name__ = build.__qualname__ = name
+    return build
 
 
 @dataclasses.dataclass(frozen=True)
@@ -91,12 +92,12 @@ class RobotPreset:
 ROBOT_PRESETS: dict[str, RobotPreset] = {
     p.name: p
     for p in (
-        RobotPreset("paper2015", "planar", paper2015,
+        RobotPreset("paper2015", "planar", _preset("paper2015"),
                     description="the paper's two-link arm on a free-floating base (Table 1)"),
-        RobotPreset("satellite_7dof", "spatial", _satellite_7dof,
+        RobotPreset("satellite_7dof", "spatial", _preset("satellite_7dof"),
                     home=(0.0, 0.7, 0.0, 1.6, 0.0, 0.9, 0.0), tool="tool",
                     description="a 7-joint arm on a 3-D free-floating satellite (shipped URDF)"),
-        RobotPreset("satellite_two_arms", "spatial", _satellite_two_arms,
+        RobotPreset("satellite_two_arms", "spatial", _preset("satellite_two_arms"),
                     home=(0.0, 0.6, -1.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.6, 0.0, 1.5, 0.0, 0.8),
                     tool="right_tool", task_joints=tuple(range(7, 13)),
                     description="a satellite with a boom and two arms; the right arm tracks"),
@@ -108,7 +109,7 @@ ROBOT_PRESETS: dict[str, RobotPreset] = {
 def paper_scenario(
     case: str,
     *,
-    uncertainty: str | PlanarRobot = "paper",
+    uncertainty: str | Any = "paper",
     disturbance: bool = True,
     networks: bool = True,
     initial_condition: str = "matched",
@@ -137,10 +138,8 @@ def paper_scenario(
     if case not in PAPER_CASES:
         raise ValueError(f"case: unknown {case!r}; choose one of {', '.join(PAPER_CASES)}")
     spec = PAPER_CASES[case]
-    nominal = paper2015()
-    plant = (
-        uncertainty if isinstance(uncertainty, PlanarRobot) else true_robot(nominal, uncertainty)
-    )
+    nominal = ROBOT_PRESETS["paper2015"].build()
+    plant = true_robot(nominal, uncertainty) if isinstance(uncertainty, str) else uncertainty
     controller = CNNL2Controller(k1=float(spec["k1"]), k2=float(spec["k2"]), networks=networks)
     tau_d = PaperDisturbance() if (disturbance and spec["disturbance"]) else None
     return Scenario(
@@ -204,19 +203,18 @@ def circle_scenario(
     -------
     Scenario
     """
-    from spacerobot.spatial.closed_form import frame_pose, start_configuration
-
     nominal, defaults = _spatial_robot(robot)
+    kinematics = engine_for(nominal).closed_form  # compiles nothing
     for key, value in defaults.items():
         options.setdefault(key, value)
-    q0, _ = start_configuration(
+    q0, _ = kinematics.start_configuration(
         nominal, options.get("home"), frame=options.get("frame"),
         task_joints=options.get("task_joints"),
         threshold=options.get("singularity_threshold", 1e-3),
     )  # fmt: skip
     probe = Circle3D(centre=(0.0, 0.0, 0.0), radius=radius, normal=normal, omega=omega)
     u = probe.in_plane_axes[0]
-    x0 = frame_pose(nominal, q0, options.get("frame"))[:3, 3]
+    x0 = kinematics.frame_pose(nominal, q0, options.get("frame"))[:3, 3]
     centre = x0 - (radius - initial_error) * u
     reference = dataclasses.replace(
         probe, centre=(float(centre[0]), float(centre[1]), float(centre[2]))
@@ -237,11 +235,13 @@ def circle_scenario(
 def _spatial_robot(robot: Any) -> tuple[Any, dict[str, Any]]:
     """The nominal spatial robot and the preset's scenario defaults (frame, home, joints)."""
     if not isinstance(robot, str):
-        from spacerobot.spatial.model import SpatialRobot
-
-        if not isinstance(robot, SpatialRobot):
+        try:
+            kind = engine_for(robot).KIND
+        except ValueError:
+            kind = None
+        if kind != "spatial":
             raise ValueError(
-                f"robot: expected a spatial preset name or a SpatialRobot, got {robot!r}"
+                f"robot: expected a spatial preset name or a SpatialRobot, got {shown(robot)}"
             )
         return robot, {}
     preset = ROBOT_PRESETS.get(robot)

@@ -14,11 +14,11 @@ Design specification, section 2.7 (decision).
 from __future__ import annotations
 
 import dataclasses
-from typing import TypeVar
+from typing import Any, TypeVar
 
 import numpy as np
 
-from spacerobot.planar.model import PlanarRobot
+from spacerobot.engines import engine_for
 
 __all__ = ["UNCERTAINTY_PRESETS", "true_robot"]
 
@@ -76,40 +76,30 @@ def true_robot(
         return robot
     if preset in ("random", "com_offset") and not 0.0 <= delta < 1.0:
         raise ValueError(f"delta: must lie in [0, 1), got {delta}")
-    if isinstance(robot, PlanarRobot):
-        out: RobotT = _planar(robot, preset, delta, seed)  # type: ignore[assignment]
+    kind = engine_for(robot).KIND
+    if preset == "com_offset":
+        if kind != "planar":
+            raise ValueError(
+                "uncertainty: 'com_offset' applies to planar robots; choose paper, pert30, "
+                "random or ideal for a spatial robot"
+            )
+        out: RobotT = _com_offset(robot, delta, seed)
         return out
-    return _spatial(robot, preset, delta, seed)
+    fm, fi = _factors(preset, robot.n_bodies, delta, seed)  # type: ignore[attr-defined]
+    if kind == "planar":
+        out = robot.scaled(fm, fi)  # type: ignore[attr-defined]
+    else:  # a spatial robot carries its preset in its name
+        out = robot.scaled(fm, fi, name=f"{robot.name}-{preset}")  # type: ignore[attr-defined]
+    return out
 
 
-def _planar(nominal: PlanarRobot, preset: str, delta: float, seed: int) -> PlanarRobot:
+def _com_offset(nominal: Any, delta: float, seed: int) -> Any:
+    """A planar robot with each CoM offset a_i scaled by U(1 - delta, 1 + delta), the link
+    lengths kept (dynamics only)."""
     n = nominal.n_joints
-    if preset != "com_offset":
-        fm, fi = _factors(preset, n + 1, delta, seed)
-        return nominal.scaled(fm, fi)
     rng = np.random.default_rng(np.random.SeedSequence(seed))
     lengths = nominal.link_lengths
     f = rng.uniform(1 - delta, 1 + delta, n)
     a = tuple(min(ai * fa, li) for ai, fa, li in zip(nominal.a, f, lengths, strict=True))
     b = tuple(li - ai for ai, li in zip(a, lengths, strict=True))
     return dataclasses.replace(nominal, a=a, b=b)
-
-
-def _spatial(nominal: RobotT, preset: str, delta: float, seed: int) -> RobotT:
-    from spacerobot.spatial.model import SpatialRobot
-
-    if not isinstance(nominal, SpatialRobot):
-        raise ValueError(f"robot: expected a PlanarRobot or a SpatialRobot, got {nominal!r}")
-    if preset == "com_offset":
-        raise ValueError(
-            "uncertainty: 'com_offset' applies to planar robots; choose paper, pert30, random "
-            "or ideal for a spatial robot"
-        )
-    fm, fi = _factors(preset, nominal.n_bodies, delta, seed)
-    out: RobotT = dataclasses.replace(
-        nominal,
-        masses=nominal.masses * np.array(fm),
-        inertias=nominal.inertias * np.array(fi)[:, None, None],
-        name=f"{nominal.name}-{preset}",
-    )
-    return out

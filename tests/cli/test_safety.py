@@ -542,12 +542,12 @@ def test_an_interrupt_lost_in_a_command_that_then_returns_is_exit_130(cli, monke
 def test_the_compiling_child_imports_nothing_from_the_current_folder(tmp_path, monkeypatch):
     """``python -P``: a ``numba.py`` in the folder where the user runs the job is not imported
     by the child that compiles the lockstep kernels (it would run the user's code)."""
-    from spacerobot.simulation import precompile
+    from spacerobot.simulation import background
 
     (tmp_path / "numba.py").write_text(
         "import pathlib\npathlib.Path('imported-by-the-child').write_text('x')\n"
     )
     monkeypatch.chdir(tmp_path)
-    with precompile.in_background([["baseline"]]) as kernels:
+    with background.in_background("planar", [["baseline"]]) as kernels:
         assert kernels.wait(300.0)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["numba.py"]

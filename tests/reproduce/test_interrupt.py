@@ -1,5 +1,5 @@
 """An interrupted or killed reproduction leaves no process behind and no folder: the child that
-compiles the lockstep kernels (:mod:`spacerobot.simulation.precompile`) goes with the job.
+compiles the lockstep kernels (:mod:`spacerobot.simulation.background`) goes with the job.
 
 A new numba cache folder holds the child in its minute of compilation, so it is still running
 when the job is stopped (two seconds in, while the job compiles its own first kernel).
@@ -30,7 +30,7 @@ def _children(parent: int) -> list[int]:
             state = (entry / "stat").read_text().rsplit(")", 1)[1].split()[0]
         except OSError:
             continue
-        if b"spacerobot.simulation.precompile" in argv and str(parent).encode() in argv:
+        if b"spacerobot.simulation.background" in argv and str(parent).encode() in argv:
             if state != "Z":
                 found.append(int(entry.name))
     return found

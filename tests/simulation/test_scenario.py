@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 
 import spacerobot as sr
-from spacerobot.simulation.scenario import MAX_RUN_BYTES, PAPER_Q0
+from spacerobot.planar.model import PAPER_Q0
+from spacerobot.simulation.scenario import MAX_RUN_BYTES
 
 replace = dataclasses.replace
 

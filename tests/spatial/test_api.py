@@ -126,7 +126,7 @@ def test_end_effector_jacobian_matches_finite_differences(robot, batch, assert_c
         (lambda r: sp.mass_matrix(r, np.zeros(5)), "q: expected shape (13,) or (N, 13)"),
         (
             lambda r: sp.nonlinear_terms(r, r.neutral_configuration(), np.zeros(3)),
-            "v: expected shape (12,)",
+            "qd: expected shape (12,)",
         ),
         (
             lambda r: sp.forward_dynamics(r, r.neutral_configuration(), np.zeros(12), np.zeros(2)),
@@ -136,11 +136,11 @@ def test_end_effector_jacobian_matches_finite_differences(robot, batch, assert_c
             lambda r: sp.forward_dynamics(
                 r, np.tile(r.neutral_configuration(), (2, 1)), np.zeros((3, 12)), np.zeros(6)
             ),
-            "v: expected shape (12,) or (2, 12)",
+            "qd: expected shape (12,) or (2, 12)",
         ),
         (
             lambda r: sp.reduced_nonlinear_terms(r, r.neutral_configuration(), np.zeros(2)),
-            "v_m: expected shape (6,)",
+            "qd_m: expected shape (6,)",
         ),
         (
             lambda r: sp.end_effector(r, r.neutral_configuration(), frame="nope"),

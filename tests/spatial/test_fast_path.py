@@ -34,5 +34,5 @@ def test_other_inputs_take_the_general_path_with_the_same_numbers() -> None:
     assert len(_kernels.aba_one.signatures) == 1  # nothing else was compiled
     with pytest.raises(ValueError, match="q: expected real numbers, got complex numbers"):
         sd.forward_dynamics(robot, q.astype(complex), v, tau)
-    with pytest.raises(ValueError, match="v: expected shape"):
+    with pytest.raises(ValueError, match="qd: expected shape"):
         sd.forward_dynamics(robot, q, v[:-1], tau)

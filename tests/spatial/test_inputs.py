@@ -25,8 +25,8 @@ def state(robot) -> dict[str, np.ndarray]:
     q = np.concatenate([rng.uniform(-1, 1, 3), quat / np.linalg.norm(quat), rng.uniform(-2, 2, 4)])
     return {
         "q": q,
-        "v": rng.uniform(-1, 1, 10),
-        "v_m": rng.uniform(-1, 1, 4),
+        "qd": rng.uniform(-1, 1, 10),
+        "qd_m": rng.uniform(-1, 1, 4),
         "tau": rng.uniform(-2, 2, 4),
     }
 
@@ -34,29 +34,29 @@ def state(robot) -> dict[str, np.ndarray]:
 Call = Callable[..., object]
 FUNCTIONS: dict[str, tuple[Call, tuple[str, ...]]] = {
     "mass_matrix": (lambda r, a: sp.mass_matrix(r, a["q"]), ("q",)),
-    "nonlinear_terms": (lambda r, a: sp.nonlinear_terms(r, a["q"], a["v"]), ("q", "v")),
+    "nonlinear_terms": (lambda r, a: sp.nonlinear_terms(r, a["q"], a["qd"]), ("q", "qd")),
     "forward_dynamics": (
-        lambda r, a: sp.forward_dynamics(r, a["q"], a["v"], a["tau"]),
-        ("q", "v", "tau"),
+        lambda r, a: sp.forward_dynamics(r, a["q"], a["qd"], a["tau"]),
+        ("q", "qd", "tau"),
     ),
     "end_effector_pose": (lambda r, a: sp.end_effector_pose(r, a["q"]), ("q",)),
     "end_effector_jacobian": (lambda r, a: sp.end_effector_jacobian(r, a["q"]), ("q",)),
     "generalized_jacobian": (lambda r, a: sp.generalized_jacobian(r, a["q"]), ("q",)),
     "reduced_inertia": (lambda r, a: sp.reduced_inertia(r, a["q"]), ("q",)),
     "reduced_nonlinear_terms": (
-        lambda r, a: sp.reduced_nonlinear_terms(r, a["q"], a["v_m"]),
-        ("q", "v_m"),
+        lambda r, a: sp.reduced_nonlinear_terms(r, a["q"], a["qd_m"]),
+        ("q", "qd_m"),
     ),
     "zero_momentum_base_velocity": (
-        lambda r, a: sp.zero_momentum_base_velocity(r, a["q"], a["v_m"]),
-        ("q", "v_m"),
+        lambda r, a: sp.zero_momentum_base_velocity(r, a["q"], a["qd_m"]),
+        ("q", "qd_m"),
     ),
-    "momentum": (lambda r, a: np.concatenate(sp.momentum(r, a["q"], a["v"])), ("q", "v")),
+    "momentum": (lambda r, a: np.concatenate(sp.momentum(r, a["q"], a["qd"])), ("q", "qd")),
     "center_of_mass": (lambda r, a: sp.center_of_mass(r, a["q"]), ("q",)),
-    "kinetic_energy": (lambda r, a: sp.kinetic_energy(r, a["q"], a["v"]), ("q", "v")),
+    "kinetic_energy": (lambda r, a: sp.kinetic_energy(r, a["q"], a["qd"]), ("q", "qd")),
     "configuration_derivative": (
-        lambda r, a: sp.configuration_derivative(r, a["q"], a["v"]),
-        ("q", "v"),
+        lambda r, a: sp.configuration_derivative(r, a["q"], a["qd"]),
+        ("q", "qd"),
     ),
 }
 CASES = [(name, arg) for name, (_, args) in FUNCTIONS.items() for arg in args]
@@ -139,9 +139,9 @@ def test_the_fast_path_refuses_what_it_does_not_use(robot, state) -> None:
     q = state["q"].copy()
     q[0] = np.nan
     with pytest.raises(ValueError, match=r"^q: must be finite"):
-        sp.forward_dynamics(robot, q, state["v"], state["tau"])
+        sp.forward_dynamics(robot, q, state["qd"], state["tau"])
     q = state["q"].copy()
     q[3:7] *= 1e-13
     for Q in (q, q[None]):
         with pytest.raises(ValueError, match=r"^q: the base quaternion"):
-            sp.forward_dynamics(robot, Q, state["v"], state["tau"])
+            sp.forward_dynamics(robot, Q, state["qd"], state["tau"])

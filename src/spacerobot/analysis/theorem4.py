@@ -28,13 +28,15 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from spacerobot.planar.dynamics import generalized_jacobian, reduced_inertia
-from spacerobot.planar.model import PlanarRobot
+from spacerobot.dynamics import generalized_jacobian, reduced_inertia
+
+if TYPE_CHECKING:
+    from spacerobot import PlanarRobot
 
 __all__ = [
     "Bounds",

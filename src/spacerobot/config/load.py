@@ -14,7 +14,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pydantic
@@ -31,7 +31,7 @@ from spacerobot.disturbances import (
     Step,
     Sum,
 )
-from spacerobot.planar.model import PlanarRobot, paper2015, planar_robot
+from spacerobot.engines import engine_for
 from spacerobot.references import (
     Circle,
     Circle3D,
@@ -43,6 +43,9 @@ from spacerobot.references import (
 )
 from spacerobot.simulation.scenario import InitialCondition, Scenario
 from spacerobot.uncertainty import true_robot
+
+if TYPE_CHECKING:
+    from spacerobot import PlanarRobot
 
 __all__ = ["load_scenario", "resolve", "scenario_from_dict", "scenario_to_dict"]
 
@@ -194,9 +197,11 @@ def _common(spec: S.ScenarioFile, t_final: float, divergence: float) -> dict[str
 
 
 def _planar_robot(r: Any, where: str) -> PlanarRobot:
+    import spacerobot
+
     given = [f for f in S.PLANAR_NUMBERS if getattr(r, f) is not None]
     if not given:
-        robot = paper2015()
+        robot = spacerobot.paper2015()
         return (
             robot if r.mount_angle == 0 else dataclasses.replace(robot, mount_angle=r.mount_angle)
         )
@@ -205,7 +210,7 @@ def _planar_robot(r: Any, where: str) -> PlanarRobot:
         raise InputError(
             f"{where}.{missing[0]}: missing; give all of {', '.join(S.PLANAR_NUMBERS)} or only a preset"
         )
-    return _built(where, lambda: planar_robot(
+    return _built(where, lambda: spacerobot.planar_robot(
         r.base_mass, r.base_inertia, r.b0, r.link_masses, r.link_inertias, r.a, r.b,
         mount_angle=r.mount_angle,
     ))  # fmt: skip
@@ -258,7 +263,7 @@ def _planar_reference(ref: Any, robot: PlanarRobot, q0: tuple[float, ...] | None
         centre = paper.centre if ref.centre in (None, "paper") else ref.centre
         phase = paper.phase if ref.phase is None or ref.phase == "paper" else float(ref.phase)
         return Circle(
-            centre=centre,  # type: ignore[arg-type]
+            centre=centre,
             radius=1.0 if ref.radius is None else ref.radius,
             omega=2 * math.pi / 10 if ref.omega is None else ref.omega,
             phase=phase,
@@ -276,7 +281,11 @@ def _planar_reference(ref: Any, robot: PlanarRobot, q0: tuple[float, ...] | None
 
 def _check_planar_physics(s: Scenario) -> None:
     """A start at a dynamic singularity, or a reference outside the reachable workspace."""
-    from spacerobot.planar.closed_form import center_of_mass, generalized_jacobian
+    kinematics = engine_for(s).closed_form  # compiles nothing
+    center_of_mass, generalized_jacobian = (
+        kinematics.center_of_mass,
+        kinematics.generalized_jacobian,
+    )
 
     q0 = s.initial_condition.q0
     assert q0 is not None  # resolved by the Scenario
@@ -356,7 +365,7 @@ def _spatial_robot(r: Any, base_dir: Path) -> tuple[Any, dict[str, Any]]:
 
 
 def _urdf_robot(r: Any, base_dir: Path) -> Any:
-    from spacerobot.spatial.urdf import load_urdf
+    from spacerobot import load_urdf
 
     path = Path(r.urdf)
     if not path.is_absolute():
@@ -453,10 +462,8 @@ def _home_configuration(
     robot: Any, home: tuple[float, ...] | None, frame: str | None,
     task_joints: tuple[int, ...] | None, threshold: float,
 ) -> tuple[float, ...]:  # fmt: skip
-    from spacerobot.spatial.closed_form import start_configuration
-
     try:
-        return start_configuration(
+        return engine_for(robot).closed_form.start_configuration(
             robot, home, frame=frame, task_joints=task_joints, threshold=threshold
         )[0]
     except ValueError as exc:  # a home of the wrong length, an unknown frame or task joint
@@ -482,9 +489,7 @@ def _spatial_reference(ref: Any, robot: Any, q0: tuple[float, ...], frame: str |
         if ref.initial_error is not None:
             raise ValueError("initial_error: applies to centre = 'auto' only; leave it out")
         return dataclasses.replace(probe, centre=ref.centre)
-    from spacerobot.spatial.closed_form import frame_pose
-
-    x0 = frame_pose(robot, q0, frame)[:3, 3]
+    x0 = engine_for(robot).closed_form.frame_pose(robot, q0, frame)[:3, 3]
     err = 0.05 if ref.initial_error is None else ref.initial_error
     centre = x0 - (probe.radius - err) * probe.in_plane_axes[0]
     return dataclasses.replace(probe, centre=(float(centre[0]), float(centre[1]), float(centre[2])))

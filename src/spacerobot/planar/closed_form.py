@@ -21,7 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from spacerobot.planar.model import PlanarRobot
 
-__all__ = ["center_of_mass", "end_effector", "generalized_jacobian"]
+__all__ = ["center_of_mass", "end_effector", "frame_pose", "generalized_jacobian"]
 
 
 def _floats(q: ArrayLike) -> list[float]:
@@ -60,6 +60,30 @@ def end_effector(robot: PlanarRobot, q: ArrayLike) -> NDArray[np.float64]:
     """End-effector position (2,) at one configuration q (3 + n,)."""
     px, py, _, _ = _points(robot, _floats(q))
     return np.array([px[-1], py[-1]])
+
+
+def frame_pose(robot: PlanarRobot, q: ArrayLike, frame: str | None = None) -> NDArray[np.float64]:
+    """End-effector pose (4, 4) at one configuration q (3 + n,), in the z = 0 plane: the
+    position of :func:`end_effector`, turned about z by ``theta0 + alpha + q1 + .. + qn``.
+
+    Raises
+    ------
+    ValueError
+        For a ``frame``: a planar robot has one end-effector.
+    """
+    if frame is not None:
+        raise ValueError(
+            "frame: applies to spatial robots only (a planar robot has one end-effector); "
+            "leave it out"
+        )
+    qs = _floats(q)
+    px, py, _, _ = _points(robot, qs)
+    phi = qs[2] + robot.mount_angle + math.fsum(qs[3:])
+    c, s = math.cos(phi), math.sin(phi)
+    T = np.eye(4)
+    T[0, 0], T[0, 1], T[1, 0], T[1, 1] = c, -s, s, c
+    T[0, 3], T[1, 3] = px[-1], py[-1]
+    return T
 
 
 def center_of_mass(robot: PlanarRobot, q: ArrayLike) -> NDArray[np.float64]:

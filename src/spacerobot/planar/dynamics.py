@@ -52,18 +52,31 @@ _NDARRAY = np.ndarray
 _FLOAT64 = np.dtype(np.float64)
 
 
+def _one_end_effector(**options: tuple[Any, Any]) -> None:
+    """Refuse the spatial-only options (``name=(value, default)``) a caller set: a planar
+    robot has one end-effector."""
+    for name, (value, default) in options.items():
+        if value != default:
+            raise ValueError(
+                f"{name}: applies to spatial robots only (a planar robot has one "
+                "end-effector); leave it out"
+            )
+
+
 def _states(robot: PlanarRobot, q: ArrayLike) -> tuple[Array, bool]:
     """q as a C-contiguous (N, 3+n) array, and whether the caller gave a single state."""
     return as_states(q, robot.n_coordinates)
 
 
-def end_effector(robot: PlanarRobot, q: ArrayLike) -> Array:
+def end_effector(robot: PlanarRobot, q: ArrayLike, *, frame: str | None = None) -> Array:
     """End-effector position r_e in the world frame.
 
     Parameters
     ----------
     robot : PlanarRobot
     q : array_like, shape (3+n,) or (N, 3+n)
+    frame : None
+        Spatial robots only (refused otherwise): the planar robot has one end-effector.
 
     Returns
     -------
@@ -73,13 +86,15 @@ def end_effector(robot: PlanarRobot, q: ArrayLike) -> Array:
     ----------
     Spec section 1.2 (x = r_e).
     """
+    if frame is not None:
+        _one_end_effector(frame=(frame, None))
     Q, single = _states(robot, q)
     X = np.empty((Q.shape[0], 2))
     _k.batch_points(robot.packed, Q, X, np.empty((Q.shape[0], 2)))
     return _out(X, single)
 
 
-def end_effector_pose(robot: PlanarRobot, q: ArrayLike) -> Array:
+def end_effector_pose(robot: PlanarRobot, q: ArrayLike, *, frame: str | None = None) -> Array:
     """End-effector pose as a homogeneous transform in the z = 0 plane of the world.
 
     The rotation is about the world z axis by the absolute angle of the last link,
@@ -89,6 +104,7 @@ def end_effector_pose(robot: PlanarRobot, q: ArrayLike) -> Array:
     -------
     ndarray, shape (4, 4) or (N, 4, 4)
     """
+    _one_end_effector(frame=(frame, None))
     Q, single = _states(robot, q)
     x = end_effector(robot, Q)
     phi = Q[:, 2] + robot.mount_angle + Q[:, 3:].sum(axis=1)
@@ -111,8 +127,16 @@ def configuration_derivative(robot: PlanarRobot, q: ArrayLike, qd: ArrayLike) ->
     return _out(_rows("qd", qd, Q.shape[0], robot.n_coordinates).copy(), single)
 
 
-def end_effector_jacobian(robot: PlanarRobot, q: ArrayLike) -> Array:
+def end_effector_jacobian(
+    robot: PlanarRobot,
+    q: ArrayLike,
+    *,
+    frame: str | None = None,
+    reference: str = "local_world_aligned",
+) -> Array:
     """Jacobian of the end-effector position with respect to q, ``[J_b | J_m]``.
+
+    ``frame`` and ``reference`` are spatial options, refused unless left at their defaults.
 
     Returns
     -------
@@ -122,6 +146,7 @@ def end_effector_jacobian(robot: PlanarRobot, q: ArrayLike) -> Array:
     ----------
     Spec section 1.2.
     """
+    _one_end_effector(frame=(frame, None), reference=(reference, "local_world_aligned"))
     Q, single = _states(robot, q)
     J = np.empty((Q.shape[0], 2, robot.n_coordinates))
     _k.batch_end_effector_jacobian(robot.packed, Q, J)
@@ -219,8 +244,13 @@ def _reduced(robot: PlanarRobot, q: ArrayLike, qd_m: ArrayLike) -> tuple[Array, 
     return tuple(_out(a, single) for a in (JS, HS, CS, QDB))
 
 
-def generalized_jacobian(robot: PlanarRobot, q: ArrayLike) -> Array:
+def generalized_jacobian(
+    robot: PlanarRobot, q: ArrayLike, *, frame: str | None = None, position_only: bool = False
+) -> Array:
     """Generalized Jacobian ``J* = J_m - J_b H_b^-1 H_bm`` (zero momentum: xdot = J* qd_m).
+
+    ``frame`` and ``position_only`` are spatial options, refused unless left at their defaults
+    (the planar J* is the position's already).
 
     Returns
     -------
@@ -230,6 +260,7 @@ def generalized_jacobian(robot: PlanarRobot, q: ArrayLike) -> Array:
     ----------
     Umetani & Yoshida (1989); spec section 1.7; the paper's J_G, eq. (3).
     """
+    _one_end_effector(frame=(frame, None), position_only=(position_only, False))
     return _reduced(robot, q, _NO_RATES)[0]
 
 

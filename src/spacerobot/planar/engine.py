@@ -16,7 +16,7 @@ Design specification, sections 2.8 (integration) and 5.3 (initial conditions).
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -37,9 +37,12 @@ from spacerobot.simulation.result import SimulationResult, run_metrics
 from spacerobot.simulation.scenario import Scenario
 
 __all__ = [
+    "GAMMA_KEYS",
+    "METRIC_KEYS",
     "MIN_LANES",
     "initial_state",
     "lanes",
+    "metrics",
     "prepare",
     "simulate",
     "simulate_many",
@@ -148,8 +151,44 @@ def finish(
     return SimulationResult(s, status, message, data, run_metrics(s, data, status), x)
 
 
-def simulate(s: Scenario) -> SimulationResult:
+#: The L2-gain keys of planar runs (lambda = 1, mu = 1e-3, over the whole run; the ``ls_z1``
+#: variant has the output y = z1 alone).
+GAMMA_KEYS = ("gamma_star_ls", "gamma_star_resid", "gamma_star_taud", "gamma_star_ls_z1")
+#: The metric keys this engine adds to the common ones: gamma* and its ridge fit.
+METRIC_KEYS = (*GAMMA_KEYS, "gamma_mu", "W1_ls_fro2", "W2_ls_fro2")
+
+
+def metrics(scenario: Scenario, data: Mapping[str, Array]) -> dict[str, Any]:
+    """The L2-gain index gamma* of a run (:data:`METRIC_KEYS`; None where the basis Theta
+    was not logged or is not finite).
+
+    References
+    ----------
+    Design specification, section 3 (gamma*).
+    """
+    d = data
+    from spacerobot.analysis.gamma import gamma_star
+
+    if "theta" not in d or not np.all(np.isfinite(d["theta"])):
+        return dict.fromkeys(METRIC_KEYS)
+    rep = gamma_star(
+        d["t"], d["z1"], d["z2"], d["tau_d"], d["theta"], d["f1"], d["f2"],
+        d["f1_hat"], d["f2_hat"],
+    )  # fmt: skip
+    return {
+        "gamma_star_ls": rep.ls,
+        "gamma_star_resid": rep.resid,
+        "gamma_star_taud": rep.taud,
+        "gamma_star_ls_z1": rep.ls_z1,
+        "gamma_mu": rep.mu,
+        "W1_ls_fro2": rep.W1_ls_fro2,
+        "W2_ls_fro2": rep.W2_ls_fro2,
+    }
+
+
+def simulate(scenario: Scenario) -> SimulationResult:
     """Run one planar scenario with fixed-step RK4 (compiled)."""
+    s = scenario
     p = prepare(s)
     log = np.zeros((p.n_rows, p.width))
     code, n_log, k, x = _cl.run(
@@ -171,10 +210,11 @@ def lanes() -> int:
     return int(_lockstep.lanes_for_machine())
 
 
-def structure(s: Scenario) -> tuple[Any, ...]:
+def structure(scenario: Scenario) -> tuple[Any, ...]:
     """What the runs of one lockstep batch share: n, the controller's type and the options its
     kernel branches on (networks, derivative, order, input map), the network size, the number
     of steps and the log layout. Everything else may differ run by run."""
+    s = scenario
     n = s.robot.n_joints
     ctrl = s.controller
     L = layout.network_size(ctrl, n)
@@ -185,11 +225,12 @@ def structure(s: Scenario) -> tuple[Any, ...]:
     return (n, family, L, layout.n_states(ctrl, n), s.n_steps, s.log_every, *log)
 
 
-def simulate_many(items: Sequence[Scenario]) -> list[SimulationResult]:
+def simulate_many(scenarios: Sequence[Scenario]) -> list[SimulationResult]:
     """Run scenarios of one :func:`structure`; the same results as :func:`simulate` of each,
     bit for bit, in order. From :data:`MIN_LANES` scenarios on they advance together as the
     lanes of one call of the lockstep kernel (:mod:`spacerobot.planar._lockstep`), else one
     by one."""
+    items = scenarios
     if len(items) < MIN_LANES:
         return [simulate(s) for s in items]
     if len({structure(s) for s in items}) != 1:

@@ -21,12 +21,15 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["PlanarRobot", "paper2015", "planar_robot"]
+__all__ = ["PAPER_Q0", "PlanarRobot", "paper2015", "planar_robot"]
+
+PAPER_Q0 = (0.0, 0.0, 0.0, math.pi / 4, 2 * math.pi / 3)
+"""The paper robot's start ``[x0, y0, theta0, q1, q2]`` (m, rad; spec section 5.3)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -71,6 +74,9 @@ class PlanarRobot:
     mount_angle: float = 0.0
     name: str = "planar"
 
+    #: The engine that runs this robot (:func:`spacerobot.engines.engine_for`).
+    ENGINE: ClassVar[str] = "spacerobot.planar"
+
     def __post_init__(self) -> None:
         for field in ("link_masses", "link_inertias", "a", "b"):
             object.__setattr__(self, field, _as_tuple(field, getattr(self, field)))
@@ -85,6 +91,12 @@ class PlanarRobot:
         """n, the number of revolute joints."""
         n: int = self._n  # type: ignore[attr-defined]
         return n
+
+    @property
+    def n_bodies(self) -> int:
+        """n + 1, the number of rigid bodies (base included)."""
+        n: int = self._n  # type: ignore[attr-defined]
+        return n + 1
 
     @property
     def n_coordinates(self) -> int:

@@ -26,7 +26,7 @@ Design specification, sections 1.5, 1.6 and 1.10; Zhang et al. (2015), eq. (1).
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -40,8 +40,9 @@ from spacerobot.planar.dynamics import (
     zero_momentum_base_velocity,
 )
 from spacerobot.planar.model import PlanarRobot
-from spacerobot.plant import PlantResult, TorqueFunction, sample_steps
+from spacerobot.plant import TorqueFunction, sample_steps
 from spacerobot.simulation._shared import vector
+from spacerobot.simulation.result import PlantResult
 
 __all__ = ["simulate_plant"]
 
@@ -269,6 +270,19 @@ def _result(
     )
 
 
+def _options(options: dict[str, Any]) -> tuple[str, float, float]:
+    """``method``, ``rtol``, ``atol`` of a planar plant run (an unknown option refused)."""
+    unknown = sorted(set(options) - {"method", "rtol", "atol"})
+    if unknown:
+        raise ValueError(
+            f"{unknown[0]}: not an option of a planar robot's plant (method, rtol, atol)"
+        )
+    method = options.get("method", "rk4")
+    if method not in _METHODS:
+        raise ValueError(f"method: expected one of {_METHODS}, got {method!r}")
+    return method, options.get("rtol", 1e-10), options.get("atol", 1e-12)
+
+
 def simulate_plant(
     robot: PlanarRobot,
     tau: ArrayLike | TorqueFunction | None,
@@ -278,10 +292,8 @@ def simulate_plant(
     qd0: ArrayLike | None = None,
     t_final: float,
     dt: float = 1e-3,
-    method: Literal["rk4", "adaptive"] = "rk4",
-    rtol: float = 1e-10,
-    atol: float = 1e-12,
     log_every: int = 1,
+    **options: Any,
 ) -> PlantResult:
     """Simulate the free-floating robot (base unactuated) under joint torques.
 
@@ -303,12 +315,11 @@ def simulate_plant(
         End time in s; a whole number of steps of ``dt`` (1e-9 relative).
     dt : float, optional
         RK4 step and sampling interval in s (default 1e-3).
-    method : {"rk4", "adaptive"}, optional
-        Fixed-step classic RK4 (default) or DOP853 at ``rtol``/``atol`` (the reference).
-    rtol, atol : float, optional
-        Tolerances of the adaptive method (default 1e-10, 1e-12).
     log_every : int, optional
         Keep every ``log_every``-th step (the final step is always kept). Default 1.
+    **options
+        ``method``: "rk4" (fixed-step classic RK4, default) or "adaptive" (DOP853 at
+        ``rtol``/``atol``, default 1e-10 and 1e-12: the reference). Any other is refused.
 
     Returns
     -------
@@ -325,8 +336,7 @@ def simulate_plant(
     ----------
     Spec sections 1.5, 1.6 and 1.10.
     """
-    if method not in _METHODS:
-        raise ValueError(f"method: expected one of {_METHODS}, got {method!r}")
+    method, rtol, atol = _options(options)
     steps = sample_steps(t_final, dt, log_every)
     x0 = _initial_state(robot, q0, qd_m0, qd0)
     torque = _torque(robot, tau)

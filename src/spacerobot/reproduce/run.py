@@ -7,7 +7,7 @@ for the target only when complete (:func:`spacerobot.folders.write_results`), so
 run never leaves a half-written folder under the target name, and a folder holding files
 spacerobot did not write is never replaced without ``force``. While the cases run, a child
 process compiles (or, from a warm cache, loads) the verdict stage's lockstep kernels on the
-other core (:mod:`spacerobot.simulation.precompile`).
+other core (:mod:`spacerobot.simulation.background`).
 
 Output layout::
 
@@ -46,7 +46,7 @@ from spacerobot.reproduce.cases import PAPER_CASE_IDS, CaseSpec, case_specs, gai
 from spacerobot.reproduce.figures import FigureJob
 from spacerobot.reproduce.parameters import parameter_rows
 from spacerobot.reproduce.progress import Progress
-from spacerobot.simulation import precompile
+from spacerobot.simulation import background
 from spacerobot.simulation.result import SimulationResult
 from spacerobot.simulation.runner import simulate
 
@@ -58,6 +58,9 @@ Array = NDArray[np.float64]
 SIM_THREADS = 2
 #: How long the verdict stage waits for the background compile (it takes about a minute).
 PRECOMPILE_WAIT_S = 600.0
+#: The planar kernel families the verdict stage uses, all compiled by one child (see
+#: :mod:`spacerobot.planar.precompile`: a second child would compile the shared parts again).
+_KERNEL_GROUPS = (("exact", "filter", "baseline"),)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -446,7 +449,9 @@ def run(
     bar = Progress(_n_steps(len(specs)), enabled=progress)
 
     def fill(tmp: Path) -> None:
-        with precompile.in_background() as kernels:  # the verdict stage's, on the other core
+        with background.in_background(
+            "planar", _KERNEL_GROUPS
+        ) as kernels:  # the verdict stage's, on the other core
             outputs = _Outputs(tmp, settings, specs)
             finished: dict[str, _Run] = {}
             _execute(specs, outputs.tasks(finished), finished, bar)

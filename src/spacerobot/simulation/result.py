@@ -20,32 +20,19 @@ import numpy as np
 from numpy.typing import NDArray
 
 from spacerobot.analysis.metrics import METRIC_KEYS, tracking_metrics
+from spacerobot.engines import engine, engine_for
 from spacerobot.simulation.scenario import Scenario
 
-__all__ = ["GAMMA_KEYS", "SPATIAL_KEYS", "SimulationResult", "metric_names", "run_metrics"]
+__all__ = ["PlantResult", "SimulationResult", "metric_names", "run_metrics"]
 
 Array = NDArray[np.float64]
 
-#: The L2-gain keys of planar runs (lambda = 1, mu = 1e-3, over the whole run; the ``ls_z1``
-#: variant has the output y = z1 alone).
-GAMMA_KEYS = ("gamma_star_ls", "gamma_star_resid", "gamma_star_taud", "gamma_star_ls_z1")
-#: Extra keys of spatial runs.
-SPATIAL_KEYS = (
-    "rms_z1_second_half",
-    "max_base_attitude_deg",
-    "final_base_attitude_deg",
-    "max_tool_attitude_error_deg",
-    "min_sigma_min",
-    "quaternion_norm_drift",
-)
-
 
 def metric_names(kind: str) -> tuple[str, ...]:
-    """Every metric key of a run of a ``"planar"`` or ``"spatial"`` robot."""
-    extra = (
-        (*GAMMA_KEYS, "gamma_mu", "W1_ls_fro2", "W2_ls_fro2") if kind == "planar" else SPATIAL_KEYS
-    )
-    return (*METRIC_KEYS, *extra, "final_time", "status")
+    """Every metric key of a run of a ``"planar"`` or ``"spatial"`` robot: the common ones,
+    the engine's own (:attr:`spacerobot.engines.Engine.METRIC_KEYS`), ``final_time`` and
+    ``status``."""
+    return (*METRIC_KEYS, *engine(kind).METRIC_KEYS, "final_time", "status")
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -140,11 +127,10 @@ def run_metrics(scenario: Scenario, data: Mapping[str, Array], status: str) -> d
     Returns
     -------
     dict
-        :func:`~spacerobot.analysis.metrics.tracking_metrics` of the position error, plus, for
-        planar runs, ``gamma_star_ls``, ``gamma_star_resid``, ``gamma_star_taud``,
-        ``gamma_star_ls_z1`` (the ls variant with y = z1 alone) and the ridge fit's
-        ``gamma_mu``, ``W1_ls_fro2``, ``W2_ls_fro2``; for spatial runs
-        :data:`SPATIAL_KEYS`; and ``final_time`` and ``status``.
+        :func:`~spacerobot.analysis.metrics.tracking_metrics` of the position error, plus the
+        engine's metrics (:meth:`spacerobot.engines.Engine.metrics`: for planar runs the
+        L2-gain index gamma* in its variants, for spatial runs the base attitude and the
+        singular-value margin), and ``final_time`` and ``status``.
     """
     t = data["t"]
     if t.size < 2:
@@ -160,42 +146,119 @@ def run_metrics(scenario: Scenario, data: Mapping[str, Array], status: str) -> d
             com=data["center_of_mass"],
         )
     )  # fmt: skip
-    out.update(_gamma(data) if scenario.kind == "planar" else _spatial(scenario, data))
+    out.update(engine_for(scenario).metrics(scenario, data))
     out["final_time"] = float(t[-1])
     out["status"] = status
     return out
 
 
-def _gamma(d: Mapping[str, Array]) -> dict[str, Any]:
-    from spacerobot.analysis.gamma import gamma_star
+@dataclasses.dataclass(frozen=True, eq=False)
+class PlantResult:
+    """Time series and invariants of one plant run (read-only arrays, T samples).
 
-    if "theta" not in d or not np.all(np.isfinite(d["theta"])):
-        return dict.fromkeys(GAMMA_KEYS)
-    rep = gamma_star(
-        d["t"], d["z1"], d["z2"], d["tau_d"], d["theta"], d["f1"], d["f2"],
-        d["f1_hat"], d["f2_hat"],
-    )  # fmt: skip
-    return {
-        "gamma_star_ls": rep.ls,
-        "gamma_star_resid": rep.resid,
-        "gamma_star_taud": rep.taud,
-        "gamma_star_ls_z1": rep.ls_z1,
-        "gamma_mu": rep.mu,
-        "W1_ls_fro2": rep.W1_ls_fro2,
-        "W2_ls_fro2": rep.W2_ls_fro2,
-    }
+    Parameters
+    ----------
+    t : ndarray, shape (T,)
+        Sample times in s: ``k dt`` at every ``log_every``-th step and at the final step.
+    q, qd : ndarray, shape (T, nq) and (T, nv)
+        Generalized coordinates and velocities (spatial: unit base quaternion; ``qd`` is v).
+    tau : ndarray, shape (T, n)
+        Joint torques applied at the samples (N m).
+    linear_momentum : ndarray, shape (T, 2) or (T, 3)
+        P (kg m/s), world frame.
+    angular_momentum : ndarray, shape (T,) or (T, 3)
+        L_O about the world origin (kg m^2/s).
+    center_of_mass : ndarray, shape (T, 2) or (T, 3)
+        r_G (m).
+    kinetic_energy : ndarray, shape (T,)
+        T (J).
+    total_mass : float
+        M, the robot's mass in kg.
+    status : int
+        0: reached ``t_final``; -1: stopped early (non-finite state or integrator failure),
+        the arrays then end at the last good sample.
+    message : str
+        What happened, in words.
+    nfev : int
+        Number of evaluations of the dynamics (right-hand side).
+    method : {"rk4", "adaptive"}
+        The integrator used.
+    quaternion_norm : ndarray, shape (T,), optional
+        Spatial robots: ``|quat0|`` of the stored configurations.
 
+    References
+    ----------
+    Spec sections 1.6 (invariants) and 1.10 (what to monitor).
+    """
 
-def _spatial(s: Scenario, d: Mapping[str, Array]) -> dict[str, Any]:
-    t = d["t"]
-    half = t >= 0.5 * s.t_final
-    e = np.linalg.norm(d["z1"][:, :3], axis=1)
-    att = np.clip(np.linalg.norm(d["attitude_error"], axis=1), 0.0, 1.0)
-    return {
-        "rms_z1_second_half": float(np.sqrt(np.mean(e[half] ** 2))) if half.any() else None,
-        "max_base_attitude_deg": float(np.degrees(d["base_attitude_angle"].max())),
-        "final_base_attitude_deg": float(np.degrees(d["base_attitude_angle"][-1])),
-        "max_tool_attitude_error_deg": float(np.degrees(np.arcsin(att).max())),
-        "min_sigma_min": float(d["sigma_min"].min()),
-        "quaternion_norm_drift": float(np.abs(d["quaternion_norm"] - 1.0).max()),
-    }
+    t: Array
+    q: Array
+    qd: Array
+    tau: Array
+    linear_momentum: Array
+    angular_momentum: Array
+    center_of_mass: Array
+    kinetic_energy: Array
+    total_mass: float
+    status: int
+    message: str
+    nfev: int
+    method: str = "rk4"
+    quaternion_norm: Array | None = None
+
+    def __post_init__(self) -> None:
+        for field in dataclasses.fields(self):
+            value = getattr(self, field.name)
+            if isinstance(value, np.ndarray):
+                value.setflags(write=False)
+
+    @property
+    def v(self) -> Array:
+        """The generalized velocities, the same array as ``qd``."""
+        return self.qd
+
+    @property
+    def success(self) -> bool:
+        """Whether the run reached ``t_final``."""
+        return self.status == 0
+
+    @property
+    def center_of_mass_velocity(self) -> Array:
+        """``P(0) / M``, the constant CoM velocity of the exact motion (m/s)."""
+        out: Array = self.linear_momentum[0] / self.total_mass
+        return out
+
+    @property
+    def linear_momentum_drift(self) -> float:
+        """``max_t |P(t) - P(0)|`` in kg m/s."""
+        return float(np.linalg.norm(self.linear_momentum - self.linear_momentum[0], axis=1).max())
+
+    @property
+    def angular_momentum_drift(self) -> float:
+        """``max_t |L_O(t) - L_O(0)|`` in kg m^2/s."""
+        dl = self.angular_momentum - self.angular_momentum[0]
+        return float((np.abs(dl) if dl.ndim == 1 else np.linalg.norm(dl, axis=1)).max())
+
+    @property
+    def momentum_drift(self) -> float:
+        """The larger of :attr:`linear_momentum_drift` (kg m/s) and
+        :attr:`angular_momentum_drift` (kg m^2/s): a single pass/fail figure in mixed units."""
+        return max(self.linear_momentum_drift, self.angular_momentum_drift)
+
+    @property
+    def com_drift(self) -> float:
+        """``max_t |r_G(t) - r_G(0) - P(0) t / M|`` in m (zero for the exact dynamics)."""
+        line = self.center_of_mass[0] + np.outer(self.t - self.t[0], self.center_of_mass_velocity)
+        return float(np.linalg.norm(self.center_of_mass - line, axis=1).max())
+
+    @property
+    def energy_drift(self) -> float:
+        """``max_t |T(t) - T(0)|`` in J (conserved only when no torque acts)."""
+        return float(np.abs(self.kinetic_energy - self.kinetic_energy[0]).max())
+
+    @property
+    def quaternion_drift(self) -> float:
+        """Spatial robots: ``max_t | |quat0(t)| - 1 |``."""
+        if self.quaternion_norm is None:
+            raise ValueError("quaternion_drift: a planar robot has no base quaternion")
+        return float(np.abs(self.quaternion_norm - 1.0).max())

@@ -1,8 +1,8 @@
 """One verb to simulate a closed-loop scenario of any robot: :func:`simulate` (and
 :func:`simulate_batch`).
 
-The type of the scenario's robot picks the engine, once per run: :mod:`spacerobot.planar.engine`
-for a :class:`~spacerobot.planar.model.PlanarRobot`, :mod:`spacerobot.spatial.engine` for a
+The scenario's robot names its engine (:func:`spacerobot.engines.engine_for`): the planar one
+for a :class:`~spacerobot.planar.model.PlanarRobot`, the spatial one for a
 :class:`~spacerobot.spatial.model.SpatialRobot`. Both return a
 :class:`~spacerobot.simulation.result.SimulationResult`; a run that meets a singularity, a NaN,
 divergence or an aborting torque limit returns its status with the data up to that point and
@@ -11,24 +11,23 @@ never raises.
 
 from __future__ import annotations
 
-import importlib
 from collections.abc import Callable, Iterable, Sequence
-from types import ModuleType
 from typing import Any
 
-from spacerobot.planar.model import PlanarRobot
+from spacerobot._validate import shown
+from spacerobot.engines import Engine, engine_for
 from spacerobot.simulation.result import SimulationResult
 from spacerobot.simulation.scenario import Scenario
 
 __all__ = ["engine_of", "simulate", "simulate_batch"]
 
 
-def engine_of(scenario: Scenario) -> ModuleType:
-    """The engine module that runs ``scenario`` (imported on first use)."""
+def engine_of(scenario: Scenario) -> Engine:
+    """The engine that runs ``scenario`` (:func:`spacerobot.engines.engine_for`); refuses
+    anything but a Scenario."""
     if not isinstance(scenario, Scenario):
-        raise ValueError(f"scenario: expected a Scenario, got {scenario!r}")
-    name = "planar" if isinstance(scenario.robot, PlanarRobot) else "spatial"
-    return importlib.import_module(f"spacerobot.{name}.engine")
+        raise ValueError(f"scenario: expected a Scenario, got {shown(scenario)}")
+    return engine_for(scenario.robot)
 
 
 def simulate(scenario: Scenario) -> SimulationResult:
@@ -45,8 +44,7 @@ def simulate(scenario: Scenario) -> SimulationResult:
         Never raises for runtime faults: singularities, NaNs, divergence and an aborting torque
         limit come back as a status with the data up to that point.
     """
-    result: SimulationResult = engine_of(scenario).simulate(scenario)
-    return result
+    return engine_of(scenario).simulate(scenario)
 
 
 def simulate_batch(
@@ -85,18 +83,20 @@ def simulate_batch(
     items = list(scenarios)
     results: list[SimulationResult | None] = [None] * len(items)
     groups: dict[tuple[Any, ...], list[int]] = {}
+    engines: dict[str, Engine] = {}
     for i, s in enumerate(items):
         engine = engine_of(s)
-        groups.setdefault((engine.__name__, *engine.structure(s)), []).append(i)
+        engines[engine.KIND] = engine
+        groups.setdefault((engine.KIND, *engine.structure(s)), []).append(i)
     n_threads = _thread_count(threads)
-    jobs: list[tuple[ModuleType, Sequence[int]]] = []
+    jobs: list[tuple[Engine, Sequence[int]]] = []
     for key, idx in groups.items():
-        engine = importlib.import_module(key[0])
+        engine = engines[key[0]]
         size = chunk if chunk is not None else _batch_size(engine, len(idx), n_threads)
         jobs.extend((engine, idx[start : start + size]) for start in range(0, len(idx), size))
     jobs.sort(key=lambda job: len(job[1]), reverse=True)  # the longest first: balance
 
-    def run(job: tuple[ModuleType, Sequence[int]]) -> list[SimulationResult]:
+    def run(job: tuple[Engine, Sequence[int]]) -> list[SimulationResult]:
         engine, part = job
         out: list[SimulationResult] = engine.simulate_many([items[i] for i in part])
         return out
@@ -118,7 +118,7 @@ def _thread_count(threads: int | None) -> int:
     return max(1, int(numba.config.NUMBA_NUM_THREADS))  # type: ignore[attr-defined]
 
 
-def _batch_size(engine: ModuleType, group: int, threads: int) -> int:
+def _batch_size(engine: Engine, group: int, threads: int) -> int:
     """Runs per batch for a group of ``group`` runs of one structure: the engine's lanes, or
     fewer so that every thread gets a batch; 1 where a batch per thread would be too small
     for the engine's batched kernel (``MIN_LANES``), so that the runs spread over the

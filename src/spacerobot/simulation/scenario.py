@@ -16,20 +16,23 @@ Design specification, sections 2.8 (integration) and 5.3 (initial conditions).
 from __future__ import annotations
 
 import dataclasses
-import math
 from typing import Any
 
 from spacerobot import _validate as check
-from spacerobot._arrays import MIN_QUATERNION_NORM
 from spacerobot.control.controllers import Controller
 from spacerobot.disturbances import ActuatorFault, Disturbance
-from spacerobot.planar.model import PlanarRobot
+from spacerobot.engines import Engine, engine_for
 from spacerobot.references import Reference
 
-__all__ = ["MAX_RUN_BYTES", "MAX_STEPS", "PAPER_Q0", "TASKS", "InitialCondition", "Scenario"]
-
-PAPER_Q0 = (0.0, 0.0, 0.0, math.pi / 4, 2 * math.pi / 3)
-"""The paper robot's start ``[x0, y0, theta0, q1, q2]`` (spec section 5.3)."""
+__all__ = [
+    "MAX_RUN_BYTES",
+    "MAX_STEPS",
+    "TASKS",
+    "InitialCondition",
+    "Scenario",
+    "check_memory",
+    "numbers",
+]
 #: Most RK4 steps of one run.
 MAX_STEPS = 4_000_000
 #: Most memory one run may take for its log and its stage tables, bytes (checked up front).
@@ -72,12 +75,12 @@ class InitialCondition:
         for field in ("q0", "qd_m0"):
             value = getattr(self, field)
             if value is not None:
-                check.set_field(self, field, _numbers(f"initial_condition.{field}", value))
+                check.set_field(self, field, numbers(f"initial_condition.{field}", value))
         if self.kind == "explicit" and self.qd_m0 is None:
             raise ValueError("initial_condition.qd_m0: required when kind = 'explicit'")
 
 
-def _numbers(field: str, value: Any) -> tuple[float, ...]:
+def numbers(field: str, value: Any) -> tuple[float, ...]:
     """A tuple of finite floats (booleans, None and NaN refused), naming ``field``."""
     try:
         items = list(value)
@@ -161,23 +164,22 @@ class Scenario:
     home: tuple[float, ...] | None = None
     desired_attitude: tuple[float, ...] | None = None
 
+    start_note: str | None = dataclasses.field(default=None, init=False, repr=False, compare=False)
+
     def __post_init__(self) -> None:
-        _validate_common(self)
-        if self.kind == "planar":
-            _validate_planar(self)
-        else:
-            _validate_spatial(self)
-        _check_memory(self)
-        q0 = _start(self)
+        engine = _validate_common(self)
+        engine.check(self)
+        q0, note = engine.start(self)
         if q0 != self.initial_condition.q0:
             check.set_field(
                 self, "initial_condition", dataclasses.replace(self.initial_condition, q0=q0)
             )
+        check.set_field(self, "start_note", note)
 
     @property
     def kind(self) -> str:
-        """ "planar" or "spatial", from the type of the robot."""
-        return "planar" if isinstance(self.robot, PlanarRobot) else "spatial"
+        """ "planar" or "spatial", from the type of the robot (its engine's kind)."""
+        return engine_for(self.robot).KIND
 
     @property
     def n_steps(self) -> int:
@@ -193,11 +195,9 @@ class Scenario:
 # --------------------------------------------------------------------------- checks
 
 
-def _validate_common(s: Scenario) -> None:
-    from spacerobot.spatial.model import SpatialRobot
-
-    if not isinstance(s.robot, PlanarRobot | SpatialRobot):
-        raise ValueError(f"robot: expected a PlanarRobot or a SpatialRobot, got {s.robot!r}")
+def _validate_common(s: Scenario) -> Engine:
+    """The checks every engine shares; returns the engine of the scenario's robot."""
+    engine = engine_for(s.robot)
     if type(s.true_robot) is not type(s.robot):
         raise ValueError("true_robot: must be the same kind of robot as robot")
     if not isinstance(s.controller, Controller):
@@ -245,123 +245,12 @@ def _validate_common(s: Scenario) -> None:
             raise ValueError(f"faults[{i}]: expected an ActuatorFault, got {f!r}")
         if not 0 <= f.joint < n:
             raise ValueError(f"faults[{i}].joint: {f.joint} is not a joint index in 0..{n - 1}")
+    return engine
 
 
-def _validate_planar(s: Scenario) -> None:
-    from spacerobot.planar.layout import check_controller
-
-    n = s.robot.n_joints
-    if s.true_robot.n_joints != n:
-        raise ValueError(f"true_robot: has {s.true_robot.n_joints} joints, robot has {n}")
-    if n < 2:
-        raise ValueError("robot: end-effector tracking in the plane needs at least 2 joints")
-    check_controller(s.controller)
-    if s.reference.dim != 2:
-        raise ValueError(
-            f"reference: a planar robot needs a planar reference, got {s.reference.name!r}"
-        )
-    for field in ("frame", "task_joints", "home", "desired_attitude"):
-        if getattr(s, field) is not None:
-            raise ValueError(f"{field}: applies to spatial robots only; leave it out")
-    if s.task != "position":
-        raise ValueError("task: applies to spatial robots only; leave it out")
-    q0 = s.initial_condition.q0
-    if q0 is None:
-        if n != 2:
-            raise ValueError(
-                f"initial_condition.q0: required for a {n}-joint robot ({3 + n} values "
-                f"[x0, y0, theta0, q1..q{n}])"
-            )
-    elif len(q0) != 3 + n:
-        raise ValueError(
-            f"initial_condition.q0: needs {3 + n} values [x0, y0, theta0, q1..q{n}], got {len(q0)}"
-        )
-
-
-def _validate_spatial(s: Scenario) -> None:
-    from spacerobot.spatial.layout import check_controller
-
-    n = s.robot.n_joints
-    if (
-        s.true_robot.n_joints != n
-        or s.true_robot.parents != s.robot.parents
-        or s.true_robot.mimic != s.robot.mimic
-    ):
-        raise ValueError("true_robot: must have the nominal robot's tree (and its mimic joints)")
-    check_controller(s.controller)
-    s.robot.frame_id(s.frame)
-    if s.task not in TASKS:
-        raise ValueError(f"task: unknown {s.task!r}; choose one of {tuple(TASKS)}")
-    if s.reference.dim != 3:
-        raise ValueError(
-            f"reference: a spatial robot needs a 3-D reference, got {s.reference.name!r}"
-        )
-    if s.task_joints is not None:
-        try:
-            tj = tuple(check.index("task_joints", j) for j in s.task_joints)
-        except TypeError:
-            raise ValueError(
-                f"task_joints: expected joint indices, got {s.task_joints!r}"
-            ) from None
-        if not tj or len(set(tj)) != len(tj) or not all(0 <= j < n for j in tj):
-            raise ValueError(f"task_joints: expected distinct joint indices in 0..{n - 1}")
-        if len(tj) < s.task_dim:
-            raise ValueError(f"task_joints: the {s.task} task needs at least {s.task_dim} joints")
-        check.set_field(s, "task_joints", tj)
-    for field, size in (("home", n), ("desired_attitude", 9)):
-        value = getattr(s, field)
-        if value is not None:
-            tup = _numbers(field, value)
-            if len(tup) != size:
-                raise ValueError(f"{field}: expected {size} finite numbers, got {len(tup)}")
-            check.set_field(s, field, tup)
-    q0 = s.initial_condition.q0
-    if q0 is not None:
-        if len(q0) != s.robot.nq:
-            raise ValueError(f"initial_condition.q0: needs {s.robot.nq} values, got {len(q0)}")
-        norm = math.sqrt(sum(v * v for v in q0[3:7]))
-        if not norm >= MIN_QUATERNION_NORM:
-            raise ValueError(
-                f"initial_condition.q0: the base quaternion q0[3:7] is zero (norm {norm:.3g}); "
-                "give a unit quaternion (x, y, z, w), e.g. [0, 0, 0, 1]"
-            )
-    if s.log_weights:
-        raise ValueError("log_weights: applies to planar robots only; leave it out")
-
-
-def _start(s: Scenario) -> tuple[float, ...]:
-    """The initial configuration with the defaults filled in (and a unit base quaternion)."""
-    q0 = s.initial_condition.q0
-    if s.kind == "planar":
-        return PAPER_Q0 if q0 is None else q0
-    if q0 is None:
-        from spacerobot.spatial.closed_form import start_configuration
-
-        return start_configuration(
-            s.robot, s.home, frame=s.frame, task_joints=s.task_joints,
-            threshold=s.singularity_threshold,
-        )[0]  # fmt: skip
-    import numpy as np
-
-    arr = np.array(q0)
-    arr[3:7] /= np.linalg.norm(arr[3:7])
-    return tuple(float(v) for v in arr)
-
-
-def _check_memory(s: Scenario) -> None:
-    """Refuse a run whose log and stage tables would not fit, before anything is allocated."""
-    n = s.robot.n_joints
-    if s.kind == "planar":
-        from spacerobot.planar import layout
-
-        L = layout.network_size(s.controller, n)
-        width = layout.log_layout(n, L, s.log_theta and L > 0, s.log_weights and L > 0)[2]
-        table = 4 * 2 + 3 * n
-    else:
-        from spacerobot.spatial import layout as spatial_layout
-
-        width = spatial_layout.log_width(n, s.task_dim)
-        table = 4 * 3 + 3 * n
+def check_memory(s: Scenario, width: int, table: int) -> None:
+    """Refuse a run whose log (``width`` columns a sample) and stage tables (``table``
+    columns a stage) would not fit, before anything is allocated (an engine's check)."""
     rows = s.n_steps // s.log_every + 1
     need = 8 * (rows * width + (2 * s.n_steps + 1) * table)
     if need > MAX_RUN_BYTES:

@@ -21,11 +21,20 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["START_BENDS", "START_MARGIN", "frame_pose", "position_sigma_min", "start_configuration"]
+__all__ = [
+    "START_BENDS",
+    "START_MARGIN",
+    "center_of_mass",
+    "frame_pose",
+    "position_sigma_min",
+    "start_configuration",
+]
 
 from spacerobot.spatial._packing import G_A as _G_A
 from spacerobot.spatial._packing import G_B as _G_B
+from spacerobot.spatial._packing import G_C as _G_C
 from spacerobot.spatial._packing import G_K as _G_K
+from spacerobot.spatial._packing import G_M as _G_M
 from spacerobot.spatial._packing import G_P as _G_P
 from spacerobot.spatial._packing import G_R as _G_R
 from spacerobot.spatial._packing import REVOLUTE as _REVOLUTE
@@ -78,16 +87,22 @@ def _bodies(robot: Any, q: Sequence[float]) -> list[tuple[list[float], list[floa
     return out
 
 
-def frame_pose(robot: Any, q: Sequence[float], frame: str | None = None) -> NDArray[np.float64]:
-    """World placement (4, 4) of a frame (default the first end-effector) at one q (7 + n,)
-    (the coordinates: a robot's mimic followers are set from their masters first)."""
-    _, _, frames = robot.packed
+def _tree_configuration(robot: Any, q: Sequence[float]) -> list[float]:
+    """The tree's configuration of coordinates q (a robot's mimic followers set from their
+    masters), as floats."""
     if robot.coupled:
         from spacerobot.spatial.model import tree_states
 
         QT, _ = tree_states(robot, np.asarray(q, dtype=np.float64).reshape(1, -1), np.zeros((1, 0)))
         q = QT[0]
-    qs = [float(v) for v in q]
+    return [float(v) for v in q]
+
+
+def frame_pose(robot: Any, q: Sequence[float], frame: str | None = None) -> NDArray[np.float64]:
+    """World placement (4, 4) of a frame (default the first end-effector) at one q (7 + n,)
+    (the coordinates: a robot's mimic followers are set from their masters first)."""
+    _, _, frames = robot.packed
+    qs = _tree_configuration(robot, q)
     f = robot.frame_id(frame)
     fr = [float(x) for x in frames[f]]
     R, p = _bodies(robot, qs)[int(fr[0])]
@@ -98,6 +113,21 @@ def frame_pose(robot: Any, q: Sequence[float], frame: str | None = None) -> NDAr
         T[r, 3] = (p[r] + R[3 * r] * fr[10] + R[3 * r + 1] * fr[11] + R[3 * r + 2] * fr[12]) + qs[r]
     T[3, 3] = 1.0
     return T
+
+
+def center_of_mass(robot: Any, q: Sequence[float]) -> NDArray[np.float64]:
+    """System centre of mass (3,) in the world frame at one configuration q (7 + n,)."""
+    _, geom, _ = robot.packed
+    qs = _tree_configuration(robot, q)
+    total = 0.0
+    acc = [0.0, 0.0, 0.0]
+    for (R, p), g in zip(_bodies(robot, qs), geom, strict=True):
+        m = float(g[_G_M])
+        c = [float(g[_G_C + k]) for k in range(3)]
+        for r in range(3):
+            acc[r] += m * (p[r] + R[3 * r] * c[0] + R[3 * r + 1] * c[1] + R[3 * r + 2] * c[2])
+        total += m
+    return np.array([acc[r] / total + qs[r] for r in range(3)])
 
 
 # The bends tried, in order, where the neutral configuration is singular for the task:

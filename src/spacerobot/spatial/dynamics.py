@@ -161,12 +161,12 @@ def mass_matrix(robot: SpatialRobot, q: ArrayLike) -> Array:
     return _out(H, single)
 
 
-def nonlinear_terms(robot: SpatialRobot, q: ArrayLike, v: ArrayLike) -> Array:
+def nonlinear_terms(robot: SpatialRobot, q: ArrayLike, qd: ArrayLike) -> Array:
     """Coriolis, centrifugal and gyroscopic terms c(q, v) (RNEA at zero acceleration).
 
     Parameters
     ----------
-    v : array_like, shape (6+n,) or (N, 6+n)
+    qd : array_like, shape (6+n,) or (N, 6+n)
 
     Returns
     -------
@@ -178,7 +178,7 @@ def nonlinear_terms(robot: SpatialRobot, q: ArrayLike, v: ArrayLike) -> Array:
     """
     Q, single = _states(robot, q)
     tree, geom, _ = robot.packed
-    QT, VT = _tree(robot, Q, _rows("v", v, Q.shape[0], robot.nv))
+    QT, VT = _tree(robot, Q, _rows("qd", qd, Q.shape[0], robot.nv))
     C = np.empty(VT.shape)
     _k.batch_bias(tree, geom, QT, VT, C)
     if robot.coupled:
@@ -197,7 +197,7 @@ def _aba_one_compiled() -> None:
         _ABA_ONE_READY = True
 
 
-def forward_dynamics(robot: SpatialRobot, q: ArrayLike, v: ArrayLike, tau: ArrayLike) -> Array:
+def forward_dynamics(robot: SpatialRobot, q: ArrayLike, qd: ArrayLike, tau: ArrayLike) -> Array:
     """Accelerations dv/dt of the free-floating robot under joint forces, base unactuated.
 
     Solves ``H(q) dv/dt + c(q, v) = [0 (6), tau]`` with the articulated-body algorithm, O(n);
@@ -206,7 +206,7 @@ def forward_dynamics(robot: SpatialRobot, q: ArrayLike, v: ArrayLike, tau: Array
     Parameters
     ----------
     q : array_like, shape (7+n,) or (N, 7+n)
-    v : array_like, shape (6+n,) or (N, 6+n)
+    qd : array_like, shape (6+n,) or (N, 6+n)
     tau : array_like, shape (n,) or (N, n)
         Joint torques (N m) or forces (N, prismatic joints).
 
@@ -229,25 +229,25 @@ def forward_dynamics(robot: SpatialRobot, q: ArrayLike, v: ArrayLike, tau: Array
         if _ABA_ONE_READY:
             out = np.empty(fast[2])
             try:
-                if _k.aba_one(fast[0], fast[1], q, v, tau, out):
+                if _k.aba_one(fast[0], fast[1], q, qd, tau, out):
                     return out
             except TypeError:
                 pass
         elif (
-            type(q) is _ND and type(v) is _ND and type(tau) is _ND
-            and q.dtype is _F8 and v.dtype is _F8 and tau.dtype is _F8
-            and q.ndim == v.ndim == tau.ndim == 1 and q.flags.c_contiguous
-            and v.flags.c_contiguous and tau.flags.c_contiguous
-            and q.flags.writeable and v.flags.writeable and tau.flags.writeable
+            type(q) is _ND and type(qd) is _ND and type(tau) is _ND
+            and q.dtype is _F8 and qd.dtype is _F8 and tau.dtype is _F8
+            and q.ndim == qd.ndim == tau.ndim == 1 and q.flags.c_contiguous
+            and qd.flags.c_contiguous and tau.flags.c_contiguous
+            and q.flags.writeable and qd.flags.writeable and tau.flags.writeable
         ):  # fmt: skip
-            out = np.empty(v.shape[0])
-            ok = _k.aba_one(fast[0], fast[1], q, v, tau, out)
+            out = np.empty(qd.shape[0])
+            ok = _k.aba_one(fast[0], fast[1], q, qd, tau, out)
             _aba_one_compiled()
             if ok:
                 return out
     tree, geom, _ = robot.packed
     Q, single = _states(robot, q)
-    V = _rows("v", v, Q.shape[0], robot.nv)
+    V = _rows("qd", qd, Q.shape[0], robot.nv)
     TAU = _rows("tau", tau, Q.shape[0], robot.n_joints)
     OUT = np.empty((Q.shape[0], robot.nv))
     if robot.coupled:
@@ -331,7 +331,7 @@ def _reduced(
     Q, single = _states(robot, q)
     tree, geom, frames = robot.packed
     n, N, nt = robot.n_joints, Q.shape[0], robot.n_tree_joints
-    VM = np.zeros((N, n)) if v_m is None else _rows("v_m", v_m, N, n)
+    VM = np.zeros((N, n)) if v_m is None else _rows("qd_m", v_m, N, n)
     QT, VMT = Q, VM
     if robot.coupled:
         Gm = robot.coupling_matrix
@@ -391,12 +391,12 @@ def reduced_inertia(robot: SpatialRobot, q: ArrayLike) -> Array:
     return _reduced(robot, q, None, None, False)[1]
 
 
-def reduced_nonlinear_terms(robot: SpatialRobot, q: ArrayLike, v_m: ArrayLike) -> Array:
+def reduced_nonlinear_terms(robot: SpatialRobot, q: ArrayLike, qd_m: ArrayLike) -> Array:
     """Reduced bias ``c* = c_m - H_bm^T H_b^-1 c_b``, c at the zero-momentum base velocity.
 
     Parameters
     ----------
-    v_m : array_like, shape (n,) or (N, n)
+    qd_m : array_like, shape (n,) or (N, n)
         Joint rates.
 
     Returns
@@ -407,10 +407,10 @@ def reduced_nonlinear_terms(robot: SpatialRobot, q: ArrayLike, v_m: ArrayLike) -
     ----------
     Spec section 1.8; the paper's C q_m-dot, eq. (4).
     """
-    return _reduced(robot, q, _given("v_m", v_m), None, True)[2]
+    return _reduced(robot, q, _given("qd_m", qd_m), None, True)[2]
 
 
-def zero_momentum_base_velocity(robot: SpatialRobot, q: ArrayLike, v_m: ArrayLike) -> Array:
+def zero_momentum_base_velocity(robot: SpatialRobot, q: ArrayLike, qd_m: ArrayLike) -> Array:
     """Base velocity ``v_b = -H_b^-1 H_bm v_m`` that makes the total momentum zero.
 
     Returns
@@ -422,20 +422,20 @@ def zero_momentum_base_velocity(robot: SpatialRobot, q: ArrayLike, v_m: ArrayLik
     ----------
     Spec section 1.6.
     """
-    return _reduced(robot, q, _given("v_m", v_m), None, False)[3]
+    return _reduced(robot, q, _given("qd_m", qd_m), None, False)[3]
 
 
 def _invariants(robot: SpatialRobot, q: ArrayLike, v: ArrayLike | None) -> tuple[Array, bool]:
     Q, single = _states(robot, q)
     tree, geom, _ = robot.packed
-    V = np.zeros((Q.shape[0], robot.nv)) if v is None else _rows("v", v, Q.shape[0], robot.nv)
+    V = np.zeros((Q.shape[0], robot.nv)) if v is None else _rows("qd", v, Q.shape[0], robot.nv)
     QT, VT = _tree(robot, Q, V)
     OUT = np.empty((Q.shape[0], 10))
     _k.batch_invariants(tree, geom, QT, VT, OUT)
     return OUT, single
 
 
-def momentum(robot: SpatialRobot, q: ArrayLike, v: ArrayLike) -> tuple[Array, Array]:
+def momentum(robot: SpatialRobot, q: ArrayLike, qd: ArrayLike) -> tuple[Array, Array]:
     """Linear momentum and angular momentum about the world origin, world frame.
 
     Returns
@@ -449,7 +449,7 @@ def momentum(robot: SpatialRobot, q: ArrayLike, v: ArrayLike) -> tuple[Array, Ar
     ----------
     Spec section 1.6 (planar form).
     """
-    OUT, single = _invariants(robot, q, _given("v", v))
+    OUT, single = _invariants(robot, q, _given("qd", qd))
     res = _out(OUT, single)
     return res[..., 0:3].copy(), res[..., 3:6].copy()
 
@@ -465,18 +465,18 @@ def center_of_mass(robot: SpatialRobot, q: ArrayLike) -> Array:
     return _out(OUT, single)[..., 6:9].copy()
 
 
-def kinetic_energy(robot: SpatialRobot, q: ArrayLike, v: ArrayLike) -> Array:
+def kinetic_energy(robot: SpatialRobot, q: ArrayLike, qd: ArrayLike) -> Array:
     """Kinetic energy ``T = 1/2 v^T H v`` in J.
 
     Returns
     -------
     float ndarray, shape () or (N,)
     """
-    OUT, single = _invariants(robot, q, _given("v", v))
+    OUT, single = _invariants(robot, q, _given("qd", qd))
     return _out(OUT, single)[..., 9].copy()
 
 
-def configuration_derivative(robot: SpatialRobot, q: ArrayLike, v: ArrayLike) -> Array:
+def configuration_derivative(robot: SpatialRobot, q: ArrayLike, qd: ArrayLike) -> Array:
     """dq/dt for the velocity v: ``p0' = R0 v0``, ``quat0' = quat0 (x) [w0, 0] / 2``,
     ``q_m' = qd_m``.
 
@@ -488,7 +488,7 @@ def configuration_derivative(robot: SpatialRobot, q: ArrayLike, v: ArrayLike) ->
     ndarray, shape (7+n,) or (N, 7+n)
     """
     Q, single = _states(robot, q)
-    V = _rows("v", v, Q.shape[0], robot.nv)
+    V = _rows("qd", qd, Q.shape[0], robot.nv)
     OUT = np.empty_like(Q)
     _k.batch_configuration_rate(Q, V, OUT)
     return _out(OUT, single)

@@ -23,7 +23,7 @@ Design specification, sections 2.4 to 2.8 and 5.3 (initial conditions).
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -51,11 +51,13 @@ from spacerobot.spatial.dynamics import (
 )
 
 __all__ = [
+    "METRIC_KEYS",
     "MIN_LANES",
     "base_attitude_angle",
     "control_signals",
     "initial_state",
     "lanes",
+    "metrics",
     "simulate",
     "simulate_many",
     "task_jacobian",
@@ -230,6 +232,36 @@ def _series(s: Scenario, log: Array, spans: dict[str, tuple[int, int]]) -> dict[
     return data
 
 
+#: The metric keys this engine adds to the common ones.
+METRIC_KEYS = (
+    "rms_z1_second_half",
+    "max_base_attitude_deg",
+    "final_base_attitude_deg",
+    "max_tool_attitude_error_deg",
+    "min_sigma_min",
+    "quaternion_norm_drift",
+)
+
+
+def metrics(scenario: Scenario, data: Mapping[str, Array]) -> dict[str, Any]:
+    """The spatial run's own metrics (:data:`METRIC_KEYS`): the rms position error over the
+    second half, the base attitude change (largest and final), the tool's largest attitude
+    error, the smallest sigma_min(J0) and the quaternion norm's drift."""
+    s, d = scenario, data
+    t = d["t"]
+    half = t >= 0.5 * s.t_final
+    e = np.linalg.norm(d["z1"][:, :3], axis=1)
+    att = np.clip(np.linalg.norm(d["attitude_error"], axis=1), 0.0, 1.0)
+    return {
+        "rms_z1_second_half": float(np.sqrt(np.mean(e[half] ** 2))) if half.any() else None,
+        "max_base_attitude_deg": float(np.degrees(d["base_attitude_angle"].max())),
+        "final_base_attitude_deg": float(np.degrees(d["base_attitude_angle"][-1])),
+        "max_tool_attitude_error_deg": float(np.degrees(np.arcsin(att).max())),
+        "min_sigma_min": float(d["sigma_min"].min()),
+        "quaternion_norm_drift": float(np.abs(d["quaternion_norm"] - 1.0).max()),
+    }
+
+
 def simulate(scenario: Scenario) -> SimulationResult:
     """Run one spatial scenario with fixed-step RK4 (compiled)."""
     s = scenario
@@ -245,8 +277,9 @@ def simulate(scenario: Scenario) -> SimulationResult:
     return SimulationResult(s, status, message, data, run_metrics(s, data, status), x)
 
 
-def structure(s: Scenario) -> tuple[Any, ...]:
+def structure(scenario: Scenario) -> tuple[Any, ...]:
     """What scenarios must share to run in one compiled batch."""
+    s = scenario
     n, m = s.robot.n_joints, s.task_dim
     return n, m, layout.n_states(s.controller, n, m), s.n_steps, s.log_every
 
@@ -261,9 +294,9 @@ def lanes() -> int:
     return 1
 
 
-def simulate_many(items: Sequence[Scenario]) -> list[SimulationResult]:
+def simulate_many(scenarios: Sequence[Scenario]) -> list[SimulationResult]:
     """Run scenarios of one :func:`structure`, in order (one after the other)."""
-    return [simulate(s) for s in items]
+    return [simulate(s) for s in scenarios]
 
 
 def control_signals(

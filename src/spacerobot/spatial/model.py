@@ -44,12 +44,16 @@ Featherstone (2008), *Rigid Body Dynamics Algorithms*, ch. 4 (kinematic trees); 
 from __future__ import annotations
 
 import dataclasses
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
 
 from spacerobot.spatial import _packing as _k
+from spacerobot.spatial.coupling import coupling as coupling_of
+from spacerobot.spatial.coupling import full_coupling, tree_states
+from spacerobot.spatial.regularity import SingularMassMatrixError, check_regular
+from spacerobot.spatial.tolerances import PSD_TOL, ROT_TOL
 
 __all__ = [
     "JOINT_TYPES",
@@ -63,18 +67,6 @@ __all__ = [
 Array = NDArray[np.float64]
 JOINT_TYPES = ("revolute", "continuous", "prismatic")
 """Joint types inside the tree; ``continuous`` is a revolute joint without limits."""
-
-_ROT_TOL = 1e-9  # orthonormality of joint origins and frame placements
-_PSD_TOL = 1e-12  # relative tolerance on inertia eigenvalues and symmetry
-_SINGULAR_TOL = 1e-12  # relative tolerance of the mass-matrix regularity check
-
-
-class SingularMassMatrixError(ValueError):
-    """The mass matrix of a robot is singular; ``detail`` names the coordinates at fault."""
-
-    def __init__(self, detail: str) -> None:
-        super().__init__(f"masses: the mass matrix is singular: {detail}")
-        self.detail = detail
 
 
 _MIMIC_PHRASES = {
@@ -202,6 +194,9 @@ class SpatialRobot:
     mimic: tuple[tuple[str, str, float, float], ...] = ()
     load_report: LoadReport | None = None
 
+    #: The engine that runs this robot (:func:`spacerobot.engines.engine_for`).
+    ENGINE: ClassVar[str] = "spacerobot.spatial"
+
     def __post_init__(self) -> None:
         _normalise_fields(self)
         _validate(self)
@@ -213,13 +208,11 @@ class SpatialRobot:
         object.__setattr__(self, "_aba_tree", None if self.mimic else (tree, geom, self.nv))
         names = {name: i for i, name in enumerate(self.body_names + self.frame_names)}
         object.__setattr__(self, "_frame_index", names)
-        coordinates, coupling, G, offset = _coupling(self)
+        coordinates, coupling, G, offset = coupling_of(self)
         object.__setattr__(self, "_coordinates", coordinates)
         object.__setattr__(self, "_coupling", coupling)
         object.__setattr__(self, "_G", G)
         object.__setattr__(self, "_offset", offset)
-        from spacerobot.spatial.regularity import check_regular
-
         check_regular(self)
 
     @property
@@ -231,6 +224,30 @@ class SpatialRobot:
     def n_tree_joints(self) -> int:
         """n_t, the number of tree joints (= bodies after the base)."""
         return len(self.parents)
+
+    def scaled(
+        self, mass_factors: Any, inertia_factors: Any, *, name: str | None = None
+    ) -> SpatialRobot:
+        """A copy with each body's mass and rotational inertia multiplied by a factor (base
+        first), named ``name`` (default the same name).
+
+        Parameters
+        ----------
+        mass_factors, inertia_factors : array_like, shape (n_t + 1,)
+            Factors for bodies 0..n_t.
+        """
+        fm = np.asarray(mass_factors, dtype=np.float64)
+        fi = np.asarray(inertia_factors, dtype=np.float64)
+        if fm.shape != (self.n_bodies,) or fi.shape != (self.n_bodies,):
+            raise ValueError(
+                f"mass_factors and inertia_factors need {self.n_bodies} entries (base first)"
+            )
+        return dataclasses.replace(
+            self,
+            masses=self.masses * fm,
+            inertias=self.inertias * fi[:, None, None],
+            name=self.name if name is None else name,
+        )
 
     @property
     def n_bodies(self) -> int:
@@ -391,17 +408,17 @@ def _normalise_mimic(mimic: Any) -> tuple[tuple[str, str, float, float], ...]:
 
 def _check_placement(field: str, T: Array) -> None:
     R = T[:3, :3]
-    if not np.allclose(T[3], [0.0, 0.0, 0.0, 1.0], rtol=0.0, atol=_ROT_TOL):
+    if not np.allclose(T[3], [0.0, 0.0, 0.0, 1.0], rtol=0.0, atol=ROT_TOL):
         raise ValueError(f"{field}: the last row of a homogeneous transform must be [0, 0, 0, 1]")
-    if np.abs(R @ R.T - np.eye(3)).max() > _ROT_TOL or np.linalg.det(R) < 0:
+    if np.abs(R @ R.T - np.eye(3)).max() > ROT_TOL or np.linalg.det(R) < 0:
         raise ValueError(f"{field}: the rotation block is not a proper rotation matrix")
 
 
 def _check_inertia(field: str, I: Array) -> None:
     scale = max(1.0, float(np.abs(I).max()))
-    if np.abs(I - I.T).max() > _PSD_TOL * scale:
+    if np.abs(I - I.T).max() > PSD_TOL * scale:
         raise ValueError(f"{field}: the inertia matrix must be symmetric")
-    if np.linalg.eigvalsh(I).min() < -_PSD_TOL * scale:
+    if np.linalg.eigvalsh(I).min() < -PSD_TOL * scale:
         raise ValueError(f"{field}: the inertia matrix must be positive semi-definite")
 
 
@@ -462,60 +479,6 @@ def _validate_mimic(robot: SpatialRobot) -> None:
 
 
 # --------------------------------------------------------------------------- coupling
-
-
-def _coupling(robot: SpatialRobot) -> tuple[tuple[str, ...], Array, Array, Array]:
-    """(coordinate joint names, kernel table (n_t, 3) or (0, 3), G_m (n_t, n), offset (n_t,))."""
-    n_t = len(robot.parents)
-    follow = {joint: (master, mul, off) for joint, master, mul, off in robot.mimic}
-    coordinates = tuple(j for j in robot.joint_names if j not in follow)
-    index = {name: k for k, name in enumerate(coordinates)}
-    G, offset = np.zeros((n_t, len(coordinates))), np.zeros(n_t)
-    table = np.zeros((n_t, 3))
-    for j, name in enumerate(robot.joint_names):
-        master, mul, off = follow.get(name, (name, 1.0, 0.0))
-        G[j, index[master]] = mul
-        offset[j] = off
-        table[j] = (index[master], mul, off)
-    if not follow:
-        table = np.zeros((0, 3))
-    for arr in (table, G, offset):
-        arr.setflags(write=False)
-    return coordinates, table, G, offset
-
-
-def tree_states(robot: SpatialRobot, Q: Array, V: Array | None = None) -> tuple[Array, Array]:
-    """Tree configurations and velocities of coordinate states (the same arrays if uncoupled).
-
-    Parameters
-    ----------
-    robot : SpatialRobot
-    Q : ndarray, shape (N, 7+n)
-    V : ndarray, shape (N, 6+n), optional
-        Default zeros; a (N, 0) array comes back as it is (configurations only).
-
-    Returns
-    -------
-    QT : ndarray, shape (N, 7+n_t)
-    VT : ndarray, shape (N, 6+n_t)
-    """
-    if V is None:
-        V = np.zeros((Q.shape[0], robot.nv))
-    if not robot.coupled:
-        return Q, V
-    G, off = robot.coupling_matrix, robot.coupling_offset
-    QT = np.concatenate([Q[:, :7], Q[:, 7:] @ G.T + off], axis=1)
-    VT = np.concatenate([V[:, :6], V[:, 6:] @ G.T], axis=1) if V.shape[1] else V
-    return QT, VT
-
-
-def full_coupling(robot: SpatialRobot) -> Array:
-    """G, (6+n_t, 6+n): the identity on the base block, G_m on the joints."""
-    n_t, n = robot.n_tree_joints, robot.n_joints
-    G = np.zeros((6 + n_t, 6 + n))
-    G[:6, :6] = np.eye(6)
-    G[6:, 6:] = robot.coupling_matrix
-    return G
 
 
 # --------------------------------------------------------------------------- packing

@@ -26,13 +26,16 @@ Design specification, section 1.10 (the planar simulator, the same scheme).
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from spacerobot._arrays import MIN_QUATERNION_NORM
-from spacerobot.plant import PlantResult, TorqueFunction, sample_steps
+from spacerobot.plant import TorqueFunction, sample_steps
 from spacerobot.simulation._shared import vector
+from spacerobot.simulation.result import PlantResult
 from spacerobot.spatial import _kernels as _k
 from spacerobot.spatial.dynamics import zero_momentum_base_velocity
 from spacerobot.spatial.model import SpatialRobot, tree_states
@@ -208,12 +211,12 @@ def simulate_plant(
     tau: ArrayLike | TorqueFunction | None,
     *,
     q0: ArrayLike,
-    qd0: ArrayLike | None = None,
     qd_m0: ArrayLike | None = None,
+    qd0: ArrayLike | None = None,
     t_final: float,
     dt: float = 1e-3,
     log_every: int = 1,
-    renormalize: bool = True,
+    **options: Any,
 ) -> PlantResult:
     """Simulate the spatial free-floating robot (base unactuated) under joint torques.
 
@@ -225,19 +228,20 @@ def simulate_plant(
         every Runge-Kutta stage.
     q0 : array_like, shape (7+n,)
         Initial configuration; its quaternion is renormalised (a zero one is refused).
-    qd0 : array_like, shape (6+n,), optional
-        Initial velocity v (base part in the base frame).
     qd_m0 : array_like, shape (n,), optional
         Initial joint rates with the zero-momentum base velocity (default when ``qd0`` is not
         given; zero rates if neither is).
+    qd0 : array_like, shape (6+n,), optional
+        Initial velocity v (base part in the base frame).
     t_final : float
         End time in s, a whole number of steps.
     dt : float, optional
         RK4 step in s.
     log_every : int, optional
         Store every ``log_every``-th step (and the last).
-    renormalize : bool, optional
-        Renormalise the base quaternion after every step (default). False shows RK4's drift.
+    **options
+        ``renormalize``: renormalise the base quaternion after every step (default True;
+        False shows RK4's drift). Any other is refused.
 
     Returns
     -------
@@ -249,6 +253,10 @@ def simulate_plant(
     ValueError
         For arguments of the wrong shape or value; the message names the argument.
     """
+    unknown = sorted(set(options) - {"renormalize"})
+    if unknown:
+        raise ValueError(f"{unknown[0]}: not an option of a spatial robot's plant (renormalize)")
+    renormalize = bool(options.get("renormalize", True))
     x0 = _initial_state(robot, q0, qd0, qd_m0)
     steps = sample_steps(t_final, dt, log_every)
     h = float(dt)

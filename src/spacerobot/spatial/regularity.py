@@ -9,21 +9,28 @@ without inertia. It runs the compiled CRBA, so only such robots pay for it.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 from numpy.typing import NDArray
 
-from spacerobot.spatial.model import (
-    _PSD_TOL,
-    _SINGULAR_TOL,
-    SingularMassMatrixError,
-    SpatialRobot,
-    full_coupling,
-    tree_states,
-)
+from spacerobot.spatial.coupling import full_coupling, tree_states
+from spacerobot.spatial.tolerances import PSD_TOL, SINGULAR_TOL
 
-__all__ = ["check_regular"]
+if TYPE_CHECKING:
+    from spacerobot.spatial.model import SpatialRobot
+
+__all__ = ["SingularMassMatrixError", "check_regular"]
 
 Array = NDArray[np.float64]
+
+
+class SingularMassMatrixError(ValueError):
+    """The mass matrix of a robot is singular; ``detail`` names the coordinates at fault."""
+
+    def __init__(self, detail: str) -> None:
+        super().__init__(f"masses: the mass matrix is singular: {detail}")
+        self.detail = detail
 
 
 def _degenerate(robot: SpatialRobot) -> bool:
@@ -31,7 +38,7 @@ def _degenerate(robot: SpatialRobot) -> bool:
     for i in range(robot.n_bodies):
         I = robot.inertias[i]
         scale = max(1.0, float(np.abs(I).max()))
-        if robot.masses[i] <= 0 or np.linalg.eigvalsh(I).min() <= _PSD_TOL * scale:
+        if robot.masses[i] <= 0 or np.linalg.eigvalsh(I).min() <= PSD_TOL * scale:
             return True
     return False
 
@@ -72,17 +79,17 @@ def _singular_detail(robot: SpatialRobot, H: Array) -> str | None:
     top = float(d.max())
     if not top > 0 or robot.total_mass <= 0:
         return "the robot has no mass"
-    weak = [_coordinate_label(robot, k) for k in range(d.size) if d[k] <= _SINGULAR_TOL * top]
+    weak = [_coordinate_label(robot, k) for k in range(d.size) if d[k] <= SINGULAR_TOL * top]
     if weak:
         return f"{_listed(weak)} {'moves' if len(weak) == 1 else 'move'} no mass or inertia"
     C = H / np.sqrt(np.outer(d, d))
     try:
-        if np.diag(np.linalg.cholesky(C)).min() ** 2 > _SINGULAR_TOL * d.size:
+        if np.diag(np.linalg.cholesky(C)).min() ** 2 > SINGULAR_TOL * d.size:
             return None
     except np.linalg.LinAlgError:
         pass
     w, U = np.linalg.eigh(C)
-    if w[0] > _SINGULAR_TOL * d.size:
+    if w[0] > SINGULAR_TOL * d.size:
         return None
     u = np.abs(U[:, 0])
     names = [_coordinate_label(robot, k) for k in range(d.size) if u[k] >= 0.25 * u.max()]

@@ -447,8 +447,8 @@ def _theorem4_bounds(spec: TuneSpec) -> Any:
     """Theorem 4's model bounds over the constraint's q2 region (None without that constraint)."""
     if spec.constraints.theorem4 == "none":
         return None
+    from spacerobot import paper2015
     from spacerobot.analysis import model_bounds
-    from spacerobot.planar.model import paper2015
 
     lo, hi = spec.constraints.q2_range_deg
     return model_bounds(paper2015(), q2_range=(math.radians(lo), math.radians(hi)))
