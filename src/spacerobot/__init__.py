@@ -55,6 +55,13 @@ _EXPORTS: dict[str, str] = {
     "TaskSpacePD": "spacerobot.control.controllers",
     "ComputedTorque": "spacerobot.control.controllers",
     "InputMap": "spacerobot.control.inputs",
+    "PythonController": "spacerobot.control.user",
+    "CompiledController": "spacerobot.control.user",
+    "compiled_controller": "spacerobot.control.user",
+    # sampled-data control
+    "Sampling": "spacerobot.simulation.sampling",
+    "Measurement": "spacerobot.simulation.sampling",
+    "Stepper": "spacerobot.simulation.stepper",
     # references and disturbances
     "Circle": "spacerobot.references",
     "Line": "spacerobot.references",
@@ -107,6 +114,7 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
         TaskSpacePD,
     )
     from spacerobot.control.inputs import InputMap
+    from spacerobot.control.user import CompiledController, PythonController, compiled_controller
     from spacerobot.disturbances import (
         ActuatorFault,
         CallableDisturbance,
@@ -146,7 +154,9 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
     from spacerobot.scenarios import PAPER_CASES, ROBOT_PRESETS, circle_scenario, paper_scenario
     from spacerobot.simulation.result import PlantResult, SimulationResult
     from spacerobot.simulation.runner import simulate, simulate_batch
+    from spacerobot.simulation.sampling import Measurement, Sampling
     from spacerobot.simulation.scenario import InitialCondition, Scenario
+    from spacerobot.simulation.stepper import Stepper
     from spacerobot.spatial.build import from_planar, random_spatial_robot, spatial_robot
     from spacerobot.spatial.model import SpatialRobot
     from spacerobot.spatial.urdf import load_urdf, model_path, satellite_7dof, satellite_two_arms

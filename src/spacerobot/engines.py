@@ -154,6 +154,12 @@ class Engine(Protocol):
     def lanes(self) -> int:
         """Runs per compiled batch on this machine."""
 
+    def stepping(self, scenario: Scenario, period: float) -> Any:
+        """The scenario's plant stepped from Python (:class:`spacerobot.simulation.stepper.
+        Stepper`): ``observe(k)``, ``advance(k0, k1, applied, command, last)``,
+        ``reference(k)``, ``result(code, k, why, note)``, ``period`` and ``delay`` (steps);
+        ``period`` (s) where the scenario has no sampling."""
+
 
 #: What each engine's ``closed_form`` offers at least (compiling nothing).
 CLOSED_FORM: tuple[str, ...] = ("frame_pose", "center_of_mass")
@@ -187,6 +193,7 @@ FACE: tuple[str, ...] = (
     "simulate_many",
     "structure",
     "lanes",
+    "stepping",
 )
 
 #: The engine of each robot class seen so far (one dict lookup a call).

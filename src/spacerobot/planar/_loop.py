@@ -420,13 +420,14 @@ def _baseline_law(cp, pn, qd, ref, ws, i00, i01, i11):  # type: ignore[no-untype
 # --------------------------------------------------------------------------- right-hand side
 
 
-@_jit(inline="always", **_OPTS)
-def rhs(pt, pn, cp, ip, so, ref, taud, eff, bias, t, x, dx, ws, L, lo, log, want_log):  # type: ignore[no-untyped-def]
-    """Augmented-state derivative; returns |det J_G0| (sqrt det J0 J0^T for n > 2).
-
-    ``ws`` is :func:`cl_workspace`'s; ``log`` the row written when ``want_log``.
+@_jit(inline="always", **_INNER)
+def law_at(pt, pn, cp, ip, ref, x, dx, ws, L):  # type: ignore[no-untyped-def]
+    """The controller at the augmented state x: the measurement (tool x, xdot through the
+    kinematics of ``pt``), the nominal reduced model, the law; the command tau into V, the
+    controller states' rates into dx. Returns ``(|det J_G0|, f1_hat, s_hat)`` (the last two
+    as scalar pairs, zero for the baselines).
     """
-    Kt, Mt, Kn, Mn, R, V = ws
+    Kt, Kn, Mn, R, V = ws[0], ws[2], ws[3], ws[4], ws[5]
     n = n_of(pt)
     d = 3 + n
     q = x[:d]
@@ -434,12 +435,26 @@ def rhs(pt, pn, cp, ip, so, ref, taud, eff, bias, t, x, dx, ws, L, lo, log, want
     _measure(pt, q, qd, Kt, V)
     _nominal_model(pt, pn, q, qd[3:], Kt, Kn, Mn, R, V)
     i00, i01, i11, manip = _inverse_gram(R[R_J0])
-    cnn = cp[CP_KIND] == 0.0
     f10 = f11 = s0 = s1 = 0.0
-    if cnn:
+    if cp[CP_KIND] == 0.0:
         f10, f11, s0, s1 = _cnn_law(cp, ip, L, pn, x, ref, dx, ws, i00, i01, i11)
     else:
         _baseline_law(cp, pn, qd, ref, ws, i00, i01, i11)
+    return manip, f10, f11, s0, s1
+
+
+@_jit(inline="always", **_OPTS)
+def rhs(pt, pn, cp, ip, so, ref, taud, eff, bias, t, x, dx, ws, L, lo, log, want_log):  # type: ignore[no-untyped-def]
+    """Augmented-state derivative; returns |det J_G0| (sqrt det J0 J0^T for n > 2).
+
+    ``ws`` is :func:`cl_workspace`'s; ``log`` the row written when ``want_log``.
+    """
+    Kt, Mt, R, V = ws[0], ws[1], ws[4], ws[5]
+    n = n_of(pt)
+    d = 3 + n
+    qd = x[d : 2 * d]
+    manip, f10, f11, s0, s1 = law_at(pt, pn, cp, ip, ref, x, dx, ws, L)
+    cnn = cp[CP_KIND] == 0.0
     _actuate(so, eff, bias, taud, V)
     qdd = V[V_QDD]
     forward_dynamics_from_kin(pt, qd, V[V_TAUA], qdd, Kt, Mt)  # Kt holds the kinematics of q

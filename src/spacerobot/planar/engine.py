@@ -27,6 +27,7 @@ from spacerobot.planar import _loop as _cl
 from spacerobot.planar import dynamics, layout
 from spacerobot.simulation._shared import (
     STATUS,
+    quiet_first_class_functions,
     stage_tables,
     stop_message,
     stop_messages,
@@ -34,6 +35,7 @@ from spacerobot.simulation._shared import (
     unpack_log,
 )
 from spacerobot.simulation.result import SimulationResult, run_metrics
+from spacerobot.simulation.sampling import Sampling, coordinate_tables, noise_table, samples
 from spacerobot.simulation.scenario import Scenario
 
 __all__ = [
@@ -108,13 +110,68 @@ class Prepared:
     spans: dict[str, tuple[int, int]]
     width: int
     n_rows: int
+    smp: NDArray[np.int64] | None = None
+    nz: Array | None = None
+    res: Array | None = None
 
 
-def prepare(s: Scenario, tables: dict[Any, Any] | None = None) -> Prepared:
+def user_function(controller: Any) -> tuple[Any, Array, Array, int]:
+    """The sampled kernel's ``(ufn, params, state0, mode)`` for a controller: a compiled
+    user controller's function, parameters and initial state, or nothing for a built-in."""
+    from spacerobot.control.user import CompiledController
+    from spacerobot.planar import _sampled
+
+    if isinstance(controller, CompiledController):
+        params, state0 = controller.arrays
+        return controller.function, params, state0, _sampled.MODE_USER
+    return _sampled.NO_USER_FUNCTION, np.zeros(0), np.zeros(0), _sampled.MODE_BUILTIN
+
+
+def _user_arguments(s: Scenario) -> tuple[Any, Array, Array, int]:
+    """:func:`user_function` of the scenario's controller, continuous where it has no
+    sampling."""
+    from spacerobot.planar import _sampled
+
+    ufn, params, state0, mode = user_function(s.controller)
+    if mode == _sampled.MODE_USER and s.sampling is None:
+        mode = _sampled.MODE_USER_CONTINUOUS
+    return ufn, params, state0, mode
+
+
+def measured_sizes(n: int) -> dict[str, int]:
+    """Coordinates of each measured channel of an n-joint planar robot."""
+    return {"base_pose": 3, "q": n, "base_twist": 3, "qd": n}
+
+
+def _sampling_tables(
+    s: Scenario, spans: dict[str, tuple[int, int]], width: int, sampling: Sampling
+) -> tuple[NDArray[np.int64], Array, Array, dict[str, tuple[int, int]], int]:
+    """A sampled run's ``smp`` (period and delay in steps, offsets of the sampled log
+    groups), noise table and resolutions, and the log's spans and width with those groups."""
+    n = s.robot.n_joints
+    P, D = sampling.steps(s.dt)
+    offsets, spans, width = layout.sampled_layout(n, spans, width)
+    sizes = measured_sizes(n)
+    nz = noise_table(sampling, sizes, samples(P, s.n_steps))
+    res = coordinate_tables(sampling, sizes)[1]
+    return np.array([P, D, *offsets], dtype=np.int64), nz, res, spans, width
+
+
+def _compiled(controller: Any) -> bool:
+    from spacerobot.control.user import CompiledController
+
+    return isinstance(controller, CompiledController)
+
+
+def prepare(
+    s: Scenario, tables: dict[Any, Any] | None = None, *, sampling: Sampling | None = None
+) -> Prepared:
     """Tabulate and pack a scenario for the compiled loop (stage grid t_j = j dt / 2).
 
     ``tables``, optional: a cache of the time tables shared by the scenarios of a batch (see
-    :func:`~spacerobot.simulation._shared.stage_tables`).
+    :func:`~spacerobot.simulation._shared.stage_tables`). ``sampling``, optional: the updates
+    of a loop driven from Python where the scenario has none. A compiled user controller
+    without sampling is updated at every step (and every stage: see ``_sampled.run``).
     """
     n = s.robot.n_joints
     steps = s.n_steps
@@ -126,28 +183,37 @@ def prepare(s: Scenario, tables: dict[Any, Any] | None = None) -> Prepared:
         p_inputs = layout.n_inputs(ctrl.input_map, n)
         ip = layout.pack_inputs(ctrl.input_map, s.reference.scale)
     offsets, spans, width = layout.log_layout(n, L, s.log_theta and L > 0, s.log_weights and L > 0)
+    smp = nz = res = None
+    sampling = s.sampling or sampling or (Sampling(period=s.dt) if _compiled(ctrl) else None)
+    if sampling is not None:
+        smp, nz, res, spans, width = _sampling_tables(s, spans, width, sampling)
     return Prepared(
         pt=s.true_robot.packed.copy(), pn=s.robot.packed.copy(), cp=layout.pack_controller(ctrl),
         ip=ip, so=stop_options(s), ref=ref, taud=taud, eff=eff, bias=bias,
         x0=initial_state(s, ref[0]), L=L, p_inputs=p_inputs,
         offsets=offsets, spans=spans, width=width, n_rows=steps // s.log_every + 1,
+        smp=smp, nz=nz, res=res,
     )  # fmt: skip
 
 
 def finish(
-    s: Scenario, prep: Prepared, code: int, n_log: int, k: int, x: Array, log: Array
-) -> SimulationResult:
-    """The result of a finished run: the log cut into series, the invariants, the metrics."""
+    s: Scenario, prep: Prepared, code: int, n_log: int, k: int, x: Array, log: Array,
+    why: str = "", note: str = "",
+) -> SimulationResult:  # fmt: skip
+    """The result of a finished run: the log cut into series, the invariants, the metrics
+    (``why``: what a failed controller said; ``note``: appended to the message)."""
     status = STATUS[code]
     n = s.robot.n_joints
     data = unpack_log(
         log[:n_log], prep.spans, layout.SCALAR_GROUPS, {"W1": (prep.L, 2), "W2": (prep.L, n)}
     )
+    if "tau_applied" not in data:  # continuous: the command is applied as computed
+        data["tau_applied"] = data["tau"]
     if data["t"].size:
         P, Lm = dynamics.momentum(s.true_robot, data["q"], data["qd"])
         data["linear_momentum"], data["angular_momentum"] = P, Lm
         data["center_of_mass"] = dynamics.center_of_mass(s.true_robot, data["q"])
-    message = stop_message(_MESSAGES, status, s, k)
+    message = stop_message(_MESSAGES, status, s, k, why) + note
     return SimulationResult(s, status, message, data, run_metrics(s, data, status), x)
 
 
@@ -191,10 +257,20 @@ def simulate(scenario: Scenario) -> SimulationResult:
     s = scenario
     p = prepare(s)
     log = np.zeros((p.n_rows, p.width))
-    code, n_log, k, x = _cl.run(
-        p.pt, p.pn, p.cp, p.ip, p.so, p.ref, p.taud, p.eff, p.bias, p.x0,
-        s.n_steps, s.log_every, p.L, p.p_inputs, p.offsets, log,
-    )  # fmt: skip
+    if p.smp is None:
+        code, n_log, k, x = _cl.run(
+            p.pt, p.pn, p.cp, p.ip, p.so, p.ref, p.taud, p.eff, p.bias, p.x0,
+            s.n_steps, s.log_every, p.L, p.p_inputs, p.offsets, log,
+        )  # fmt: skip
+    else:
+        from spacerobot.planar import _sampled
+
+        with quiet_first_class_functions():
+            code, n_log, k, x = _sampled.run(
+            p.pt, p.pn, p.cp, p.ip, p.so, p.ref, p.taud, p.eff, p.bias, p.x0,
+                s.n_steps, s.log_every, p.L, p.p_inputs, p.offsets, log, p.smp, p.nz, p.res,
+                *_user_arguments(s),
+            )  # fmt: skip
     return finish(s, p, int(code), int(n_log), int(k), x, log)
 
 
@@ -222,7 +298,8 @@ def structure(scenario: Scenario) -> tuple[Any, ...]:
     if isinstance(ctrl, CNNL2Controller):
         family += (ctrl.networks, ctrl.derivative, ctrl.order, ctrl.input_map.kind)
     log = (s.log_theta and L > 0, s.log_weights and L > 0)
-    return (n, family, L, layout.n_states(ctrl, n), s.n_steps, s.log_every, *log)
+    sampled = s.sampling is not None
+    return (n, family, L, layout.n_states(ctrl, n), s.n_steps, s.log_every, *log, sampled)
 
 
 def simulate_many(scenarios: Sequence[Scenario]) -> list[SimulationResult]:
@@ -231,7 +308,7 @@ def simulate_many(scenarios: Sequence[Scenario]) -> list[SimulationResult]:
     lanes of one call of the lockstep kernel (:mod:`spacerobot.planar._lockstep`), else one
     by one."""
     items = scenarios
-    if len(items) < MIN_LANES:
+    if len(items) < MIN_LANES or items[0].sampling is not None:  # (no sampled lockstep yet)
         return [simulate(s) for s in items]
     if len({structure(s) for s in items}) != 1:
         raise ValueError("simulate_many: the scenarios differ in structure (see structure())")

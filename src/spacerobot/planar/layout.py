@@ -49,7 +49,7 @@ Array = NDArray[np.float64]
     CP_TAU_F, CP_KP, CP_KD, _CP_RESERVED, CP_ORDER,
 ) = range(15)  # fmt: skip
 CP_SIZE = 15
-KIND_CNN, KIND_PD, KIND_CT = 0.0, 1.0, 2.0
+KIND_CNN, KIND_PD, KIND_CT, KIND_USER = 0.0, 1.0, 2.0, 3.0
 
 # the packed input-map vector ``ip``
 IP_KIND, IP_Z1, IP_CX, IP_CY, IP_R, IP_V, IP_A, IP_QD, IP_Z1D = range(9)
@@ -100,7 +100,10 @@ def check_controller(controller: Controller) -> None:
     ValueError
         Naming a spatial-only field that is set, or an unknown controller class.
     """
-    if not isinstance(controller, CNNL2Controller | TaskSpacePD | ComputedTorque):
+    from spacerobot.control.user import CompiledController, PythonController
+
+    builtin = CNNL2Controller | TaskSpacePD | ComputedTorque
+    if not isinstance(controller, builtin | CompiledController | PythonController):
         raise ValueError(f"controller: the planar engine cannot run {type(controller).__name__}")
     extra = spatial_only_fields(controller)
     if extra:
@@ -125,8 +128,9 @@ def pack_controller(controller: Controller) -> Array:
     elif isinstance(controller, TaskSpacePD | ComputedTorque):
         kind = KIND_PD if isinstance(controller, TaskSpacePD) else KIND_CT
         cp[CP_KIND], cp[CP_KP], cp[CP_KD] = kind, controller.kp, controller.kd
-    else:
+    else:  # a user's controller: no built-in gains
         check_controller(controller)
+        cp[CP_KIND] = KIND_USER
     return cp
 
 
@@ -155,6 +159,26 @@ def log_widths(n: int, L: int, log_theta: bool, log_weights: bool) -> dict[str, 
         "qdd": d, "theta": L if log_theta else 0, "W1": 2 * L if log_weights else 0,
         "W2": n * L if log_weights else 0,
     }  # fmt: skip
+
+
+#: Groups a sampled run logs after the others: the torque applied (the command of
+#: ``delay`` ago), and the measured state the controller saw at its last update.
+SAMPLED_GROUPS = ("tau_applied", "q_measured", "qd_measured")
+
+
+def sampled_layout(
+    n: int, spans: dict[str, tuple[int, int]], width: int
+) -> tuple[NDArray[np.int64], dict[str, tuple[int, int]], int]:
+    """The offsets of :data:`SAMPLED_GROUPS` past a row of ``width`` columns, the spans with
+    them, and the wider row's width."""
+    d = 3 + n
+    out = dict(spans)
+    offsets = np.zeros(len(SAMPLED_GROUPS), dtype=np.int64)
+    for i, (name, w) in enumerate(zip(SAMPLED_GROUPS, (n, d, d), strict=True)):
+        offsets[i] = width
+        out[name] = (width, w)
+        width += w
+    return offsets, out, width
 
 
 def log_layout(

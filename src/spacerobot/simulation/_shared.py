@@ -8,7 +8,9 @@ the log into series. The plant simulators check their vector arguments alike.
 
 from __future__ import annotations
 
-from collections.abc import Collection, Mapping
+import contextlib
+import warnings
+from collections.abc import Collection, Iterator, Mapping
 from typing import Any
 
 import numpy as np
@@ -22,8 +24,19 @@ SO_SIZE = 6
 #: A state entry above this magnitude means the run diverged.
 DIVERGED_STATE = 1e8
 
-STATUS = ("success", "singularity", "nan", "diverged", "torque_limit")
-ST_OK, ST_SING, ST_NAN, ST_DIV, ST_LIMIT = range(5)
+STATUS = ("success", "singularity", "nan", "diverged", "torque_limit", "controller_error")
+ST_OK, ST_SING, ST_NAN, ST_DIV, ST_LIMIT, ST_CONTROLLER = range(6)
+
+
+@contextlib.contextmanager
+def quiet_first_class_functions() -> Iterator[None]:
+    """Compile kernels that take a compiled user function (numba's first-class functions)
+    without numba's warning that the feature is experimental."""
+    from numba.core.errors import NumbaExperimentalFeatureWarning
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", NumbaExperimentalFeatureWarning)
+        yield
 
 
 def vector(name: str, value: ArrayLike, size: int) -> Array:
@@ -140,14 +153,17 @@ def stop_messages(*, singularity: str, diverged: str) -> dict[str, str]:
         "nan": "stopped at t = {t:.3f} s: the state became NaN or infinite",
         "diverged": diverged,
         "torque_limit": "stopped at t = {t:.3f} s: a joint torque exceeded the limit {lim:g} N m",
+        "controller_error": "stopped at t = {t:.3f} s: the controller failed: {why}",
     }
 
 
-def stop_message(templates: Mapping[str, str], status: str, s: Any, k: int) -> str:
-    """The one-line message for ``status`` after ``k`` steps of scenario ``s``."""
+def stop_message(templates: Mapping[str, str], status: str, s: Any, k: int, why: str = "") -> str:
+    """The one-line message for ``status`` after ``k`` steps of scenario ``s`` (``why``: what
+    a failed controller said)."""
     return templates[status].format(
-        t=k * s.dt, thr=s.singularity_threshold, div=s.divergence_limit, lim=s.torque_limit or 0.0
-    )
+        t=k * s.dt, thr=s.singularity_threshold, div=s.divergence_limit,
+        lim=s.torque_limit or 0.0, why=why,
+    )  # fmt: skip
 
 
 def unpack_log(

@@ -15,6 +15,7 @@ from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
 from spacerobot._validate import shown
+from spacerobot.control.user import PythonController
 from spacerobot.engines import Engine, engine_for
 from spacerobot.simulation.result import SimulationResult
 from spacerobot.simulation.scenario import Scenario
@@ -44,7 +45,62 @@ def simulate(scenario: Scenario) -> SimulationResult:
         Never raises for runtime faults: singularities, NaNs, divergence and an aborting torque
         limit come back as a status with the data up to that point.
     """
-    return engine_of(scenario).simulate(scenario)
+    engine = engine_of(scenario)
+    if isinstance(scenario.controller, PythonController):
+        return _run_python(scenario)
+    return engine.simulate(scenario)
+
+
+def _run_python(scenario: Scenario) -> SimulationResult:
+    """A run of a :class:`~spacerobot.control.user.PythonController`: its ``reset``, then its
+    ``step`` once per update, through a :class:`~spacerobot.simulation.stepper.Stepper`. An
+    exception raised by the user's code ends the run with "controller_error" and the line
+    that raised it."""
+    from spacerobot.simulation.stepper import Stepper
+
+    controller = scenario.controller
+    assert isinstance(controller, PythonController)
+    stepper = Stepper(scenario)
+    try:
+        controller.reset(scenario)
+    except Exception as exc:
+        stepper.fail(f"reset raised {describe(exc)}")
+        return stepper.result()
+    step = controller.step
+    m = stepper.reset()
+    while m is not None:
+        try:
+            tau = step(m)
+        except Exception as exc:
+            stepper.fail(f"step raised {describe(exc)}")
+            break
+        m = stepper.step(tau)
+    return stepper.result()
+
+
+def describe(exc: BaseException) -> str:
+    """An exception in one line with where the user's code raised it: ``ZeroDivisionError:
+    division by zero (my_controller.py, line 12, in step)``. The frame named is the innermost
+    one outside spacerobot, numpy and the standard library (else the innermost)."""
+    import os
+    import sysconfig
+    import traceback
+
+    import numpy
+
+    ours = {
+        os.path.dirname(os.path.dirname(__file__)),
+        os.path.dirname(numpy.__file__),
+        sysconfig.get_paths()["stdlib"],
+    }
+    frames = traceback.extract_tb(exc.__traceback__)
+    mine = [f for f in frames if not any(f.filename.startswith(p) for p in ours)]
+    where = ""
+    if mine or frames:
+        f = (mine or frames)[-1]
+        where = f" ({os.path.basename(f.filename)}, line {f.lineno}, in {f.name})"
+    text = str(exc).strip().splitlines()
+    return f"{type(exc).__name__}: {text[0] if text else ''}".rstrip(": ") + where
 
 
 def simulate_batch(
@@ -84,8 +140,12 @@ def simulate_batch(
     results: list[SimulationResult | None] = [None] * len(items)
     groups: dict[tuple[Any, ...], list[int]] = {}
     engines: dict[str, Engine] = {}
+    python: list[int] = []
     for i, s in enumerate(items):
         engine = engine_of(s)
+        if isinstance(s.controller, PythonController):
+            python.append(i)
+            continue
         engines[engine.KIND] = engine
         groups.setdefault((engine.KIND, *engine.structure(s)), []).append(i)
     n_threads = _thread_count(threads)
@@ -104,6 +164,8 @@ def simulate_batch(
     for (_, part), out in zip(jobs, _map_threads(run, jobs, n_threads), strict=True):
         for i, r in zip(part, out, strict=True):
             results[i] = r
+    for i in python:  # one after the other, in this thread: they may share one object
+        results[i] = _run_python(items[i])
     return [r for r in results if r is not None]
 
 

@@ -23,6 +23,8 @@ from spacerobot.control.controllers import Controller
 from spacerobot.disturbances import ActuatorFault, Disturbance
 from spacerobot.engines import Engine, engine_for
 from spacerobot.references import Reference
+from spacerobot.simulation import sampling as _sampling
+from spacerobot.simulation.sampling import Sampling
 
 __all__ = [
     "MAX_RUN_BYTES",
@@ -139,6 +141,17 @@ class Scenario:
         Spatial robots: q_home of the null-space term (rad); default the initial joints.
     desired_attitude : tuple of 9 floats, optional
         Spatial pose task: R_d row-major; default the initial tool attitude.
+    sampling : Sampling, optional
+        The controller's rate, delay, sensor noise and quantisation
+        (:class:`~spacerobot.simulation.sampling.Sampling`); None (default) runs it
+        continuously, at every RK4 stage on the true state. ``dt`` is the integrator's step
+        either way.
+
+    Attributes
+    ----------
+    start_note : str or None
+        Set by the engine: one line saying how it chose a default start (e.g. bent away from
+        a singular zero configuration), or None.
     """
 
     robot: Any
@@ -163,7 +176,7 @@ class Scenario:
     task_joints: tuple[int, ...] | None = None
     home: tuple[float, ...] | None = None
     desired_attitude: tuple[float, ...] | None = None
-
+    sampling: Sampling | None = None
     start_note: str | None = dataclasses.field(default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -236,6 +249,7 @@ def _validate_common(s: Scenario) -> Engine:
         raise ValueError(
             f"initial_condition: expected an InitialCondition, got {s.initial_condition!r}"
         )
+    _sampling.check(s.sampling, s.dt)
     n = s.robot.n_joints
     qd_m0 = s.initial_condition.qd_m0
     if qd_m0 is not None and len(qd_m0) != n:
