@@ -31,17 +31,23 @@ class TaskPD:
         Stiffness, N/m.
     kd : float
         Damping, N s/m.
+
+    On a spatial robot it tracks the scenario's tool frame with the position rows of J*
+    (the built-in law adds a null-space joint damping there; this one has none).
     """
 
     def __init__(self, kp: float = 200.0, kd: float = 40.0) -> None:
         self.kp = float(kp)
         self.kd = float(kd)
+        self.options: dict[str, object] = {}
 
     def reset(self, scenario: sr.Scenario) -> None:
-        """Called once before each run (nothing to reset: the law has no state)."""
+        """Called once before each run: a spatial robot's tracked frame."""
+        spatial = scenario.kind == "spatial"
+        self.options = {"frame": scenario.frame, "position_only": True} if spatial else {}
 
     def step(self, m: sr.Measurement) -> np.ndarray:
         """The joint torques of one update."""
-        J0 = sr.generalized_jacobian(m.robot, m.q)
+        J0 = sr.generalized_jacobian(m.robot, m.q, **self.options)  # type: ignore[arg-type]
         force = -self.kp * (m.x - m.x_d) - self.kd * (m.xd - m.xd_d)
         return J0.T @ force

@@ -28,6 +28,7 @@ from spacerobot.planar import dynamics, layout
 from spacerobot.simulation._shared import (
     STATUS,
     quiet_first_class_functions,
+    sampled_layout,
     stage_tables,
     stop_message,
     stop_messages,
@@ -150,7 +151,7 @@ def _sampling_tables(
     groups), noise table and resolutions, and the log's spans and width with those groups."""
     n = s.robot.n_joints
     P, D = sampling.steps(s.dt)
-    offsets, spans, width = layout.sampled_layout(n, spans, width)
+    offsets, spans, width = sampled_layout(spans, width, n, 3 + n, 3 + n)
     sizes = measured_sizes(n)
     nz = noise_table(sampling, sizes, samples(P, s.n_steps))
     res = coordinate_tables(sampling, sizes)[1]

@@ -161,26 +161,6 @@ def log_widths(n: int, L: int, log_theta: bool, log_weights: bool) -> dict[str, 
     }  # fmt: skip
 
 
-#: Groups a sampled run logs after the others: the torque applied (the command of
-#: ``delay`` ago), and the measured state the controller saw at its last update.
-SAMPLED_GROUPS = ("tau_applied", "q_measured", "qd_measured")
-
-
-def sampled_layout(
-    n: int, spans: dict[str, tuple[int, int]], width: int
-) -> tuple[NDArray[np.int64], dict[str, tuple[int, int]], int]:
-    """The offsets of :data:`SAMPLED_GROUPS` past a row of ``width`` columns, the spans with
-    them, and the wider row's width."""
-    d = 3 + n
-    out = dict(spans)
-    offsets = np.zeros(len(SAMPLED_GROUPS), dtype=np.int64)
-    for i, (name, w) in enumerate(zip(SAMPLED_GROUPS, (n, d, d), strict=True)):
-        offsets[i] = width
-        out[name] = (width, w)
-        width += w
-    return offsets, out, width
-
-
 def log_layout(
     n: int, L: int, log_theta: bool, log_weights: bool
 ) -> tuple[NDArray[np.int64], dict[str, tuple[int, int]], int]:

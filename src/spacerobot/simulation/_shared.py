@@ -166,6 +166,25 @@ def stop_message(templates: Mapping[str, str], status: str, s: Any, k: int, why:
     )  # fmt: skip
 
 
+#: Groups a sampled run logs after the others: the torque applied (the command of ``delay``
+#: ago), and the measured state the controller saw at its last update.
+SAMPLED_GROUPS = ("tau_applied", "q_measured", "qd_measured")
+
+
+def sampled_layout(
+    spans: Mapping[str, tuple[int, int]], width: int, n: int, nq: int, nv: int
+) -> tuple[NDArray[np.int64], dict[str, tuple[int, int]], int]:
+    """The offsets of :data:`SAMPLED_GROUPS` (n, nq and nv columns) past a log row of
+    ``width`` columns, the spans with them, and the wider row's width."""
+    out = dict(spans)
+    offsets = np.zeros(len(SAMPLED_GROUPS), dtype=np.int64)
+    for i, (name, w) in enumerate(zip(SAMPLED_GROUPS, (n, nq, nv), strict=True)):
+        offsets[i] = width
+        out[name] = (width, w)
+        width += w
+    return offsets, out, width
+
+
 def unpack_log(
     log: Array,
     spans: Mapping[str, tuple[int, int]],

@@ -528,6 +528,35 @@ def _plant_rate(pt, q, v, tau, dq, dv):  # type: ignore[no-untyped-def]
 
 
 @njit(**_OPTS)
+def law_at(pt, pn, tk, cp, ip, so, ref, x, dx, L):  # type: ignore[no-untyped-def]
+    """The controller at the augmented state x: the measurement (true kinematics), the nominal
+    reduced model, sigma_min(J0) and, at or above the singularity threshold, the law; the
+    controller states' rates into dx (zero below the threshold).
+
+    Returns ``(ok, sigma_min, tau, z2, qbar, qbar_dot, s_hat, f1_hat, f2_hat, J0, x, xdot,
+    tool position, e_R)``; the law's outputs are zeros where ``ok`` is False.
+    """
+    n = _k.n_coordinates(pt[0], pt[3])
+    m = int(tk[TK_DIM])
+    filt = cp[CP_KIND] == KIND_CNN and cp[CP_FILTER] != 0.0
+    q, v, W1, W2, alpha, dW1, dW2, dalpha = _split(x, dx, n, m, L, filt)
+    dx[13 + 2 * n :] = 0.0
+    xs, xsd, p, e_att = measure(pt, tk, q, v)
+    J, M0, c0 = nominal_model(pn, tk, q, v)
+    sig = sigma_min(J)
+    zn, zm = np.zeros(n), np.zeros(m)
+    tau, z2, qbar, qbd, s_hat, f1h, f2h = zn, zn, zn, zn, zm, zm, zn
+    ok = sig >= so[SO_SING]
+    if ok and cp[CP_KIND] == KIND_CNN:
+        tau, z2, qbar, qbd, s_hat, f1h, f2h = cnn_law(
+            cp, ip, tk, pn, q, v, xs, xsd, ref, J, M0, c0, W1, W2, alpha, dW1, dW2, dalpha
+        )
+    elif ok:
+        tau = baseline_law(cp, tk, pn, q, v, xs, xsd, ref, J, M0, c0)
+    return ok, sig, tau, z2, qbar, qbd, s_hat, f1h, f2h, J, xs, xsd, p, e_att
+
+
+@njit(**_OPTS)
 def rhs(pt, pn, tk, cp, ip, so, ref, taud, eff, bias, t, x, dx, L, lo, log, want_log):  # type: ignore[no-untyped-def]
     """Augmented-state derivative into dx; returns (sigma_min(J0), |x - x_d|, torque limit
     met).
@@ -539,23 +568,12 @@ def rhs(pt, pn, tk, cp, ip, so, ref, taud, eff, bias, t, x, dx, L, lo, log, want
     m = int(tk[TK_DIM])
     if not _all_finite(x):
         return np.nan, np.nan, False
-    filt = cp[CP_KIND] == KIND_CNN and cp[CP_FILTER] != 0.0
-    q, v, W1, W2, alpha, dW1, dW2, dalpha = _split(x, dx, n, m, L, filt)
-    dx[13 + 2 * n :] = 0.0
-    xs, xsd, p, e_att = measure(pt, tk, q, v)
-    J, M0, c0 = nominal_model(pn, tk, q, v)
-    sig = sigma_min(J)
-    zn, zm = np.zeros(n), np.zeros(m)
-    tau, z2, qbar, qbd, s_hat, f1h, f2h = zn, zn, zn, zn, zm, zm, zn
-    ok = sig >= so[SO_SING]
+    ok, sig, tau, z2, qbar, qbd, s_hat, f1h, f2h, J, xs, xsd, p, e_att = law_at(
+        pt, pn, tk, cp, ip, so, ref, x, dx, L
+    )
+    q, v = x[: n + 7], x[n + 7 : 13 + 2 * n]
     hit = False
-    if ok and cp[CP_KIND] == KIND_CNN:
-        tau, z2, qbar, qbd, s_hat, f1h, f2h = cnn_law(
-            cp, ip, tk, pn, q, v, xs, xsd, ref, J, M0, c0, W1, W2, alpha, dW1, dW2, dalpha
-        )
-    elif ok:
-        tau = baseline_law(cp, tk, pn, q, v, xs, xsd, ref, J, M0, c0)
-    taum = zn
+    taum = np.zeros(n)
     if ok:
         hit = _saturate(tau, so[SO_TAU_LIMIT])
         taum = eff * tau + bias  # actuator faults: tau_m = eta tau + b
@@ -563,6 +581,9 @@ def rhs(pt, pn, tk, cp, ip, so, ref, taud, eff, bias, t, x, dx, L, lo, log, want
     if want_log:
         z1 = xs - _desired(ref, m)[0]
         f1 = xsd - _matvec(J, v[6:])
+        o1 = 13 + 2 * n
+        W1 = x[o1 : o1 + L * m].reshape((L, m))
+        W2 = x[o1 + L * m : o1 + L * m + L * n].reshape((L, n))
         series = (q, v, p, xsd[:3], ref[0], ref[1], z1, z2, tau, taum, taud, qbar, qbd, s_hat,
                   f1, f1h, f2h, e_att)  # fmt: skip
         _log_row(log, lo, t, sig, W1, W2, series)

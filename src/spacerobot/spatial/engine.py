@@ -30,9 +30,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from spacerobot.control.controllers import CNNL2Controller
+from spacerobot.control.user import CompiledController
 from spacerobot.disturbances import fault_tables
 from spacerobot.simulation._shared import (
     STATUS,
+    quiet_first_class_functions,
+    sampled_layout,
     stage_tables,
     stop_message,
     stop_messages,
@@ -40,6 +43,7 @@ from spacerobot.simulation._shared import (
     unpack_log,
 )
 from spacerobot.simulation.result import SimulationResult, run_metrics
+from spacerobot.simulation.sampling import Sampling, coordinate_tables, noise_table, samples
 from spacerobot.simulation.scenario import Scenario
 from spacerobot.spatial import _loop as _cl
 from spacerobot.spatial import layout
@@ -181,21 +185,71 @@ class Prepared:
     offsets: NDArray[np.int64]
     spans: dict[str, tuple[int, int]]
     width: int
+    smp: NDArray[np.int64] | None = None
+    nz: Array | None = None
+    res: Array | None = None
 
 
-def prepare(s: Scenario, *, tables: bool = True) -> Prepared:
-    """Tabulate and pack a scenario for the compiled loop (``tables=False``: one row, t = 0)."""
+def measured_sizes(n: int) -> dict[str, int]:
+    """Coordinates of each measured channel of an n-joint spatial robot (the base pose: its
+    position and a rotation vector)."""
+    return {"base_pose": 6, "q": n, "base_twist": 6, "qd": n}
+
+
+def _sampling_tables(
+    s: Scenario, spans: dict[str, tuple[int, int]], width: int, sampling: Sampling
+) -> tuple[NDArray[np.int64], Array, Array, dict[str, tuple[int, int]], int]:
+    """A sampled run's ``smp``, noise table and resolutions (the base attitude is not
+    quantised: its three resolutions are 0), and the log's spans and width with the sampled
+    groups."""
+    n = s.robot.n_joints
+    P, D = sampling.steps(s.dt)
+    offsets, spans, width = sampled_layout(spans, width, n, 7 + n, 6 + n)
+    sizes = measured_sizes(n)
+    nz = noise_table(sampling, sizes, samples(P, s.n_steps))
+    res = coordinate_tables(sampling, sizes)[1]
+    position = (
+        sampling.resolution("base_pose", 3)
+        if "base_pose" in dict(sampling.quantization)
+        else np.zeros(3)
+    )
+    res[:6] = (*position, 0.0, 0.0, 0.0)
+    return np.array([P, D, *offsets], dtype=np.int64), nz, res, spans, width
+
+
+def user_function(controller: Any, sampled: bool) -> tuple[Any, Array, Array, int]:
+    """The sampled kernel's ``(ufn, params, state0, mode)`` of a controller (see
+    :func:`spacerobot.planar.engine.user_function`)."""
+    from spacerobot.control.user import CompiledController
+    from spacerobot.spatial import _sampled
+
+    if isinstance(controller, CompiledController):
+        params, state0 = controller.arrays
+        mode = _sampled.MODE_USER if sampled else _sampled.MODE_USER_CONTINUOUS
+        return controller.function, params, state0, mode
+    return _sampled.NO_USER_FUNCTION, np.zeros(0), np.zeros(0), _sampled.MODE_BUILTIN
+
+
+def prepare(s: Scenario, *, tables: bool = True, sampling: Sampling | None = None) -> Prepared:
+    """Tabulate and pack a scenario for the compiled loop (``tables=False``: one row, t = 0);
+    ``sampling``: the updates of a loop driven from Python where the scenario has none."""
     n, m = s.robot.n_joints, s.task_dim
     ref, taud, eff, bias = stage_tables(s, None if tables else 1)
     c = s.controller
     input_map = c.input_map if isinstance(c, CNNL2Controller) else CNNL2Controller().input_map
     offsets, spans, width = layout.log_layout(n, m)
     q0 = np.array(s.initial_condition.q0)
+    smp = nz = res = None
+    compiled = isinstance(c, CompiledController)
+    sampling = s.sampling or sampling or (Sampling(period=s.dt) if compiled else None)
+    if sampling is not None and tables:
+        smp, nz, res, spans, width = _sampling_tables(s, spans, width, sampling)
     return Prepared(
         pt=_packed(s.true_robot), pn=_packed(s.robot), tk=_task_vector(s, q0),
         cp=layout.pack_controller(c), ip=layout.pack_inputs(input_map, s.reference.scale),
-        so=stop_options(s), ref=ref, taud=taud, eff=eff, bias=bias, x0=initial_state(s), L=layout.network_size(c, n, m),
-        offsets=offsets, spans=spans, width=width,
+        so=stop_options(s), ref=ref, taud=taud, eff=eff, bias=bias, x0=initial_state(s),
+        L=layout.network_size(c, n, m), offsets=offsets, spans=spans, width=width, smp=smp,
+        nz=nz, res=res,
     )  # fmt: skip
 
 
@@ -221,6 +275,8 @@ def base_attitude_angle(quaternions: ArrayLike) -> Array:
 
 def _series(s: Scenario, log: Array, spans: dict[str, tuple[int, int]]) -> dict[str, Array]:
     data = unpack_log(log, spans, layout.SCALAR_GROUPS)
+    if "tau_applied" not in data:  # continuous: the command is applied as computed
+        data["tau_applied"] = data["tau"]
     q, v = np.ascontiguousarray(data["q"]), np.ascontiguousarray(data["v"])
     data["base_quaternion"] = q[:, 3:7].copy()
     data["quaternion_norm"] = np.linalg.norm(q[:, 3:7], axis=1)
@@ -267,13 +323,32 @@ def simulate(scenario: Scenario) -> SimulationResult:
     s = scenario
     p = prepare(s)
     log = np.zeros((s.n_steps // s.log_every + 1, p.width))
-    code, n_log, k, x = _cl.run(
-        p.pt, p.pn, p.tk, p.cp, p.ip, p.so, p.ref, p.taud, p.eff, p.bias, p.x0, s.n_steps,
-        s.log_every, p.L, p.offsets, log,
-    )  # fmt: skip
-    status = STATUS[int(code)]
-    data = _series(s, log[: int(n_log)], p.spans)
-    message = stop_message(_MESSAGES, status, s, int(k))
+    if p.smp is None:
+        code, n_log, k, x = _cl.run(
+            p.pt, p.pn, p.tk, p.cp, p.ip, p.so, p.ref, p.taud, p.eff, p.bias, p.x0, s.n_steps,
+            s.log_every, p.L, p.offsets, log,
+        )  # fmt: skip
+    else:
+        from spacerobot.spatial import _sampled
+
+        with quiet_first_class_functions():
+            code, n_log, k, x = _sampled.run(
+                p.pt, p.pn, p.tk, p.cp, p.ip, p.so, p.ref, p.taud, p.eff, p.bias, p.x0,
+                s.n_steps, s.log_every, p.L, p.offsets, log, p.smp, p.nz, p.res,
+                *user_function(s.controller, s.sampling is not None),
+            )  # fmt: skip
+    return finish(s, p, int(code), int(n_log), int(k), x, log)
+
+
+def finish(
+    s: Scenario, p: Prepared, code: int, n_log: int, k: int, x: Array, log: Array,
+    why: str = "", note: str = "",
+) -> SimulationResult:  # fmt: skip
+    """The result of a finished run: the log cut into series, the invariants, the metrics
+    (``why``: what a failed controller said; ``note``: appended to the message)."""
+    status = STATUS[code]
+    data = _series(s, log[:n_log], p.spans)
+    message = stop_message(_MESSAGES, status, s, k, why) + note
     return SimulationResult(s, status, message, data, run_metrics(s, data, status), x)
 
 
@@ -281,7 +356,8 @@ def structure(scenario: Scenario) -> tuple[Any, ...]:
     """What scenarios must share to run in one compiled batch."""
     s = scenario
     n, m = s.robot.n_joints, s.task_dim
-    return n, m, layout.n_states(s.controller, n, m), s.n_steps, s.log_every
+    sampled = s.sampling is not None
+    return n, m, layout.n_states(s.controller, n, m), s.n_steps, s.log_every, sampled
 
 
 #: The fewest runs of one structure in a batch: 1 (no lockstep kernel, see :func:`lanes`).

@@ -52,7 +52,7 @@ TK_FRAME, TK_DIM, TK_RD, TK_MASK = 0, 1, 2, 11  # mask at 11, home at 11 + n
     CP_TAU_F, CP_KP, CP_KD, CP_ORDER, CP_K_NULL, CP_NULL_KP, CP_NULL_KD, CP_FD_STEP,
 ) = range(18)  # fmt: skip
 CP_SIZE = 18
-KIND_CNN, KIND_PD, KIND_CT = 0.0, 1.0, 2.0
+KIND_CNN, KIND_PD, KIND_CT, KIND_USER = 0.0, 1.0, 2.0, 3.0
 
 # input-map vector ``ip``
 IP_Z1, IP_C, IP_R, IP_V = 0, 1, 4, 5
@@ -114,7 +114,10 @@ def check_controller(controller: Controller) -> None:
     ValueError
         For the planar-only "velocity" input map or an unknown controller class.
     """
-    if not isinstance(controller, CNNL2Controller | TaskSpacePD | ComputedTorque):
+    from spacerobot.control.user import CompiledController, PythonController
+
+    builtin = CNNL2Controller | TaskSpacePD | ComputedTorque
+    if not isinstance(controller, builtin | CompiledController | PythonController):
         raise ValueError(f"controller: the spatial engine cannot run {type(controller).__name__}")
     if isinstance(controller, CNNL2Controller) and controller.input_map.kind != "velocity_free":
         raise ValueError(
@@ -127,6 +130,9 @@ def pack_controller(controller: Controller) -> Array:
     check_controller(controller)
     cp = np.zeros(CP_SIZE)
     c: Any = controller
+    if not isinstance(c, CNNL2Controller | TaskSpacePD | ComputedTorque):  # a user's
+        cp[CP_KIND] = KIND_USER
+        return cp
     cp[CP_FD_STEP] = spatial_field(c, "fd_step")
     if isinstance(c, CNNL2Controller):
         cp[CP_KIND] = KIND_CNN
