@@ -60,24 +60,36 @@ def one_line(exc: Any, root: Any) -> str:
 def _loc_text(loc: tuple[Any, ...]) -> str:
     """``controller.k1``, ``disturbance[0].amplitude``: the path of a validation error."""
     out = ""
+    previous: Any = None
     for part in loc:
         if isinstance(part, int):
             out += f"[{part}]"
-        elif not _is_union_tag(part):
+        elif not _is_union_tag(part, previous):
             out += ("." if out else "") + printable(str(part))
+        previous = part
     return out
 
 
-def _is_union_tag(part: Any) -> bool:
-    return isinstance(part, str) and (part in _TAGS or part.endswith("Spec"))
+def _is_union_tag(part: Any, previous: Any) -> bool:
+    """Whether ``part`` of an error's location names the member of a union, not a field: a
+    type's name anywhere, a ``type`` value right after a table of tagged types (controller,
+    reference, a list's item)."""
+    if not isinstance(part, str):
+        return False
+    if part in _TYPE_TAGS or part.endswith("Spec") or part.startswith("list["):
+        return True
+    return part in _VALUE_TAGS and (isinstance(previous, int) or previous in _TAGGED)
 
 
-_TAGS = {
-    "cnn_l2", "backstepping", "pd", "computed_torque", "circle", "line", "point_to_point",
-    "lissajous", "point", "paper", "visible", "step", "sinusoid", "noise", "function-after",
-    "list", "float", "int", "str", "dict[str,float]", "tuple[float, float]",
+_TYPE_TAGS = {
+    "function-after", "list", "float", "int", "str", "dict[str,float]", "tuple[float, float]",
     "tuple[float, float, float]", "literal['paper']", "literal['auto']",
 }  # fmt: skip
+_VALUE_TAGS = {
+    "cnn_l2", "backstepping", "pd", "computed_torque", "python", "circle", "line",
+    "point_to_point", "lissajous", "point", "paper", "visible", "step", "sinusoid", "noise",
+}  # fmt: skip
+_TAGGED = {"controller", "reference"}
 
 
 def _did_you_mean(key: str, loc: tuple[Any, ...], root: Any) -> str:

@@ -103,11 +103,12 @@ def scenario_from_dict(
 def resolve(spec: S.ScenarioFile, *, base_dir: str | Path | None = None) -> Scenario:
     """Build the Scenario of a validated file, with the physical checks of the inputs."""
     try:
+        folder = Path(base_dir) if base_dir is not None else Path.cwd()
         if spec.kind == "planar":
-            scenario = _planar(spec)
+            scenario = _planar(spec, folder)
             _check_planar_physics(scenario)
             return scenario
-        return _spatial(spec, Path(base_dir) if base_dir is not None else Path.cwd())
+        return _spatial(spec, folder)
     except InputError:
         raise
     except ValueError as exc:
@@ -137,7 +138,9 @@ def _refuse(kind: str, fields: dict[str, Any], defaults: dict[str, Any]) -> None
 # --------------------------------------------------------------------------- shared parts
 
 
-def _controller(spec: S.ScenarioFile) -> Any:
+def _controller(spec: S.ScenarioFile, base_dir: Path) -> Any:
+    if isinstance(spec.controller, S.PythonControllerSpec):
+        return spec.controller.build(base_dir)  # its errors name the file already
     return _built("controller", spec.controller.build)
 
 
@@ -190,6 +193,7 @@ def _common(spec: S.ScenarioFile, t_final: float, divergence: float) -> dict[str
         "singularity_threshold": lim.singularity_threshold,
         "divergence_limit": lim.divergence_limit if lim.divergence_limit is not None else divergence,
         "name": spec.name,
+        "sampling": None if spec.sampling is None else _built("sampling", spec.sampling.build),
     }  # fmt: skip
 
 
@@ -216,7 +220,7 @@ def _planar_robot(r: Any, where: str) -> PlanarRobot:
     ))  # fmt: skip
 
 
-def _planar(spec: S.ScenarioFile) -> Scenario:
+def _planar(spec: S.ScenarioFile, base_dir: Path) -> Scenario:
     r, tr = spec.robot, spec.true_robot
     if r.preset not in (None, *S.PLANAR_PRESETS):
         raise InputError(f'robot.preset: {r.preset!r} is a spatial robot; set kind = "spatial"')
@@ -245,7 +249,7 @@ def _planar(spec: S.ScenarioFile) -> Scenario:
         )
     paper = [S.PaperDisturbanceSpec(type="paper")]
     return Scenario(
-        robot=robot, true_robot=plant, controller=_controller(spec),
+        robot=robot, true_robot=plant, controller=_controller(spec, base_dir),
         reference=_built("reference", lambda: _planar_reference(spec.reference, robot, q0)),
         disturbance=_disturbance(spec, n, paper), log_theta=spec.outputs.log_theta,
         log_weights=spec.outputs.log_weights, **common,
@@ -453,7 +457,8 @@ def _spatial(spec: S.ScenarioFile, base_dir: Path) -> Scenario:
         "reference", lambda: _spatial_reference(spec.reference, nominal, q0, task["frame"])
     )
     return Scenario(
-        robot=nominal, true_robot=plant, controller=_controller(spec), reference=reference,
+        robot=nominal, true_robot=plant, controller=_controller(spec, base_dir),
+        reference=reference,
         disturbance=_disturbance(spec, n, []), **common, **task,
     )  # fmt: skip
 
@@ -527,14 +532,20 @@ def scenario_to_dict(spec: S.ScenarioFile, scenario: Scenario) -> dict[str, Any]
         ref["type"] = {v: k for k, v in S.SPATIAL_REFERENCE_TYPES.items()}[ref["type"]]
         d["reference"] = ref
         robot = d.setdefault("robot", {})
-        if "urdf" in robot:
-            robot["urdf"] = str(Path(robot["urdf"]).resolve())
+        report = getattr(s.robot, "load_report", None)
+        if "urdf" in robot:  # the file the loader read (a relative path is the scenario's)
+            robot["urdf"] = str(
+                Path(report.source if report is not None else robot["urdf"]).resolve()
+            )
         else:
             robot.setdefault("preset", "satellite_7dof")
         for key in S.SPATIAL_FIELDS:
             value = getattr(s, key)
             if value is not None:
                 d[key] = list(value) if isinstance(value, tuple) else value
+    source = getattr(s.controller, "source", None)
+    if d.get("controller", {}).get("type") == "python" and isinstance(source, str):
+        d["controller"]["file"] = source  # absolute: the results folder runs again anywhere
     for f in d.get("faults", []):
         if f.get("end") in (math.inf, "inf", "Infinity"):
             f.pop("end")

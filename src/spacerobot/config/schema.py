@@ -284,6 +284,29 @@ class CTSpec(_Model):
         return ComputedTorque(**self.model_dump(exclude={"type"}))
 
 
+class PythonControllerSpec(_Model):
+    """Your own Python controller from a file (your code, imported and run with your rights)."""
+
+    type: Literal["python"] = Field(
+        description="'python': an object with step(m) -> tau (and optionally reset(scenario)), "
+        "or a function f(m) -> tau, from a file; it runs at the sampling period (10 ms "
+        "without [sampling])."
+    )
+    file: str = Field(description="The Python file, relative to this scenario file's folder.")
+    object: str = Field(
+        description="The name in the file: a class (made with params as keyword arguments) "
+        "or a function (called with m and params as keyword arguments)."
+    )
+    params: dict[str, Any] = Field(
+        default_factory=dict, description="Keyword arguments of the class or the function."
+    )
+
+    def build(self, base_dir: Any = None) -> Any:
+        from spacerobot.control.user import load_python_controller
+
+        return load_python_controller(self.file, self.object, self.params, base_dir=base_dir)
+
+
 # --------------------------------------------------------------------------- references
 
 
@@ -409,7 +432,9 @@ SPATIAL_REFERENCE_TYPES = {"circle": "circle3d", "point": "point3d"}
 DisturbanceSpec = Annotated[
     PaperDisturbanceSpec | StepSpec | SinusoidSpec | NoiseSpec, Field(discriminator="type")
 ]
-ControllerSpec = Annotated[CNNSpec | PDSpec | CTSpec, Field(discriminator="type")]
+ControllerSpec = Annotated[
+    CNNSpec | PDSpec | CTSpec | PythonControllerSpec, Field(discriminator="type")
+]
 ReferenceSpec = Annotated[
     CircleSpec | LineSpec | PointToPointSpec | LissajousSpec | PointSpec,
     Field(discriminator="type"),
@@ -464,6 +489,45 @@ class LimitsSpec(_Model):
     )
 
 
+# the values are checked by Sampling (one line naming the channel)
+ChannelValues = dict[Literal["base_pose", "q", "base_twist", "qd"], float | list[float]]
+
+
+class SamplingSpec(_Model):
+    """Sampled-data control: period, delay, sensor noise, quantisation (none: continuous)."""
+
+    period: PositiveFloat = Field(
+        description="T, the control period, s; a whole number of RK4 steps dt."
+    )
+    delay: NonNegative = Field(
+        0.0,
+        description="Computation and communication delay, s (a whole number of dt): the torque "
+        "computed at t_k is applied from t_k + delay.",
+    )
+    seed: Annotated[int, Field(ge=0)] | None = Field(
+        None, description="Seed of the sensor noise (default 0; in a study, the run's seed)."
+    )
+    noise: ChannelValues | None = Field(
+        None,
+        description="Gaussian noise sigma per measured channel: q (joint positions, rad or m), "
+        "qd (joint rates), base_pose (planar x0, y0, theta0; spatial position and rotation "
+        "vector), base_twist; a number or one per coordinate.",
+    )
+    quantization: ChannelValues | None = Field(
+        None,
+        description="Measurement resolution per channel (e.g. q = 0.0003835 for 14-bit "
+        "encoders, rad); the spatial base attitude is not quantised.",
+    )
+
+    def build(self) -> Any:
+        from spacerobot.simulation.sampling import Sampling
+
+        return Sampling(
+            period=self.period, delay=self.delay, noise=self.noise,
+            quantization=self.quantization, seed=0 if self.seed is None else self.seed,
+        )  # fmt: skip
+
+
 class OutputsSpec(_Model):
     """What a results folder gets."""
 
@@ -485,10 +549,15 @@ class ScenarioFile(_Model):
     t_final: PositiveFloat | None = Field(
         None, description="Duration, s (default: planar 20, the spec's; spatial 10)."
     )
-    dt: PositiveFloat = Field(1e-3, description="RK4 step, s (spec: 1e-3).")
+    dt: PositiveFloat = Field(
+        1e-3,
+        description="The integrator's RK4 step, s (spec: 1e-3); not the control rate: the "
+        "controller runs continuously (at every RK4 stage) unless [sampling] sets its period.",
+    )
     integrator: Literal["rk4"] = Field(
         "rk4",
-        description="Fixed-step classic Runge-Kutta, the controller evaluated at every stage.",
+        description="Fixed-step classic Runge-Kutta; without [sampling] the controller is "
+        "evaluated at every stage.",
     )
     log_every: Annotated[int, Field(ge=1)] = Field(
         10, description="Log every this many steps (spec: 10)."
@@ -513,6 +582,9 @@ class ScenarioFile(_Model):
         default_factory=InitialConditionSpec, description="Start."
     )
     limits: LimitsSpec = Field(default_factory=LimitsSpec, description="Runtime guards.")
+    sampling: SamplingSpec | None = Field(
+        None, description="Sampled-data control (default: none, the controller is continuous)."
+    )
     outputs: OutputsSpec = Field(default_factory=OutputsSpec, description="Outputs.")
     task: Literal["position", "pose"] = Field(
         "position", description="Spatial: track the tool position (m = 3) or its pose (m = 6)."

@@ -54,8 +54,13 @@ Design notes (``docs/design.md``), section 2.9 (sampled-data control).
 from __future__ import annotations
 
 import dataclasses
+import functools
+import hashlib
+import importlib.util
 import inspect
-from collections.abc import Callable, Sequence
+import sys
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
 from typing import Any, ClassVar
 
 import numpy as np
@@ -63,7 +68,14 @@ import numpy as np
 from spacerobot import _validate
 from spacerobot.control.controllers import Controller
 
-__all__ = ["CompiledController", "PythonController", "compiled_controller", "signature"]
+__all__ = [
+    "CompiledController",
+    "PythonController",
+    "compiled_controller",
+    "describe",
+    "load_python_controller",
+    "signature",
+]
 
 
 def signature() -> Any:
@@ -86,6 +98,8 @@ class PythonController(Controller):
         ``f(m) -> tau`` of a :class:`~spacerobot.simulation.sampling.Measurement`.
     name : str, optional
         A label for reports (default "python").
+    source : str, optional
+        The file it was loaded from (a scenario file's ``[controller] file``), absolute.
 
     The same object serves every run it is given to: ``reset(scenario)`` is called before
     each, and runs of it are made one after the other.
@@ -94,6 +108,7 @@ class PythonController(Controller):
     law: Any
     # an instance's label, not the class's registry key (keyword-only: after ``law``)
     name: str = dataclasses.field(default="python", kw_only=True)  # type: ignore[misc]
+    source: str | None = dataclasses.field(default=None, kw_only=True)
     kind: ClassVar[str] = "python"
 
     def __post_init__(self) -> None:
@@ -227,3 +242,110 @@ def compiled_controller(
         function=compiled, params=values, n_states=states, initial_state=start,
         name=py.__name__ if name is None else name, source=py,
     )  # fmt: skip
+
+
+def describe(exc: BaseException) -> str:
+    """An exception in one line with where the user's code raised it: ``ZeroDivisionError:
+    division by zero (my_controller.py, line 12, in step)``. The frame named is the innermost
+    one outside spacerobot, numpy and the standard library (else the innermost)."""
+    import os
+    import sysconfig
+    import traceback
+
+    import numpy
+
+    ours = {
+        os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+        os.path.dirname(numpy.__file__),
+        sysconfig.get_paths()["stdlib"],
+    }
+    frames = traceback.extract_tb(exc.__traceback__)
+    mine = [f for f in frames if not any(f.filename.startswith(p) for p in ours)]
+    where = ""
+    if mine or frames:
+        f = (mine or frames)[-1]
+        where = f" ({os.path.basename(f.filename)}, line {f.lineno}, in {f.name})"
+    text = str(exc).strip().splitlines()
+    return f"{type(exc).__name__}: {text[0] if text else ''}".rstrip(": ") + where
+
+
+#: Python controller files imported so far: absolute path -> (modification time, module).
+_MODULES: dict[str, tuple[int, Any]] = {}
+
+
+def load_python_controller(
+    file: str | Path, name: str, params: Mapping[str, Any] | None = None, *,
+    base_dir: str | Path | None = None,
+) -> PythonController:  # fmt: skip
+    """A :class:`PythonController` from a Python file of the user's (``[controller] type =
+    "python"`` of a scenario file).
+
+    Parameters
+    ----------
+    file : path
+        The Python file; a relative path is taken from ``base_dir`` (the scenario file's
+        folder). It is imported once per process (again if it changes) and runs with the
+        user's rights.
+    name : str
+        The object in the file: a class, made with ``params`` as keyword arguments, or a
+        function ``f(m, **params) -> tau``.
+    params : mapping, optional
+        Keyword arguments of the class or the function.
+
+    Raises
+    ------
+    ValueError
+        One line naming the file, the object and, for an exception of the user's code, the
+        line that raised it.
+    """
+    path = Path(file)
+    if not path.is_absolute():
+        path = Path(base_dir if base_dir is not None else Path.cwd()) / path
+    if not path.is_file():
+        raise ValueError(
+            f"controller.file: no Python file at {path.absolute()} (a relative path is taken from the "
+            "scenario file's folder); check the path"
+        )
+    module = _module(path.resolve())
+    obj = getattr(module, name, None)
+    if obj is None:
+        found = [k for k, v in vars(module).items() if not k.startswith("_") and callable(v)]
+        raise ValueError(
+            f"controller.object: {path.name} has no {name!r} (it defines "
+            f"{', '.join(found[:8]) or 'nothing callable'})"
+        )
+    kwargs = dict(params or {})
+    if isinstance(obj, type):
+        try:
+            law = obj(**kwargs)
+        except Exception as exc:
+            raise ValueError(
+                f"controller.params: {name}(**params) in {path.name} raised {describe(exc)}"
+            ) from None
+    elif callable(obj):
+        law = functools.partial(obj, **kwargs) if kwargs else obj
+    else:
+        raise ValueError(f"controller.object: {name!r} in {path.name} is not a class or a function")
+    return PythonController(law, name=name, source=str(path.resolve()))
+
+
+def _module(path: Path) -> Any:
+    """The module of a user's file, imported once per process (and again once changed)."""
+    key = str(path)
+    stamp = path.stat().st_mtime_ns
+    cached = _MODULES.get(key)
+    if cached is not None and cached[0] == stamp:
+        return cached[1]
+    digest = hashlib.sha256(key.encode()).hexdigest()[:12]
+    spec = importlib.util.spec_from_file_location(f"spacerobot_user_{digest}", path)
+    if spec is None or spec.loader is None:
+        raise ValueError(f"controller.file: {path} is not a Python module")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    try:
+        spec.loader.exec_module(module)
+    except Exception as exc:
+        sys.modules.pop(spec.name, None)
+        raise ValueError(f"controller.file: importing {path.name} raised {describe(exc)}") from None
+    _MODULES[key] = (stamp, module)
+    return module

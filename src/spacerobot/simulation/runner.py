@@ -15,7 +15,7 @@ from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
 from spacerobot._validate import shown
-from spacerobot.control.user import PythonController
+from spacerobot.control.user import PythonController, describe
 from spacerobot.engines import Engine, engine_for
 from spacerobot.simulation.result import SimulationResult
 from spacerobot.simulation.scenario import Scenario
@@ -76,31 +76,6 @@ def _run_python(scenario: Scenario) -> SimulationResult:
             break
         m = stepper.step(tau)
     return stepper.result()
-
-
-def describe(exc: BaseException) -> str:
-    """An exception in one line with where the user's code raised it: ``ZeroDivisionError:
-    division by zero (my_controller.py, line 12, in step)``. The frame named is the innermost
-    one outside spacerobot, numpy and the standard library (else the innermost)."""
-    import os
-    import sysconfig
-    import traceback
-
-    import numpy
-
-    ours = {
-        os.path.dirname(os.path.dirname(__file__)),
-        os.path.dirname(numpy.__file__),
-        sysconfig.get_paths()["stdlib"],
-    }
-    frames = traceback.extract_tb(exc.__traceback__)
-    mine = [f for f in frames if not any(f.filename.startswith(p) for p in ours)]
-    where = ""
-    if mine or frames:
-        f = (mine or frames)[-1]
-        where = f" ({os.path.basename(f.filename)}, line {f.lineno}, in {f.name})"
-    text = str(exc).strip().splitlines()
-    return f"{type(exc).__name__}: {text[0] if text else ''}".rstrip(": ") + where
 
 
 def simulate_batch(

@@ -227,6 +227,9 @@ def _base_dict(spec: StudySpec, folder: Path) -> dict[str, Any]:
     robot = base.get("robot")
     if isinstance(robot, dict) and isinstance(robot.get("urdf"), str):
         robot["urdf"] = str((folder / robot["urdf"]).resolve())  # runs anywhere, same robot
+    controller = base.get("controller")
+    if isinstance(controller, dict) and isinstance(controller.get("file"), str):
+        controller["file"] = str((folder / controller["file"]).resolve())  # the workers import it
     return base
 
 
@@ -360,8 +363,9 @@ def scenario_dict_of(
 ) -> dict[str, Any]:
     """The scenario dictionary of one run: base, then the run's fields, then its seeds.
 
-    The run's seed goes into ``true_robot.seed`` and each noise term's ``seed`` unless the base
-    scenario, the study's overrides or the run's fields set them. ``where`` names the table
+    The run's seed goes into ``true_robot.seed``, each noise term's ``seed`` and the sensor
+    noise's ``sampling.seed`` unless the base scenario, the study's overrides or the run's
+    fields set them. ``where`` names the table
     of the run's fields in errors (``grid``; ``parameters`` for tuning).
     """
     d = copy.deepcopy(base)
@@ -373,6 +377,9 @@ def scenario_dict_of(
     for term in d.get("disturbance", []) or []:
         if isinstance(term, dict) and term.get("type") == "noise" and "seed" not in term:
             term["seed"] = run.seed
+    sampling = d.get("sampling")
+    if isinstance(sampling, dict) and "seed" not in sampling:
+        sampling["seed"] = run.seed
     if validate:
         try:
             check_scenario_dict(d)
