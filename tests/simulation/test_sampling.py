@@ -161,7 +161,7 @@ def test_bad_noise_names_the_field() -> None:
         sr.TaskSpacePD(),
         sr.ComputedTorque(),
         sr.Backstepping(),
-    ],  # fmt: skip
+    ],
     ids=["cnn_l2", "cnn_l2_filter", "pd", "computed_torque", "backstepping"],
 )
 def test_every_built_in_controller_converges_to_its_continuous_run(c1, controller) -> None:
@@ -243,7 +243,7 @@ def test_a_raising_controller_stops_the_run_with_its_line(c1) -> None:
         (np.zeros(3), "shape (3,), expected (2,)"),
         (np.array([np.nan, 0.0]), "not finite"),
         ("torque", "not numbers"),
-    ],  # fmt: skip
+    ],
 )
 def test_a_bad_torque_stops_the_run_naming_what_is_wrong(c1, tau, words) -> None:
     r = sr.simulate(replace(c1, controller=sr.PythonController(lambda m: tau)))

@@ -202,11 +202,10 @@ def plant_at(pt, so, eff, bias, taud, x, dx, ws, u):  # type: ignore[no-untyped-
 
 
 @_jit(**_INNER)
-def _log_sampled(n, L, t, x, xm, ref, taud, ws, rec, cmd, u, lo, smp, row, cnn, Vl):  # type: ignore[no-untyped-def]
-    """One log row: the plant's true values (V of ``ws``, just evaluated at x), the last
-    update's controller values (``rec``), the command, the applied torque and the measurement
-    (``Vl``: scratch rows)."""
-    V = ws[5]
+def log_sampled(n, L, t, x, xm, ref, taud, V, rec, cmd, u, lo, smp, row, cnn, Vl):  # type: ignore[no-untyped-def]
+    """One log row: the plant's true values (the vector rows V, just evaluated at x), the
+    last update's controller values (``rec``), the command, the applied torque and the
+    measurement (``Vl``: scratch rows)."""
     Rr, Vr, sc = rec
     d = 3 + n
     for i in range(Vr.shape[0]):
@@ -264,9 +263,9 @@ def _first_stage(pt, so, REF, TAUD, EFF, BIAS, x, k, u, cmd, xm, rec, lo, smp, L
     j = 2 * k
     plant_at(pt, so, EFF[j], BIAS[j], TAUD[j], x, KS[0], ws, u)
     if k % log_every == 0:
-        _log_sampled(
-            n, L, k * so[SO_DT], x, xm, REF[j], TAUD[j], ws, rec, cmd, u, lo, smp, LOG[n_log],
-            cnn, Vl,
+        log_sampled(
+            n, L, k * so[SO_DT], x, xm, REF[j], TAUD[j], ws[5], rec, cmd, u, lo, smp,
+            LOG[n_log], cnn, Vl,
         )  # fmt: skip
         return n_log + 1
     return n_log

@@ -303,17 +303,29 @@ def structure(scenario: Scenario) -> tuple[Any, ...]:
     return (n, family, L, layout.n_states(ctrl, n), s.n_steps, s.log_every, *log, sampled)
 
 
+def _lanes_sampling(preps: Sequence[Prepared]) -> tuple[NDArray[np.int64], Array, Array, Any]:
+    """The sampled lockstep kernel's ``PD`` (period and delay of each lane), ``NZ`` (each
+    lane's noise, padded to the most updates), ``RES`` and the log offsets ``smp``."""
+    PD = np.ascontiguousarray(np.stack([p.smp[:2] for p in preps], axis=-1))  # type: ignore[index]
+    rows = max(p.nz.shape[0] for p in preps)  # type: ignore[union-attr]
+    NZ = np.zeros((rows, preps[0].nz.shape[1], len(preps)))  # type: ignore[union-attr]
+    for b, p in enumerate(preps):
+        NZ[: p.nz.shape[0], :, b] = p.nz  # type: ignore[union-attr]
+    RES = np.ascontiguousarray(np.stack([p.res for p in preps], axis=-1))  # type: ignore[arg-type]
+    return PD, NZ, RES, preps[0].smp
+
+
 def simulate_many(scenarios: Sequence[Scenario]) -> list[SimulationResult]:
     """Run scenarios of one :func:`structure`; the same results as :func:`simulate` of each,
     bit for bit, in order. From :data:`MIN_LANES` scenarios on they advance together as the
     lanes of one call of the lockstep kernel (:mod:`spacerobot.planar._lockstep`), else one
     by one."""
     items = scenarios
-    if len(items) < MIN_LANES or items[0].sampling is not None:  # (no sampled lockstep yet)
+    if len(items) < MIN_LANES or _compiled(items[0].controller):  # user functions: one by one
         return [simulate(s) for s in items]
     if len({structure(s) for s in items}) != 1:
         raise ValueError("simulate_many: the scenarios differ in structure (see structure())")
-    from spacerobot.planar import _lockstep
+    from spacerobot.planar import _lockstep, _lockstep_sampled
 
     tables: dict[Any, Any] = {}
     preps = [prepare(s, tables) for s in items]
@@ -343,11 +355,15 @@ def simulate_many(scenarios: Sequence[Scenario]) -> list[SimulationResult]:
     LOG = np.zeros((p0.n_rows, p0.width, B))
     OUT = np.zeros((3, B), dtype=np.int64)
     XF = np.zeros((p0.x0.size, B))
-    _lockstep.run(
+    args = (
         stack("pt"), stack("pn"), stack("cp"), stack("ip"), stack("so"), REF, TAUD, EFF, BIAS,
         stack("x0"), items[0].n_steps, items[0].log_every, p0.L, p0.p_inputs, p0.offsets, LOG,
         OUT, XF, TI,
     )  # fmt: skip
+    if p0.smp is None:
+        _lockstep.run(*args)
+    else:
+        _lockstep_sampled.run(*args, *_lanes_sampling(preps))
     logs = np.ascontiguousarray(LOG.transpose(2, 0, 1))  # lane-major: contiguous rows below
     del LOG
     return [
