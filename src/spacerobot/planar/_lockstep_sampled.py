@@ -450,10 +450,10 @@ def _run_baseline(PT, PN, CP, IP, SO, REF, TAUD, EFF, BIAS, TI, X0, n_steps, log
     )  # fmt: skip
 
 
-def run(
+def run(  # type: ignore[no-untyped-def]
     PT, PN, CP, IP, SO, REF, TAUD, EFF, BIAS, X0, n_steps, log_every, L, p_inputs, lo, LOG, OUT,
     XF, TI, PD, NZ, RES, smp,
-):  # type: ignore[no-untyped-def]  # fmt: skip
+):  # fmt: skip
     """Integrate B sampled closed loops in lockstep (layouts in the module docstring); lane b
     gets what ``_sampled.run`` returns for run b (``OUT[:, b]``, ``XF[:, b]``, its log rows).
     The built-in controllers only: each family is a kernel of its own."""

@@ -306,13 +306,15 @@ def structure(scenario: Scenario) -> tuple[Any, ...]:
 def _lanes_sampling(preps: Sequence[Prepared]) -> tuple[NDArray[np.int64], Array, Array, Any]:
     """The sampled lockstep kernel's ``PD`` (period and delay of each lane), ``NZ`` (each
     lane's noise, padded to the most updates), ``RES`` and the log offsets ``smp``."""
-    PD = np.ascontiguousarray(np.stack([p.smp[:2] for p in preps], axis=-1))  # type: ignore[index]
-    rows = max(p.nz.shape[0] for p in preps)  # type: ignore[union-attr]
-    NZ = np.zeros((rows, preps[0].nz.shape[1], len(preps)))  # type: ignore[union-attr]
-    for b, p in enumerate(preps):
-        NZ[: p.nz.shape[0], :, b] = p.nz  # type: ignore[union-attr]
-    RES = np.ascontiguousarray(np.stack([p.res for p in preps], axis=-1))  # type: ignore[arg-type]
-    return PD, NZ, RES, preps[0].smp
+    smps = [p.smp for p in preps if p.smp is not None]
+    nzs = [p.nz for p in preps if p.nz is not None]
+    ress = [p.res for p in preps if p.res is not None]
+    assert len(smps) == len(nzs) == len(ress) == len(preps)
+    PD = np.ascontiguousarray(np.stack([smp[:2] for smp in smps], axis=-1))
+    NZ = np.zeros((max(nz.shape[0] for nz in nzs), nzs[0].shape[1], len(preps)))
+    for b, nz in enumerate(nzs):
+        NZ[: nz.shape[0], :, b] = nz
+    return PD, NZ, np.ascontiguousarray(np.stack(ress, axis=-1)), smps[0]
 
 
 def simulate_many(scenarios: Sequence[Scenario]) -> list[SimulationResult]:
