@@ -77,3 +77,31 @@ def test_paired_quantities() -> None:
         paired_quantity(x, ref[:2], "ratio")
     with pytest.raises(ValueError, match="statistic"):
         bootstrap_estimate(x, statistic="mode")
+
+
+@pytest.mark.parametrize("statistic", ["median", "p90", "mean"])
+@pytest.mark.parametrize("n", [1, 2, 7, 30, 100])
+def test_resampled_statistics_equal_the_direct_computation(statistic: str, n: int) -> None:
+    """The count-based statistic of each resample is the statistic of x[idx], resample by
+    resample (same generator, same indices), ties included."""
+    from spacerobot.analysis.bootstrap import STATISTICS, resampled_statistics
+
+    rng = np.random.default_rng(n)
+    x = np.round(rng.normal(size=n), 1)  # rounding makes ties
+    fast = resampled_statistics(x, statistic, 500, np.random.default_rng(9))
+    idx = np.random.default_rng(9).integers(0, n, size=(500, n))
+    direct = STATISTICS[statistic](x[idx], axis=1)
+    assert np.array_equal(fast, direct) if statistic != "mean" else np.allclose(fast, direct)
+
+
+def test_interval_is_the_percentile_of_the_resampled_statistics() -> None:
+    from spacerobot.analysis.bootstrap import resampled_statistics
+
+    x = np.random.default_rng(3).exponential(size=60)
+    e = bootstrap_estimate(x, n_resamples=10_000, seed=11)
+    stats_b = resampled_statistics(x, "median", 10_000, np.random.default_rng(11))
+    assert (e.low, e.high) == tuple(np.percentile(stats_b, [2.5, 97.5]))
+    # and the same interval as scipy's percentile bootstrap, to its resampling noise
+    ref = stats.bootstrap((x,), np.median, n_resamples=10_000, method="percentile",
+                          rng=np.random.default_rng(1)).confidence_interval  # fmt: skip
+    assert e.low == pytest.approx(ref.low, abs=0.05) and e.high == pytest.approx(ref.high, abs=0.05)

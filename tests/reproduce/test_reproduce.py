@@ -20,7 +20,7 @@ from PIL import Image
 from spacerobot.analysis.bootstrap import bootstrap_estimate, paired_quantity, seed_of
 from spacerobot.disturbances import PaperDisturbance
 from spacerobot.reproduce import run
-from spacerobot.reproduce.baselines import BASELINES, Tuning
+from spacerobot.reproduce.baselines import TUNED, Tuning
 from spacerobot.reproduce.claims import RULES
 from spacerobot.reproduce.montecarlo import MU_VALUES, Population
 from spacerobot.reproduce.progress import Progress
@@ -45,8 +45,16 @@ FIGURES = (
     "fig15_C1_theta0", "fig16_C1_invariants", "fig17_torques", "fig18_disturbance",
     "fig19_asymptotic", "fig20_cnn", "fig21_baselines", "fig22_gamma_grid",
 )  # fmt: skip
+#: The claim panels (PNG only), one per claim.
+PANELS = tuple(f"claim_{r.id}" for r in RULES)
 #: A small verdict plan for the tests (the modes' own: 100 plants full, 30 quick).
-SMALL = Plan(Population(n=8, n_long=3), Tuning(generations=1, population=4), n_resamples=999)
+SMALL = Plan(
+    Population(n=8, n_long=3),
+    Tuning(generations=0, population=4, n_train=4),
+    n_resamples=999,
+    n_seeds=3,
+    l2_grid=False,
+)
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
@@ -69,13 +77,15 @@ def test_every_expected_file_exists(quick: tuple[Path, dict[str, Any]]) -> None:
     for stem in FIGURES:
         for ext in ("png", "pdf"):
             assert (out / "figures" / f"{stem}.{ext}").stat().st_size > 1000, stem
+    for stem in PANELS:
+        assert (out / "figures" / f"{stem}.png").stat().st_size > 1000, stem
     assert (out / "figures" / "anim_C1.gif").is_file()
     for case in (*PAPER, *VARIANTS, "montecarlo"):
         for ext in ("parquet", "csv"):
             assert (out / "data" / f"{case}.{ext}").is_file(), case
-    for b in BASELINES:
-        assert (out / "tuning" / b.name / "best.json").is_file(), b.name
-        assert (out / "tuning" / f"{b.name}.toml").is_file(), b.name
+    for b in TUNED:
+        assert (out / "tuning" / f"{b.name}.csv").is_file(), b.name
+        assert (out / "tuning" / f"{b.name}.json").is_file(), b.name
     assert (out / "studies" / "gamma_grid.toml").is_file()
     for name in ("results.parquet", "report.html"):
         assert (out / "studies" / "gamma_grid" / name).is_file(), name
@@ -99,11 +109,12 @@ def test_the_folder_is_marked_as_a_reproduction(quick: tuple[Path, dict[str, Any
 
 def test_figures_are_valid_images(quick: tuple[Path, dict[str, Any]]) -> None:
     out, _ = quick
-    for stem in FIGURES:
+    for stem in (*FIGURES, *PANELS):
         path = out / "figures" / f"{stem}.png"
         assert path.read_bytes()[:8] == PNG_MAGIC, stem
         with Image.open(path) as im:
             im.verify()
+    for stem in FIGURES:
         assert (out / "figures" / f"{stem}.pdf").read_bytes()[:5] == b"%PDF-"
     with Image.open(out / "figures" / "anim_C1.gif") as gif:
         assert gif.format == "GIF"
@@ -209,23 +220,116 @@ def test_common_random_numbers(quick: tuple[Path, dict[str, Any]]) -> None:
 def test_modes_size_the_population() -> None:
     assert FULL.plan.population.n >= 100 and QUICK.plan.population.n >= 30
     assert FULL.plan.population.horizon == QUICK.plan.population.horizon == 10.0
+    for plan in (FULL.plan, QUICK.plan):
+        assert plan.n_resamples >= 10_000 and plan.n_seeds >= 10
+    # the asymptotic claim is decided on at least 30 long runs, or not at all (quick)
+    assert FULL.plan.population.n_long >= 30 and QUICK.plan.population.n_long in (0, 30)
+    assert FULL.plan.l2_grid and FULL.plan.tuning.n_train >= 20
 
 
 def test_baselines_schema(quick: tuple[Path, dict[str, Any]]) -> None:
-    _, summary = quick
+    out, summary = quick
     b = summary["baselines"]
-    assert set(b["controllers"]) == {"cnn_l2", *(x.name for x in BASELINES)}
+    assert set(b["controllers"]) == {"cnn_l2", *(x.name for x in TUNED)}
+    train, held = b["training"]["seeds"], b["held_out"]["seeds"]
+    assert len(train) == 4 and held == summary["population"]["seeds"]
+    assert b["disjoint"] is True and not set(train) & set(held)
+    assert train == Population(n=8, n_long=3).training_seeds(4)
     for name, e in b["controllers"].items():
         assert e["gains"] and all(isinstance(v, float) for v in e["gains"].values()), name
-        for case in ("C1", "C1_visible", "C1_rest", "MC"):
+        for case in ("C1", "C1_visible", "C1_rest", "MC", "MC_rest"):
             assert {"rms_z1_5_10", "rms_tau", "max_abs_tau"} <= set(e["cases"][case]), name
-        if e["tuning"] is not None and e["tuning"]["feasible"]:
-            assert e["within_budget_C1"], name  # tuned under the CNN law's budget on C1
-    c1 = summary["cases"]["C1"]["metrics"]
-    # the budget is the CNN law's on C1 cut at the Monte Carlo horizon (quick: the whole run)
-    assert b["budget"]["rms_tau"] == pytest.approx(c1["rms_tau"])
-    assert b["budget"]["max_abs_tau"] == pytest.approx(c1["max_abs_tau"])
-    assert set(b["winners"]) == {"C1", "C1_visible", "C1_rest", "MC"}
+        for start in ("matched", "rest"):
+            h = e["held_out"][start]
+            assert {"p95_rms_tau", "p95_max_abs_tau", "within"} <= set(h), name
+        assert (
+            isinstance(e["budget_held"], bool)
+            and e["budget_held"] == e["held_out"]["matched"]["within"]
+        )
+        if e["tuning"] is not None:
+            assert (out / e["tuning"]["files"][0]).is_file()
+            if e["tuning"]["feasible"]:  # tuned under the budget on the training plants
+                assert e["tuning"]["p95_rms_tau"] <= b["budget"]["rms_tau"]
+                assert e["tuning"]["p95_max_abs_tau"] <= b["budget"]["max_abs_tau"]
+    paper = b["controllers"]["cnn_l2"]
+    assert paper["budget_held"] is True  # the same runs as its reference
+    table = pd.read_parquet(out / "data" / "montecarlo.parquet")
+    mine = table[table["setting"] == "MC:pd"].sort_values("draw")["rms_tau"].to_numpy()
+    order_stat = sorted(mine)[math.ceil(0.95 * len(mine)) - 1]  # the empirical 95 % quantile
+    assert b["controllers"]["pd"]["held_out"]["matched"]["p95_rms_tau"] == order_stat
+    assert set(b["winners"]) == {"C1", "C1_visible", "C1_rest", "MC", "MC_rest"}
+
+
+def test_every_part_has_its_margin_and_stability(quick: tuple[Path, dict[str, Any]]) -> None:
+    _, summary = quick
+    assert summary["run"]["n_resamples"] == 999 and summary["run"]["n_bootstrap_seeds"] == 3
+    for c in summary["claims"]:
+        for p in c["parts"]:
+            assert "flip_threshold" in p and isinstance(p["stable"], bool), (c["id"], p["id"])
+            assert (
+                len(p["seed_outcomes"]) == 3 and p["seed_outcomes"][0] == p["outcome_recorded_seed"]
+            )
+            assert p["stable"] == (len(set(p["seed_outcomes"])) == 1)
+            if not p["stable"]:
+                assert p["outcome"] == "inconclusive"
+            f = p["flip_threshold"]
+            if f is not None:
+                assert f["threshold"] in p["ci95"] and f["outcome"] != p["outcome_recorded_seed"]
+                assert c["verdict_at_flip"][p["id"]] == f["claim_verdict"]
+        assert set(c["verdict_at_flip"]) == {p["id"] for p in c["parts"]}
+
+
+def test_one_figure_per_claim(quick: tuple[Path, dict[str, Any]]) -> None:
+    out, summary = quick
+    for c in summary["claims"]:
+        assert c["figure"] == f"figures/claim_{c['id']}.png"
+        assert (out / c["figure"]).is_file()
+
+
+def test_alternative_readings(quick: tuple[Path, dict[str, Any]]) -> None:
+    _, summary = quick
+    claims = {c["id"]: c for c in summary["claims"]}
+    want = {"l2_attenuation": {"k2_only", "worst_case_gain"},
+            "fewer_overshoots_without_disturbance": {"count_only"}, "tracking": {"from_rest"}}  # fmt: skip
+    for cid, readings in want.items():
+        got = claims[cid]["alternative_readings"]
+        assert {r["reading"] for r in got} == readings, cid
+        for r in got:
+            assert r["label"] == "post hoc, added after the data" and r["verdict"] in VERDICTS
+            assert verdict_of([g["outcome"] for g in r["groups"]]) == r["verdict"]
+    # a reused part keeps its seed: the k2-only reading's estimates are the recorded ones
+    l2 = claims["l2_attenuation"]
+    k2 = next(r for r in l2["alternative_readings"] if r["reading"] == "k2_only")
+    recorded = {p["id"]: p for p in l2["parts"]}
+    assert [p["id"] for p in k2["parts"]] == ["k2_z1z2", "k2_z1"]
+    for p in k2["parts"]:
+        assert (p["estimate"], p["ci95"]) == (
+            recorded[p["id"]]["estimate"],
+            recorded[p["id"]]["ci95"],
+        )
+    # the asymptotic claim is not decided on 3 long runs
+    asym = claims["asymptotic_without_disturbance"]
+    assert asym["decided"] is False and "needs at least 30" in asym["not_decided"]
+
+
+def test_empirical_l2_gain(quick: tuple[Path, dict[str, Any]]) -> None:
+    _, summary = quick
+    g = summary["empirical_l2_gain"]
+    assert len(g["frequencies"]) >= 12
+    assert min(g["frequencies"]) == pytest.approx(0.01) and max(g["frequencies"]) == pytest.approx(
+        10.0
+    )
+    assert any(x.startswith("step") for x in g["disturbances"])
+    assert any(x.startswith("noise") for x in g["disturbances"])
+    assert {(r["k1"], r["k2"]) for r in g["settings"]} == {(10.0, 5.0), (15.0, 5.0), (10.0, 50.0)}
+    for r in g["settings"]:
+        for key in ("z1z2", "z1"):
+            e = r[key]
+            assert e["gain"] == max(e["ratios"].values()) and e["worst"] in g["disturbances"]
+            assert e["ratios"][e["worst"]] == e["gain"] and e["worst_disturbance"]["type"]
+            assert e["energy_spread"] == pytest.approx(1.0, abs=1e-9)  # equal energies
+        assert r["z1"]["gain"] <= r["z1z2"]["gain"]  # a part of the output
+        assert r["gamma_star_ls"] is not None  # beside gamma* of the grid
 
 
 def test_gamma_sensitivity_and_grid(quick: tuple[Path, dict[str, Any]]) -> None:
@@ -281,7 +385,7 @@ def test_tables_match_the_runs(quick: tuple[Path, dict[str, Any]]) -> None:
 def test_html_report_is_self_contained(quick: tuple[Path, dict[str, Any]]) -> None:
     out, summary = quick
     page = (out / "report.html").read_text()
-    assert page.count("data:image/png;base64,") == len(FIGURES)
+    assert page.count("data:image/png;base64,") == len(FIGURES) + len(PANELS)
     assert 'src="figures/' not in page
     md = (out / "report.md").read_text()
     for c in summary["claims"]:
@@ -304,3 +408,62 @@ def test_progress_line() -> None:
     silent = io.StringIO()
     Progress(1, enabled=False, stream=silent).step("x")
     assert silent.getvalue() == ""
+
+
+# ---- the report in a browser --------------------------------------------------------------
+
+
+def _browser() -> str:
+    """The headless browser; in CI (CI=true) its absence is a failure, never a skip."""
+    import os
+    import shutil
+
+    for name in ("chromium", "chromium-browser", "google-chrome"):
+        path = shutil.which(name)
+        if path:
+            return path
+    if os.environ.get("CI"):
+        pytest.fail("chromium not found: .ci/run installs it (apt-get install -y chromium)")
+    pytest.skip("chromium not found (apt-get install chromium); CI installs it and runs this")
+
+
+def _first_tags(page: str, names: tuple[str, ...]) -> list[str]:
+    """The names of the given tags in document order."""
+    from html.parser import HTMLParser
+
+    seen: list[str] = []
+
+    class Walk(HTMLParser):
+        def handle_starttag(self, tag: str, attrs: list[tuple[str, str | None]]) -> None:
+            if tag in names:
+                seen.append(tag)
+
+    Walk().feed(page)
+    return seen
+
+
+def test_browser_shows_an_image_before_the_first_table(
+    quick: tuple[Path, dict[str, Any]], tmp_path: Path
+) -> None:
+    """Chromium renders report.html: in its DOM the first image (the first claim's panel)
+    comes before the first table, and the first viewport's screenshot is not blank."""
+    import subprocess
+
+    out, summary = quick
+    exe = _browser()
+    flags = [exe, "--headless", "--no-sandbox", "--disable-gpu", "--hide-scrollbars"]
+    url = (out / "report.html").as_uri()
+    dom = subprocess.run([*flags, "--dump-dom", url], capture_output=True, text=True,
+                         timeout=120, check=True).stdout  # fmt: skip
+    order = _first_tags(dom, ("img", "table"))
+    assert order and order[0] == "img" and "table" in order
+    first = dom.index("<img")
+    assert summary["claims"][0]["id"] in dom[first : first + 200_000]
+    shot = tmp_path / "first_viewport.png"
+    subprocess.run([*flags, "--window-size=1280,900", f"--screenshot={shot}", url],
+                   capture_output=True, timeout=120, check=True)  # fmt: skip
+    with Image.open(shot) as im:
+        assert im.size == (1280, 900)
+        gray = im.convert("L")
+        dark = sum(gray.histogram()[:128])
+    assert dark > 0.005 * 1280 * 900  # text and a figure, not an empty page

@@ -4,7 +4,7 @@ The studies and the reproduction compare settings on common random numbers: draw
 setting simulates the same plant (and the same noise), so the comparison is *paired*: the
 per-draw quantity (a difference, a ratio or a relative change of one metric between two
 settings) is formed first, and its statistic (the median, by default) is estimated with a
-seeded percentile bootstrap (``scipy.stats.bootstrap``).
+seeded percentile bootstrap (:func:`bootstrap_estimate`).
 
 Glossary
 --------
@@ -37,6 +37,7 @@ __all__ = [
     "Estimate",
     "bootstrap_estimate",
     "paired_quantity",
+    "resampled_statistics",
     "seed_of",
 ]
 
@@ -182,7 +183,8 @@ def bootstrap_estimate(
 
     References
     ----------
-    ``scipy.stats.bootstrap`` (method "percentile").
+    Efron & Tibshirani (1993), ch. 13; the same interval as ``scipy.stats.bootstrap``
+    (method "percentile"), from :func:`resampled_statistics`.
     """
     if statistic not in STATISTICS:
         raise ValueError(f"statistic: unknown {statistic!r}; choose one of {', '.join(STATISTICS)}")
@@ -197,17 +199,50 @@ def bootstrap_estimate(
     value = float(STATISTICS[statistic](finite))
     if finite.size == 1 or np.all(finite == finite[0]):
         return make(value, value, value)
-    from scipy.stats import bootstrap
+    stats = resampled_statistics(finite, statistic, n_resamples, np.random.default_rng(seed))
+    alpha = 100.0 * (1.0 - confidence) / 2.0
+    low, high = np.percentile(stats, [alpha, 100.0 - alpha])
+    return make(value, float(low), float(high))
 
-    res = bootstrap(
-        (finite,),
-        STATISTICS[statistic],
-        n_resamples=n_resamples,
-        vectorized=True,
-        axis=-1,
-        confidence_level=confidence,
-        method="percentile",
-        rng=np.random.default_rng(seed),
-    )
-    ci = res.confidence_interval
-    return make(value, float(ci.low), float(ci.high))
+
+def _order_statistic_ranks(n: int, statistic: str) -> tuple[int, ...]:
+    """The 1-based ranks whose mean is the statistic of n sorted values (median, p90)."""
+    if statistic == "median":
+        return ((n + 1) // 2,) if n % 2 else (n // 2, n // 2 + 1)
+    return (max(1, math.ceil(0.9 * n - 1e-9)),)  # numpy's "inverted_cdf" 90 % quantile
+
+
+def resampled_statistics(
+    sample: ArrayLike, statistic: str, n_resamples: int, rng: np.random.Generator
+) -> Array:
+    """The statistic of ``n_resamples`` resamples (with replacement) of a finite sample.
+
+    Resample b draws ``rng.integers(0, n, n)`` as its indices, in order. An order statistic
+    (the median, the 90 % quantile) is read from the sorted ranks of the drawn values (small
+    integers, sorted by radix), the values' own order giving it.
+
+    Parameters
+    ----------
+    sample : array_like, shape (n,)
+        Finite values.
+    statistic : {"median", "p90", "mean"}
+    n_resamples : int
+    rng : numpy.random.Generator
+
+    Returns
+    -------
+    ndarray, shape (n_resamples,)
+        Equal, resample by resample, to ``STATISTICS[statistic](x[idx])``.
+    """
+    x = np.asarray(sample, dtype=np.float64).ravel()
+    n = x.size
+    idx = rng.integers(0, n, size=(n_resamples, n))
+    if statistic == "mean":
+        return np.asarray(np.mean(x[idx], axis=1))
+    order = np.argsort(x, kind="stable")
+    xs = x[order]
+    rank = np.empty(n, dtype=np.uint16 if n < 2**16 else np.int64)
+    rank[order] = np.arange(n)
+    ranks = np.sort(rank[idx], axis=1, kind="stable")  # radix sort for 16-bit integers
+    picks = [xs[ranks[:, k - 1]] for k in _order_statistic_ranks(n, statistic)]
+    return np.asarray(np.mean(picks, axis=0))

@@ -29,6 +29,8 @@ class Block:
         Table cells, already formatted.
     path : str
         Figure path relative to the report.
+    wide : bool
+        A figure shown at the page's width (the claim panels).
     """
 
     kind: str
@@ -36,6 +38,7 @@ class Block:
     headers: tuple[str, ...] = ()
     rows: tuple[tuple[str, ...], ...] = ()
     path: str = ""
+    wide: bool = False
 
 
 def fmt(v: Any) -> str:
@@ -101,6 +104,7 @@ th, td { border: 1px solid #bbb; padding: 0.2em 0.5em; text-align: left; vertica
 th { background: #eee; }
 figure { display: inline-block; margin: 0.5em; vertical-align: top; max-width: 32em; }
 figure img { max-width: 100%; }
+figure.wide { display: block; max-width: 100%; margin: 0.5em 0; }
 figcaption { font-size: 0.85em; }
 """
 
@@ -127,8 +131,9 @@ def render_html(blocks: Sequence[Block], root: Path) -> str:
         elif b.kind == "pre":
             out.append(f"<pre>{e(b.text)}</pre>")
         elif b.kind == "figure":
+            cls = ' class="wide"' if b.wide else ""
             out.append(
-                f'<figure><img src="{_data_uri(root / b.path)}" alt="{e(b.text)}">'
+                f'<figure{cls}><img src="{_data_uri(root / b.path)}" alt="{e(b.text)}">'
                 f"<figcaption>{e(b.text)} ({e(b.path)})</figcaption></figure>"
             )
         elif b.kind == "table":

@@ -37,12 +37,15 @@ from spacerobot.reproduce.rules import (
     DOES_NOT_HOLD,
     HOLDS,
     INCONCLUSIVE,
+    N_RESAMPLES,
+    N_SEEDS,
     VERDICTS,
     Check,
     ClaimRule,
     Decision,
     Group,
     Samples,
+    flips,
     fmt_quantity,
     verdict_of,
 )
@@ -87,6 +90,8 @@ COUNT_INCREASE_MIN = 0.0
 OVERSHOOT_LEVEL = 0.1
 #: asymptotic: rms |z1| over the last 10 s at most half that over [5, 10] s.
 DECAY_RATIO_MAX = 0.5
+#: asymptotic: the fewest long runs (plants) the uncertain-model part is decided on.
+MIN_LONG_RUNS = 30
 #: vibration: without tau_d less than half of the ripple with it remains.
 RIPPLE_SHARE_MAX = 0.5
 
@@ -263,7 +268,8 @@ ASYMPTOTIC = ClaimRule(
             "with model uncertainty ({C6_long}, {n_C6_long} plants)",
             Check("decay_uncertain", "decay_ratio", "C6_long", "less", DECAY_RATIO_MAX,
                  name="decay with model uncertainty",
-                 description="rms |z1| over the last 10 s / rms |z1| on [5, 10] s"),
+                 description="rms |z1| over the last 10 s / rms |z1| on [5, 10] s",
+                 min_n=MIN_LONG_RUNS),
         ),
         _group(
             "ideal",
@@ -317,6 +323,9 @@ class Claim:
     sentences : tuple of str
         The conclusion, sentence by sentence.
     context : Context
+    seed_outcomes : dict of test id to list of str
+        Each test's outcome at each bootstrap seed (the recorded one first); empty when not
+        computed (then every test counts as stable).
     """
 
     rule: ClaimRule
@@ -326,6 +335,7 @@ class Claim:
     nominal_decision: Decision | None
     sentences: tuple[str, ...]
     context: Context
+    seed_outcomes: dict[str, list[str]] = dataclasses.field(default_factory=dict)
 
     @property
     def id(self) -> str:
@@ -366,9 +376,39 @@ class Claim:
             ],
             "parts": [self._part(g, t) for g in self.rule.groups for t in g.checks],
             "nominal_verdict": None if self.nominal_decision is None else self.nominal_decision.verdict,
+            "unstable": sorted(self.decision.unstable),
+            "decided": not self.decision.too_few,
+            "not_decided": self._not_decided(),
+            "verdict_at_flip": {t.id: self._flip_verdicts(t)[0] for t in self.rule.checks},
             "conclusion": " ".join(self.sentences),
             "sentences": list(self.sentences),
         }  # fmt: skip
+
+    def _not_decided(self) -> str | None:
+        """Why the claim is not decided (a part with too few runs), or None."""
+        few = [t for t in self.rule.checks if t.id in self.decision.too_few]
+        if not few:
+            return None
+        return "; ".join(
+            f"{self.context.fill(t.name)} has {self.estimates[t.id].n} runs, the rule needs at "
+            f"least {t.min_n}"
+            for t in few
+        )
+
+    def _flip_verdicts(self, t: Check) -> list[str | None]:
+        """The claim's verdict at each of the test's flip points (the others as decided)."""
+        return [
+            self.rule.verdict_with(self.decision.checks | {t.id: f.outcome})
+            for f in flips(t, self.estimates[t.id])
+        ] or [None]
+
+    def _flips(self, t: Check) -> list[dict[str, Any]]:
+        fl = flips(t, self.estimates[t.id])
+        verdicts = self._flip_verdicts(t)
+        return [
+            f.to_dict() | {"display": fmt_quantity(t, f.threshold), "claim_verdict": v}
+            for f, v in zip(fl, verdicts, strict=False)
+        ]
 
     def _part(self, g: Group, t: Check) -> dict[str, Any]:
         e = self.estimates[t.id]
@@ -380,6 +420,12 @@ class Claim:
             "n": e.n,
             "n_dropped": e.n_dropped,
             "outcome": self.decision.checks[t.id],
+            "outcome_recorded_seed": t.outcome(e),
+            "stable": t.id not in self.decision.unstable,
+            "too_few_runs": t.id in self.decision.too_few,
+            "seed_outcomes": self.seed_outcomes.get(t.id, [t.outcome(e)]),
+            "flip_threshold": next(iter(self._flips(t)), None),
+            "flips": self._flips(t),
             "display": _display(t, e),
             "nominal": None,
         }
@@ -398,7 +444,8 @@ def evaluate_claim(
     ctx: Context,
     nominal_samples: Samples | None = None,
     *,
-    n_resamples: int = 9999,
+    n_resamples: int = N_RESAMPLES,
+    n_seeds: int = N_SEEDS,
 ) -> Claim:
     """Estimate, decide and conclude one claim.
 
@@ -412,18 +459,23 @@ def evaluate_claim(
         The paper's nominal plant.
     n_resamples : int
         Bootstrap resamples.
+    n_seeds : int
+        Bootstrap seeds a test's outcome must agree over to be stable (1: no check); an
+        unstable test is decided as inconclusive.
 
     Returns
     -------
     Claim
     """
     est = rule.estimates(samples, n_resamples=n_resamples)
-    d = rule.decide(est)
+    seeds = rule.seed_outcomes(samples, n_resamples=n_resamples, n_seeds=n_seeds)
+    d = rule.decide(est, unstable=[k for k, v in seeds.items() if len(set(v)) > 1])
     nom = nd = None
     if nominal_samples is not None:
         nom = rule.estimates(nominal_samples, n_resamples=n_resamples)
         nd = rule.decide(nom)
-    return Claim(rule, d, est, nom, nd, conclusion(rule, d, est, ctx, nom, nd), ctx)
+    text = conclusion(rule, d, est, ctx, nom, nd, seed_outcomes=seeds)
+    return Claim(rule, d, est, nom, nd, text, ctx, seeds)
 
 
 def evaluate_claims(
@@ -432,7 +484,8 @@ def evaluate_claims(
     nominal_samples: Samples | None = None,
     *,
     rules: Sequence[ClaimRule] = RULES,
-    n_resamples: int = 9999,
+    n_resamples: int = N_RESAMPLES,
+    n_seeds: int = N_SEEDS,
 ) -> list[Claim]:
     """The verdicts of all claims of spec section 6.
 
@@ -444,7 +497,8 @@ def evaluate_claims(
     nominal_samples : optional
         The same settings on the paper's nominal plant, one run each.
     rules : sequence of ClaimRule
-    n_resamples : int
+    n_resamples, n_seeds : int
+        See :func:`evaluate_claim`.
 
     Returns
     -------
@@ -455,7 +509,8 @@ def evaluate_claims(
         ``conclusion``.
     """
     return [
-        evaluate_claim(r, samples, ctx, nominal_samples, n_resamples=n_resamples) for r in rules
+        evaluate_claim(r, samples, ctx, nominal_samples, n_resamples=n_resamples, n_seeds=n_seeds)
+        for r in rules
     ]
 
 

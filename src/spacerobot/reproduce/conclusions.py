@@ -100,12 +100,22 @@ def _where(t: Check, outcome: str) -> str:
     return f"the interval straddles {th}"
 
 
-def _check_sentence(t: Check, e: Estimate, outcome: str, verdict: str, ctx: Context) -> str:
-    """One part: its outcome and the claim's verdict, the estimate, interval and threshold."""
+def _check_sentence(
+    t: Check,
+    e: Estimate,
+    outcome: str,
+    verdict: str,
+    ctx: Context,
+    seeds: Sequence[str] | None = None,
+) -> str:
+    """One part: its outcome and the claim's verdict, the estimate, interval and threshold;
+    for a part unstable over the bootstrap seeds, what the seeds gave."""
     head = (
         f"{_cap(ctx.fill(t.name))} {_OUTCOME_WORD[outcome]} (verdict: {verdict}): "
         f"{_STAT[t.statistic]} of {_what(t, ctx)}"
     )
+    if e.n == 0 and t.min_n:
+        return f"{head} is not decided: no run, the rule needs at least {t.min_n}."
     if e.n == 0:
         return f"{head} has no value (every run failed or never reached it)."
     dropped = f", {e.n_dropped} left out" if e.n_dropped else ""
@@ -114,7 +124,20 @@ def _check_sentence(t: Check, e: Estimate, outcome: str, verdict: str, ctx: Cont
         if e.n == 1
         else f"(95 % CI {fmt_quantity(t, e.low)} to {fmt_quantity(t, e.high)}, n = {e.n}{dropped})"
     )
-    return f"{head} is {fmt_quantity(t, e.value)} {ci}; {_where(t, outcome)}."
+    where = _where(t, outcome)
+    if e.n < t.min_n:
+        where = f"not decided: {e.n} runs, the rule needs at least {t.min_n}"
+    elif seeds is not None and len(set(seeds)) > 1:
+        counts = ", ".join(f"{o} at {seeds.count(o)}" for o in dict.fromkeys(seeds))
+        where = (
+            f"at the recorded bootstrap seed it would {_OUTCOME_VERB[t.outcome(e)]} "
+            f"({_where(t, t.outcome(e))}), but over {len(seeds)} seeds it gives {counts}: "
+            "unstable, so decided as inconclusive"
+        )
+    return f"{head} is {fmt_quantity(t, e.value)} {ci}; {where}."
+
+
+_OUTCOME_VERB = {PASS: "pass", FAIL: "fail", INCONCLUSIVE: "be inconclusive"}
 
 
 def _cap(text: str) -> str:
@@ -193,6 +216,8 @@ def conclusion(
     ctx: Context,
     nominal: Mapping[str, Estimate] | None = None,
     nominal_decision: Decision | None = None,
+    *,
+    seed_outcomes: Mapping[str, Sequence[str]] | None = None,
 ) -> tuple[str, ...]:
     """The conclusion of a claim, every sentence written from the numbers and the outcomes.
 
@@ -205,6 +230,8 @@ def conclusion(
     ctx : Context
     nominal, nominal_decision : optional
         The nominal plant's estimates and decision.
+    seed_outcomes : mapping of test id to outcomes, optional
+        Each test's outcome per bootstrap seed (an unstable test's sentence says so).
 
     Returns
     -------
@@ -214,8 +241,10 @@ def conclusion(
         another verdict.
     """
     out = [_verdict_sentence(rule, d, ctx)]
+    seeds = seed_outcomes or {}
     out += [
-        _check_sentence(t, estimates[t.id], d.checks[t.id], d.verdict, ctx) for t in rule.checks
+        _check_sentence(t, estimates[t.id], d.checks[t.id], d.verdict, ctx, seeds.get(t.id))
+        for t in rule.checks
     ]
     if nominal is not None and nominal_decision is not None:
         out.append(_nominal_sentence(rule, d, nominal, nominal_decision, ctx))

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import math
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -33,6 +34,8 @@ from numpy.typing import NDArray
 __all__ = [
     "STYLE",
     "FigureJob",
+    "claim_jobs",
+    "claim_panel",
     "figure_jobs",
     "save",
 ]
@@ -465,7 +468,7 @@ def figure_jobs(
 # ---- the verdict stage: baselines and the gamma* grid --------------------------------------
 
 _CASE_TITLES = {"C1": "C1", "C1_visible": "C1,\nvisible $\\tau_d$", "C1_rest": "C1\nfrom rest",
-                "MC": "MC plants\n(median)"}  # fmt: skip
+                "MC": "MC plants\n(median)", "MC_rest": "MC plants\nfrom rest"}  # fmt: skip
 
 
 def baselines(b: Mapping[str, Any]) -> Figure:
@@ -502,11 +505,12 @@ def baselines(b: Mapping[str, Any]) -> Figure:
         ax.set_ylabel(label)
     axes[0].set_yscale("log")
     axes[1].set_xticks(x, [_CASE_TITLES.get(c, c) for c in cases])
-    axes[1].axhline(b["budget"]["rms_tau"], color="k", lw=0.7, ls=":", label="budget (C1)")
+    axes[1].axhline(b["budget"]["rms_tau"], color="k", lw=0.7, ls=":", label="budget")
     handles, labels = axes[0].get_legend_handles_labels()
     budget = axes[1].get_lines()[-1]
-    fig.legend([*handles, budget], [*labels, "rms tau budget (C1)"], loc="upper center",
-               ncols=5, fontsize=6, frameon=False, bbox_to_anchor=(0.5, 1.0))  # fmt: skip
+    fig.legend([*handles, budget], [*labels, "rms tau budget (p95, training plants)"],
+               loc="upper center", ncols=3, fontsize=6, frameon=False,
+               bbox_to_anchor=(0.5, 1.0))  # fmt: skip
     axes[0].set_title("x: the run failed", fontsize=6, loc="right")
     return fig
 
@@ -570,7 +574,10 @@ def _hatch(j: int, i: int) -> Any:
 
 #: The verdict stage's figures: stem and caption.
 VERDICT_FIGURES = (
-    ("fig21_baselines", "Baselines at the CNN law's torque budget: rms |z1| and rms tau by case"),
+    (
+        "fig21_baselines",
+        "Controllers tuned to the CNN law's torque budget: rms |z1| and rms tau by case",
+    ),
     ("fig22_gamma_grid", "gamma* over the k1 x k2 grid and Theorem 4's feasible region"),
 )
 
@@ -583,4 +590,91 @@ def verdict_jobs(summary: Mapping[str, Any]) -> list[FigureJob]:
     return [
         FigureJob(stem, title, b, ())
         for (stem, title), b in zip(VERDICT_FIGURES, build, strict=True)
+    ]
+
+
+# ---- the claim panels: each part's Monte Carlo distribution beside its rule ---------------
+
+_OUTCOME_COLORS = {"pass": "tab:green", "fail": "tab:red", "inconclusive": "tab:gray"}
+
+
+def _wrap(text: str, width: int = 30) -> str:
+    import textwrap
+
+    return "\n".join(textwrap.wrap(text, width)) or text
+
+
+def _part_axis(ax: Axes, part: Mapping[str, Any], dist: Any) -> None:
+    """One part: the per-plant values (strip), the threshold, the statistic's 95 % CI and the
+    nominal plant."""
+    v = np.asarray(dist.values, dtype=np.float64)
+    v = v[np.isfinite(v)]
+    jitter = (np.arange(v.size) * 0.618034) % 1.0 - 0.5  # deterministic, evenly spread
+    ax.plot(0.5 * jitter, v, "o", ms=2.2, color="tab:blue", alpha=0.45, mew=0,
+            label=f"plants (n = {v.size})")  # fmt: skip
+    th = part["threshold"]
+    for i, x in enumerate(th if isinstance(th, list) else [th]):
+        ax.axhline(dist.scale * x, color="k", ls="--", lw=0.9, label="threshold" if i == 0 else None)
+    color = _OUTCOME_COLORS[part["outcome"]]
+    est, (lo, hi) = part["estimate"], part["ci95"]
+    if est is not None and lo is not None and hi is not None:
+        s = dist.scale
+        ax.errorbar([0.55], [s * est], yerr=[[s * (est - lo)], [s * (hi - est)]], fmt="s",
+                    color=color, ms=4, capsize=3, lw=1.6,
+                    label=f"{part['statistic']}, 95 % CI")  # fmt: skip
+    if math.isfinite(dist.nominal):
+        ax.plot([-0.55], [dist.nominal], "D", color="k", ms=4, label="nominal plant")
+    ax.set_xlim(-0.9, 0.9)
+    ax.set_xticks([])
+    ax.grid(True, axis="y")
+    ax.set_ylabel(dist.unit or "(-)")
+    shaky = "" if part.get("stable", True) else ", unstable"
+    title = f"{_wrap(part['name'])}\n{part['threshold_text']}: {part['outcome']}{shaky}"
+    ax.set_title(title, fontsize=7, color=color)
+
+
+def claim_panel(claim: Mapping[str, Any], dists: Mapping[str, Any]) -> Figure:
+    """A claim's parts side by side: each part's statistic over the Monte Carlo plants.
+
+    Parameters
+    ----------
+    claim : mapping
+        The claim's entry of ``summary.json`` (``parts`` with ``threshold``, ``estimate``,
+        ``ci95``, ``outcome``, ``stable`` ...).
+    dists : mapping of part id to Distribution
+        The per-plant quantities (:func:`spacerobot.reproduce.verdicts.distributions`).
+
+    Returns
+    -------
+    Figure
+    """
+    parts = claim["parts"]
+    k = len(parts)
+    fig = Figure(figsize=(min(7.0, 1.9 * k + 0.8), 2.7))
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(1, k, squeeze=False)[0]
+    fig.subplots_adjust(left=0.6 / fig.get_figwidth(), right=0.98, top=0.68, bottom=0.2,
+                        wspace=0.75)  # fmt: skip
+    for ax, p in zip(axes, parts, strict=True):
+        _part_axis(ax, p, dists[p["id"]])
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncols=4, fontsize=6, frameon=False,
+               bbox_to_anchor=(0.5, 0.0))  # fmt: skip
+    fig.suptitle(f"{claim['id']}: {claim['verdict']}", fontsize=8, y=0.99)
+    return fig
+
+
+def claim_jobs(
+    summary: Mapping[str, Any], distributions: Mapping[str, Mapping[str, Any]]
+) -> list[FigureJob]:
+    """One panel figure per claim, in the claims' order (``claim_<id>``)."""
+    return [
+        FigureJob(
+            f"claim_{c['id']}",
+            f"{c['id']}: each part over the Monte Carlo plants",
+            functools.partial(claim_panel, c, distributions[c["id"]]),
+            (),
+        )
+        for c in summary["claims"]
+        if c["id"] in distributions
     ]

@@ -67,7 +67,7 @@ class Population:
     n : int
         Plants (draws).
     n_long : int
-        The first ``n_long`` plants also run the long horizon (asymptotic claim).
+        The first ``n_long`` plants also run the long horizon (asymptotic claim); 0: none.
     delta : float
         Relative half-width of the mass and inertia factors.
     seed : int
@@ -86,8 +86,8 @@ class Population:
     t_long: float = 60.0
 
     def __post_init__(self) -> None:
-        if not 1 <= self.n_long <= self.n:
-            raise ValueError(f"n_long: must lie in 1..n = {self.n}, got {self.n_long}")
+        if not 0 <= self.n_long <= self.n:
+            raise ValueError(f"n_long: must lie in 0..n = {self.n}, got {self.n_long}")
 
     def seeds(self) -> list[int]:
         """The plant seeds, as ``spacerobot study`` derives a run's seed from its draw."""
@@ -97,6 +97,19 @@ class Population:
     def plants(self, nominal: PlanarRobot) -> list[PlanarRobot]:
         """The true robots, draw by draw (the "random" preset of spec section 2.7)."""
         return [true_robot(nominal, "random", delta=self.delta, seed=s) for s in self.seeds()]
+
+    def training_seeds(self, n_train: int) -> list[int]:
+        """Seeds of a training set disjoint from the population: draws ``n .. n + n_train - 1``
+        of the same seed sequence (``spacerobot study`` with ``n + n_train`` replicates)."""
+        children = np.random.SeedSequence(self.seed).spawn(self.n + n_train)[self.n :]
+        return [int(c.generate_state(1, dtype=np.uint32)[0]) for c in children]
+
+    def training_plants(self, nominal: PlanarRobot, n_train: int) -> list[PlanarRobot]:
+        """The training set's true robots (see :meth:`training_seeds`)."""
+        return [
+            true_robot(nominal, "random", delta=self.delta, seed=s)
+            for s in self.training_seeds(n_train)
+        ]
 
     def describe(self) -> str:
         """One phrase for the report."""

@@ -2,24 +2,36 @@
 
 Both are rendered from one list of blocks (headings, paragraphs, tables, figures); the HTML
 embeds every figure as a base64 PNG (and the animation as a base64 GIF), so it is one file.
+
+The report is a sequence of :class:`Section` s (:data:`SECTIONS`, in order): the opening, one
+panel per claim (its verdict, the figure of each part over the Monte Carlo plants, the reason,
+the margins and the alternative readings), the summary, then the tables, then the paper's
+figures. A section is a function of the summary and the figure list that returns blocks (none
+when its part of the summary is absent), so a new part of the reproduction adds one function
+and one entry: ``SECTIONS`` is the only list to edit, e.g. ``Section("implementation", f)``
+after ``"empirical_l2_gain"``.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 __all__ = [
     "METRIC_UNITS",
     "README_BEGIN",
     "README_END",
+    "SECTIONS",
     "Block",
+    "Section",
     "build_blocks",
     "fmt",
     "readme_block",
     "render_html",
     "render_markdown",
+    "transient_sentence",
     "verdict_summary",
 ]
 
@@ -29,6 +41,8 @@ from spacerobot.reproduce.wording import (
     README_END,
     mu_verdicts,
     readme_block,
+    reason,
+    tuning_sentence,
     verdict_summary,
     winners,
 )
@@ -232,9 +246,10 @@ def _gamma(s: Mapping[str, Any]) -> list[Block]:
             "p",
             "gamma* = sqrt(int ||y||^2 / int ||Gamma||^2), y = [z1; z2] (lambda = 1), Gamma = "
             f"[tau_d; eps1; eps2]. ls: eps from a ridge fit W*_LS (mu = {_mu_of(s)}); resid: eps replaced "
-            "by the running residual (optimistic); taud: Gamma = tau_d only. Over [0, T] the "
-            "index is dominated by the initial transient (V(0) in eq. 31); the window from 5 s "
-            "excludes it. n/a: int ||Gamma||^2 = 0.",
+            "by the running residual (optimistic); taud: Gamma = tau_d only. The window from "
+            "5 s leaves out the initial transient (V(0) in eq. 31). "
+            + transient_sentence(s["gamma_star"])
+            + " n/a: int ||Gamma||^2 = 0.",
         ),
         table(
             (
@@ -248,6 +263,45 @@ def _gamma(s: Mapping[str, Any]) -> list[Block]:
             rows,
         ),
     ]
+
+
+#: Two gamma* differing by less than this share are "about the same".
+SAME_SHARE = 0.05
+
+
+def transient_sentence(rows: Sequence[Mapping[str, Any]], case: str = "C1") -> str:
+    """What leaving out the transient does to a case's gamma*_LS, from the table's numbers.
+
+    Parameters
+    ----------
+    rows : sequence of mapping
+        ``summary.json``'s ``gamma_star`` rows (``case``, ``t_start``, ``ls``).
+    case : str
+
+    Returns
+    -------
+    str
+        E.g. "For C1, gamma*_LS is 0.2474 over the whole run and 0.2481 from 5 s: about the
+        same (within 5 %), so the transient does not dominate it."; "" without both numbers.
+    """
+    by = {r["t_start"]: r["ls"] for r in rows if r["case"] == case}
+    whole, late = by.get(0.0), next((v for t, v in by.items() if t > 0), None)
+    if whole is None or late is None or late == 0:
+        return ""
+    t0 = next(t for t in by if t > 0)
+    ratio = whole / late
+    if abs(ratio - 1.0) <= SAME_SHARE:
+        what = (
+            f"about the same (within {100 * SAME_SHARE:g} %), so the transient does not dominate it"
+        )
+    elif ratio > 1:
+        what = f"the transient raises it {ratio:.3g}-fold"
+    else:
+        what = f"the whole run's is {1 / ratio:.3g} times smaller: the transient lowers it"
+    return (
+        f"For {case}, gamma*_LS is {whole:.4g} over the whole run and {late:.4g} from "
+        f"{t0:g} s: {what}."
+    )
 
 
 def _theorem4(s: Mapping[str, Any]) -> list[Block]:
@@ -306,15 +360,19 @@ def _theorem4(s: Mapping[str, Any]) -> list[Block]:
 
 def _part_row(p: Mapping[str, Any]) -> tuple[Any, ...]:
     nom = p["nominal"]
+    f = p.get("flip_threshold")
+    flip = "n/a" if f is None else f"{f['direction']} past {f['display']}: {f['outcome']}"
     return (
         p["name"], p["group"], p["formula"], p["display"], p["n"], p["outcome"],
+        p.get("stable", True), flip,
         "n/a" if nom is None else f"{nom['display']} ({nom['outcome']})",
     )  # fmt: skip
 
 
 def _claims_detail(s: Mapping[str, Any]) -> list[Block]:
     out = [Block("h2", "Claims in detail")]
-    head = ("part", "condition", "rule", "estimate [95 % CI]", "n", "outcome", "nominal plant")
+    head = ("part", "condition", "rule", "estimate [95 % CI]", "n", "outcome", "stable",
+            "nearest flip", "nominal plant")  # fmt: skip
     for c in s["claims"]:
         conds = "; ".join(f"{g['id']}: {g['condition']} ({g['outcome']})" for g in c["groups"])
         out += [
@@ -350,41 +408,85 @@ def _population(s: Mapping[str, Any]) -> list[Block]:
     ]
 
 
+def _budget_cells(e: Mapping[str, Any], start: str) -> str:
+    h = e["held_out"][start]
+    nums = f"{fmt(h['p95_rms_tau'])} / {fmt(h['p95_max_abs_tau'])}"
+    return f"{nums} ({'within' if h['within'] else 'over'})"
+
+
 def _baselines(s: Mapping[str, Any]) -> list[Block]:
     b = s["baselines"]
     cases = b["cases"]
+    ctrls = b["controllers"]
     head = (
-        "controller",
-        "gains",
+        "controller", "gains",
         *(f"{c}: rms |z1| (mm) / rms tau / max |tau| (N m)" for c in cases),
-    )
+        "held-out p95 rms tau / max |tau| (N m), matched", "from rest",
+        "budget held (held-out, matched)",
+    )  # fmt: skip
     rows = [
-        (e["label"], fmt(e["gains"]), *(_cells(e["cases"][c]) for c in cases))
-        for e in b["controllers"].values()
-    ]
+        (e["label"], fmt(e["gains"]), *(_cells(e["cases"][c]) for c in cases),
+         _budget_cells(e, "matched"), _budget_cells(e, "rest"), e["budget_held"])
+        for e in ctrls.values()
+    ]  # fmt: skip
     tuned = [
-        f"{e['label']}: {fmt(e['gains'])} ({e['tuning']['evaluations']} runs, "
-        f"{'feasible' if e['tuning']['feasible'] else 'no feasible run: defaults kept'}; "
-        f"within the budget on C1: {fmt(e['within_budget_C1'])})"
-        for e in b["controllers"].values()
+        f"{e['label']}: {fmt(e['gains'])} ({e['tuning']['evaluations']} candidates x "
+        f"{b['training']['n']} plants, "
+        + (
+            f"feasible: median {1e3 * e['tuning']['value']:.3g} mm, p95 rms tau "
+            f"{e['tuning']['p95_rms_tau']:.4g} N m, p95 max |tau| "
+            f"{e['tuning']['p95_max_abs_tau']:.4g} N m"
+            if e["tuning"]["feasible"]
+            else "no candidate met the budget: the defaults are used"
+        )
+        + ")"
+        for e in ctrls.values()
         if e["tuning"] is not None
     ]
     budget = b["budget"]
+    held = [e["short"] for e in ctrls.values() if e["budget_held"]]
+    broke = [e["short"] for e in ctrls.values() if not e["budget_held"]]
+    held_text = (
+        f"The budget held on the held-out plants (matched start) for {', '.join(held) or 'none'}"
+    )
+    held_text += f"; not for {', '.join(broke)}." if broke else "."
+    paper, tuned_cnn = ctrls.get("cnn_l2"), ctrls.get("cnn_l2_tuned")
+    side = []
+    if paper is not None and tuned_cnn is not None:
+        side = [
+            table(
+                ("CNN-L2", "gains", "C1 rms |z1| (mm)", "held-out median (mm), matched",
+                 "held-out median (mm), from rest", "held-out p95 rms / max |tau|, matched"),
+                [(e["label"], fmt(e["gains"]), _mm(e["cases"]["C1"]["rms_z1_5_10"]),
+                  _mm(e["cases"]["MC"]["rms_z1_5_10"]), _mm(e["cases"]["MC_rest"]["rms_z1_5_10"]),
+                  _budget_cells(e, "matched")) for e in (paper, tuned_cnn)],
+            )
+        ]  # fmt: skip
     return [
-        Block("h2", "Baselines at the CNN law's torque budget"),
+        Block("h2", "Controllers at the CNN law's torque budget, over the plant population"),
         Block(
             "p",
-            "Each baseline's gains are chosen by 'spacerobot tune' (seeded differential "
-            f"evolution, files under tuning/) to minimise {b['objective']} on C1 (the paper's "
-            "plant and tau_d, every controller from the CNN law's matched joint rates "
-            f"{fmt(b['start_rates'])} rad/s) subject to rms tau <= {budget['rms_tau']:.4g} N m "
-            f"and max |tau| <= {budget['max_abs_tau']:.4g} N m, the CNN law's own on C1. Tuned: "
-            + "; ".join(tuned)
-            + ". The Monte Carlo column gives medians over the plants (same plants for every "
-            "controller).",
+            f"{tuning_sentence(b)}. Every controller, CNN-L2 included, is tuned by the same "
+            "procedure: seeded differential evolution over its two gains (log scale), each "
+            f"candidate run on C1 on {b['training']['n']} training plants (seeds disjoint from "
+            f"the {b['held_out']['n']} held-out Monte Carlo plants: "
+            f"{'disjoint' if b['disjoint'] else 'NOT disjoint'}), minimising the median "
+            f"{b['objective']} subject to the 95th percentiles of rms tau <= "
+            f"{budget['rms_tau']:.4g} N m and of max |tau| <= {budget['max_abs_tau']:.4g} N m, "
+            "the CNN law's own with the paper's gains on those plants. Every controller "
+            f"starts from the CNN law's matched joint rates {fmt(b['start_rates'])} rad/s. "
+            "Tuned: " + "; ".join(tuned) + ". " + held_text + " The MC columns give medians "
+            "over the held-out plants (the same plants for every controller); 'budget held' "
+            "compares each controller's 95th percentiles there with the CNN law's (the paper's "
+            "gains) on the same plants and start.",
         ),
+        *side,
         table(head, rows),
     ]
+
+
+def _mm(v: Any) -> str:
+    return "n/a" if v is None else f"{1e3 * v:.3g}"
 
 
 def _cells(case: Mapping[str, Any]) -> str:
@@ -500,14 +602,187 @@ def _grid(s: Mapping[str, Any]) -> list[Block]:
     ]
 
 
-def _figures(figures: Sequence[Mapping[str, str]]) -> list[Block]:
+def _figures(s: Mapping[str, Any], figures: Sequence[Mapping[str, str]]) -> list[Block]:
+    """The paper's Figs 1-12 and the other figures (the claim panels are in the panels)."""
+    panels = {c.get("figure") for c in s["claims"]}
     out = [Block("h2", "Figures")]
-    out += [Block("figure", f["title"], path=f["png"]) for f in figures]
+    out += [Block("figure", f["title"], path=f["png"]) for f in figures if f["png"] not in panels]
     return out
 
 
-def build_blocks(summary: Mapping[str, Any], figures: Sequence[Mapping[str, str]]) -> list[Block]:
-    """The report's blocks, in order.
+def _flip_text(p: Mapping[str, Any]) -> str:
+    """Where a part's outcome flips, and the claim's verdict there."""
+    if not p.get("flips"):
+        return f"{p['name']}: no interval, no flip point"
+    steps = [
+        f"{'raising' if f['direction'] == 'raise' else 'lowering'} "
+        + ("the threshold" if f["edge"] == "threshold" else f"the band's {f['edge']} edge")
+        + f" past {f['display']} makes it {f['outcome']} (claim: {f['claim_verdict']})"
+        for f in p["flips"]
+    ]
+    return f"{p['name']} ({p['outcome']} against {p['threshold_text']}): " + "; ".join(steps)
+
+
+def _reading_text(r: Mapping[str, Any]) -> str:
+    return (
+        f"Alternative reading ({r['label']}), {r['title']}: {r['verdict']}. {r['why']} "
+        f"Rule: {r['rule']}. Reason: {reason(r)}."
+    )
+
+
+def _panel(c: Mapping[str, Any], i: int) -> list[Block]:
+    out = [
+        Block("h3", f"{i}. {c['short']}: {c['verdict']}"),
+        Block("p", f"Claim ({c['id']}): {c['text']} Verdict: {c['verdict']}. {c['sentences'][0]}"),
+    ]
+    if c.get("figure"):
+        out.append(
+            Block(
+                "figure",
+                f"{c['id']}: each part's quantity on the {c['parts'][0]['n']} Monte Carlo plants "
+                "(dots), the threshold (dashed), the statistic with its 95 % CI (square, "
+                "coloured by outcome) and the nominal plant (diamond)",
+                path=c["figure"],
+                wide=True,
+            )
+        )
+    out.append(Block("p", f"Reason: {reason(c)}."))
+    out.append(Block("p", "Margins: " + " | ".join(_flip_text(p) for p in c["parts"]) + "."))
+    out += [Block("p", _reading_text(r)) for r in c.get("alternative_readings", [])]
+    return out
+
+
+def _panels(s: Mapping[str, Any], figures: Sequence[Mapping[str, str]]) -> list[Block]:
+    out = [
+        Block("h2", "The claims, one panel each"),
+        Block(
+            "p",
+            f"Each claim is decided over {s['population']['description']} by a rule fixed "
+            "before the data (the tables below give it in full); a part's statistic passes "
+            "when its 95 % bootstrap interval lies wholly on the claimed side of the "
+            f"threshold. Intervals use {s['run'].get('n_resamples', 'n/a')} resamples; a part "
+            f"whose outcome differs across {s['run'].get('n_bootstrap_seeds', 'n/a')} bootstrap "
+            "seeds is unstable and decided as inconclusive. The margins give the thresholds "
+            "at which each part's outcome would change, and the claim's verdict there.",
+        ),
+    ]
+    for i, c in enumerate(s["claims"], 1):
+        out += _panel(c, i)
+    return out
+
+
+def _l2_gain(s: Mapping[str, Any], figures: Sequence[Mapping[str, str]]) -> list[Block]:
+    g = s.get("empirical_l2_gain")
+    if not g:
+        return []
+    rows = []
+    for r in g["settings"]:
+        a, b = r["z1z2"] or {}, r["z1"] or {}
+        rows.append((r["case"] or "", r["k1"], r["k2"], a.get("gain"), a.get("worst"),
+                     b.get("gain"), b.get("worst"), r["gamma_star_ls"], r["gamma_star_ls_z1"],
+                     r["gamma_min_WM1"], r["gamma_min_LS"]))  # fmt: skip
+    top = max(g["frequencies"])
+    edge = [
+        f"k1 = {r['k1']:g}, k2 = {r['k2']:g}" for r in g["settings"]
+        if r["z1z2"] and r["z1z2"]["worst"].endswith(f"{top:.3g} rad/s")
+    ]  # fmt: skip
+    edge_text = (
+        f" At {len(edge)} of {len(g['settings'])} settings the worst disturbance is the "
+        f"highest frequency of the set ({top:g} rad/s), so the true worst case may lie above it."
+        if edge
+        else ""
+    )
+    scope = (
+        "over the k1 x k2 grid"
+        if g.get("grid")
+        else "for the L2 claim's gain settings (the grid: full run only)"
+    )
+    return [
+        Block("h2", "Empirical L2 gain (worst case over disturbances) beside gamma* and Theorem 4"),
+        Block(
+            "p",
+            f"C1 on the paper's plant at each gain setting ({scope}), {fmt(g['horizon'])}-s runs "
+            f"with each of {len(g['disturbances'])} disturbances of equal energy "
+            f"||tau_d||_2 = {g['energy']:.4g} N m s^(1/2) ({g['energy_of']}): sinusoids on each "
+            f"joint at {len(g['frequencies'])} frequencies from {min(g['frequencies']):g} to "
+            f"{top:g} rad/s, steps and seeded band-limited noise ({g['runs']} runs). The gain "
+            "is the largest ratio ||y||_2 / ||tau_d||_2, y the output the disturbance causes "
+            "(the run minus the same run without tau_d): a lower bound of the closed loop's L2 "
+            "gain at this energy. gamma*_LS is the energy index of the run with the paper's "
+            "tau_d; gamma_min is Theorem 4's corrected bound (W_M = 1, and the run's fitted "
+            "W_M)." + edge_text,
+        ),
+        table(
+            ("case", "k1", "k2", "L2 gain, y = [z1; z2]", "worst disturbance", "L2 gain, y = z1",
+             "worst disturbance", "gamma*_LS", "gamma*_LS (y = z1)", "gamma_min (W_M = 1)",
+             "gamma_min (LS)"),
+            rows,
+        ),
+    ]  # fmt: skip
+
+
+def _opening(s: Mapping[str, Any], figures: Sequence[Mapping[str, str]]) -> list[Block]:
+    return _intro(s)
+
+
+def _summary(s: Mapping[str, Any], figures: Sequence[Mapping[str, str]]) -> list[Block]:
+    return [Block("h2", "In short"), *_short(s)]
+
+
+def _only_summary(
+    f: Callable[[Mapping[str, Any]], list[Block]], key: str | None = None
+) -> Callable[[Mapping[str, Any], Sequence[Mapping[str, str]]], list[Block]]:
+    """A section of the summary alone (none when ``key`` is absent from it)."""
+
+    def build(s: Mapping[str, Any], figures: Sequence[Mapping[str, str]]) -> list[Block]:
+        return [] if key is not None and key not in s else f(s)
+
+    return build
+
+
+@dataclasses.dataclass(frozen=True)
+class Section:
+    """One section of the report.
+
+    Attributes
+    ----------
+    id : str
+    build : callable(summary, figures) -> list of Block
+        Its blocks; an empty list leaves the section out.
+    """
+
+    id: str
+    build: Callable[[Mapping[str, Any], Sequence[Mapping[str, str]]], list[Block]]
+
+
+#: The report's sections, in order: figures first, then the tables, then the paper's figures.
+SECTIONS: tuple[Section, ...] = (
+    Section("opening", _opening),
+    Section("panels", _panels),
+    Section("summary", _summary),
+    Section("claims", _only_summary(_claims_overview)),
+    Section("winners", _only_summary(winners, "baselines")),
+    Section("population", _only_summary(_population)),
+    Section("baselines", _only_summary(_baselines, "baselines")),
+    Section("empirical_l2_gain", _l2_gain),
+    Section("parameters", _only_summary(_parameters)),
+    Section("cases", _only_summary(_cases)),
+    Section("metrics", _only_summary(_metrics)),
+    Section("gamma_star", _only_summary(_gamma)),
+    Section("gamma_mu_sensitivity", _only_summary(_mu_sensitivity, "gamma_mu_sensitivity")),
+    Section("theorem4", _only_summary(_theorem4)),
+    Section("gamma_grid", _only_summary(_grid, "gamma_grid")),
+    Section("claims_detail", _only_summary(_claims_detail)),
+    Section("figures", _figures),
+)
+
+
+def build_blocks(
+    summary: Mapping[str, Any],
+    figures: Sequence[Mapping[str, str]],
+    sections: Sequence[Section] = SECTIONS,
+) -> list[Block]:
+    """The report's blocks, section by section.
 
     Parameters
     ----------
@@ -515,25 +790,11 @@ def build_blocks(summary: Mapping[str, Any], figures: Sequence[Mapping[str, str]
         The content of ``summary.json``.
     figures : sequence of mapping
         ``{'title', 'png'}`` per figure (path relative to the report), the GIF included.
+    sections : sequence of Section
+        Default :data:`SECTIONS`.
 
     Returns
     -------
     list of Block
     """
-    return [
-        *_intro(summary),
-        *_short(summary),
-        *_claims_overview(summary),
-        *winners(summary),
-        *_population(summary),
-        *_baselines(summary),
-        *_parameters(summary),
-        *_cases(summary),
-        *_metrics(summary),
-        *_gamma(summary),
-        *_mu_sensitivity(summary),
-        *_theorem4(summary),
-        *_grid(summary),
-        *_claims_detail(summary),
-        *_figures(figures),
-    ]
+    return [b for sec in sections for b in sec.build(summary, figures)]

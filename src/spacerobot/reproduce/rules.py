@@ -25,17 +25,27 @@ verdict                            when
 =================================  ===========================================================
 
 With a single group the second line cannot occur.
+
+Stability and margins
+---------------------
+The interval is a seeded bootstrap, so its end points move a little with the seed. A test is
+*stable* when its outcome is the same at each of ``N_SEEDS`` bootstrap seeds (the recorded
+one and ``N_SEEDS - 1`` others, :func:`seeds_of`); an unstable test is decided as
+inconclusive, whatever the recorded seed gave. A test's *flip points* (:func:`flips`) are the
+thresholds at which its outcome would change, and to what: for "less" with interval [lo, hi],
+a pass turns inconclusive once the threshold is lowered past hi (and fails past lo); a fail
+turns inconclusive once it is raised past lo (and passes past hi).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from spacerobot.analysis.bootstrap import (
     Estimate,
@@ -50,13 +60,17 @@ __all__ = [
     "FAIL",
     "HOLDS",
     "INCONCLUSIVE",
+    "N_SEEDS",
     "OUTCOMES",
     "PASS",
     "VERDICTS",
     "Check",
     "ClaimRule",
     "Decision",
+    "Flip",
     "Group",
+    "flips",
+    "seeds_of",
     "verdict_of",
 ]
 
@@ -71,6 +85,17 @@ PASS, FAIL = "pass", "fail"
 OUTCOMES = (PASS, FAIL, INCONCLUSIVE)
 
 _COMPARISONS = ("less", "greater", "within")
+
+#: Bootstrap seeds a test's outcome must agree over to be stable (the recorded one included).
+N_SEEDS = 10
+#: Bootstrap resamples per estimate.
+N_RESAMPLES = 10_000
+
+
+def seeds_of(label: str, n_seeds: int = N_SEEDS) -> list[int]:
+    """The bootstrap seeds of a test: the recorded ``seed_of(label)`` first, then others."""
+    return [seed_of(label, 2015 + k) for k in range(n_seeds)]
+
 
 Samples = Mapping[str, Mapping[str, ArrayLike]]
 
@@ -107,6 +132,9 @@ class Check:
         Display unit of the quantity ("mm", "%", "s" or "" for a pure number).
     scale : float
         Factor from the quantity to its display unit (1e3 for m -> mm).
+    min_n : int
+        The fewest draws the test is decided on: with fewer it is inconclusive and marked
+        as not decided (0: no minimum).
     """
 
     id: str
@@ -121,6 +149,7 @@ class Check:
     description: str = ""
     unit: str = ""
     scale: float = 1.0
+    min_n: int = 0
 
     def __post_init__(self) -> None:
         if self.comparison not in _COMPARISONS:
@@ -144,7 +173,12 @@ class Check:
         return PASS if lo > t else (FAIL if hi <= t else INCONCLUSIVE)
 
     def estimate(
-        self, samples: Samples, *, seed_label: str = "", n_resamples: int = 9999
+        self,
+        samples: Samples,
+        *,
+        seed_label: str = "",
+        n_resamples: int = N_RESAMPLES,
+        seed: int | None = None,
     ) -> Estimate:
         """The statistic of the paired quantity over the draws, with its 95 % interval.
 
@@ -155,20 +189,25 @@ class Check:
         seed_label : str
             Labels the bootstrap seed (default: the test id).
         n_resamples : int
+        seed : int, optional
+            The bootstrap seed itself (default: ``seed_of(seed_label)``).
 
         Returns
         -------
         Estimate
         """
-        x = samples[self.setting][self.metric]
-        ref = None if self.reference is None else samples[self.reference][self.metric]
-        q = paired_quantity(x, ref, self.quantity)
         return bootstrap_estimate(
-            q,
+            self.quantity_of(samples),
             statistic=self.statistic,
             n_resamples=n_resamples,
-            seed=seed_of(seed_label or self.id),
+            seed=seed_of(seed_label or self.id) if seed is None else seed,
         )
+
+    def quantity_of(self, samples: Samples) -> NDArray[np.float64]:
+        """The paired quantity per draw, shape (n,) (NaN where undefined)."""
+        x = samples[self.setting][self.metric]
+        ref = None if self.reference is None else samples[self.reference][self.metric]
+        return paired_quantity(x, ref, self.quantity)
 
     def threshold_text(self) -> str:
         """The threshold in display units: "3 mm", "[-20, 20] %", "0.9"."""
@@ -253,11 +292,25 @@ def verdict_of(group_outcomes: Sequence[str]) -> str:
 
 @dataclasses.dataclass(frozen=True)
 class Decision:
-    """The outcome of every test and group of a claim, and its verdict."""
+    """The outcome of every test and group of a claim, and its verdict.
+
+    Attributes
+    ----------
+    verdict : str
+    checks : dict of test id to outcome
+        As decided: an unstable test is inconclusive.
+    groups : dict of group id to outcome
+    unstable : frozenset of str
+        The tests whose outcome changed across the bootstrap seeds.
+    too_few : frozenset of str
+        The tests with fewer draws than their ``min_n`` (decided as inconclusive).
+    """
 
     verdict: str
     checks: dict[str, str]
     groups: dict[str, str]
+    unstable: frozenset[str] = frozenset()
+    too_few: frozenset[str] = frozenset()
 
 
 @dataclasses.dataclass(frozen=True)
@@ -303,18 +356,49 @@ class ClaimRule:
         """The verdicts this rule can give (all four with two or more groups)."""
         return VERDICTS if len(self.groups) > 1 else (HOLDS, DOES_NOT_HOLD, INCONCLUSIVE)
 
-    def estimates(self, samples: Samples, *, n_resamples: int = 9999) -> dict[str, Estimate]:
+    def estimates(self, samples: Samples, *, n_resamples: int = N_RESAMPLES) -> dict[str, Estimate]:
         """Every test's estimate from per-draw samples (seeded by claim and test id)."""
         return {
             t.id: t.estimate(samples, seed_label=f"{self.id}.{t.id}", n_resamples=n_resamples)
             for t in self.checks
         }
 
-    def decide(self, estimates: Mapping[str, Estimate]) -> Decision:
-        """The outcome of each test and group, and the verdict (a pure function)."""
-        checks = {t.id: t.outcome(estimates[t.id]) for t in self.checks}
+    def seed_outcomes(
+        self, samples: Samples, *, n_resamples: int = N_RESAMPLES, n_seeds: int = N_SEEDS
+    ) -> dict[str, list[str]]:
+        """Every test's outcome at each of its ``n_seeds`` bootstrap seeds (:func:`seeds_of`;
+        the first is the recorded one). The resamples run on two threads (numpy's sort and
+        generator release the GIL)."""
+        from concurrent.futures import ThreadPoolExecutor
+
+        jobs = [(t, s) for t in self.checks for s in seeds_of(f"{self.id}.{t.id}", n_seeds)]
+
+        def one(job: tuple[Check, int]) -> str:
+            t, s = job
+            return t.outcome(t.estimate(samples, n_resamples=n_resamples, seed=s))
+
+        with ThreadPoolExecutor(max_workers=2) as pool:
+            outcomes = list(pool.map(one, jobs))
+        out: dict[str, list[str]] = {t.id: [] for t in self.checks}
+        for (t, _), o in zip(jobs, outcomes, strict=True):
+            out[t.id].append(o)
+        return out
+
+    def decide(self, estimates: Mapping[str, Estimate], unstable: Iterable[str] = ()) -> Decision:
+        """The outcome of each test and group, and the verdict (a pure function): a test in
+        ``unstable``, or with fewer draws than its ``min_n``, is inconclusive."""
+        shaky = frozenset(unstable)
+        few = frozenset(t.id for t in self.checks if estimates[t.id].n < t.min_n)
+        checks = {
+            t.id: INCONCLUSIVE if t.id in shaky | few else t.outcome(estimates[t.id])
+            for t in self.checks
+        }
         groups = {g.id: g.outcome(checks) for g in self.groups}
-        return Decision(verdict_of(list(groups.values())), checks, groups)
+        return Decision(verdict_of(list(groups.values())), checks, groups, shaky, few)
+
+    def verdict_with(self, outcomes: Mapping[str, str]) -> str:
+        """The verdict the rule gives to these test outcomes."""
+        return verdict_of([g.outcome(outcomes) for g in self.groups])
 
     def rule_text(self) -> str:
         """The whole rule in words."""
@@ -335,6 +419,92 @@ class ClaimRule:
             "passes, holds only under a condition if some pass and some fail, inconclusive if "
             "none fails but one straddles, does not hold if some fail and none passes"
         )
+
+
+@dataclasses.dataclass(frozen=True)
+class Flip:
+    """A threshold at which a test's outcome would change.
+
+    Attributes
+    ----------
+    threshold : float
+        The value the threshold (or, for "within", one edge of the band) would have to pass:
+        an end point of the interval.
+    direction : {"raise", "lower"}
+        Whether the threshold must be raised or lowered past that value.
+    edge : {"threshold", "low", "high"}
+        Which number moves ("low"/"high": the band's edges of a "within" test).
+    outcome : str
+        The test's outcome just past the value.
+    """
+
+    threshold: float
+    direction: str
+    edge: str
+    outcome: str
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain data."""
+        return dataclasses.asdict(self)
+
+
+def _past(x: float, direction: str) -> float:
+    return float(np.nextafter(x, math.inf if direction == "raise" else -math.inf))
+
+
+def _edge_flips(test: Check, estimate: Estimate, edge: str, now: str) -> list[Flip]:
+    """The flips of one number (the threshold, or one edge of a band), nearest first."""
+    th = test.threshold
+    a, b = th if isinstance(th, tuple) else (float(th), float(th))
+    ref = b if edge == "high" else a
+    out: list[Flip] = []
+    for x in sorted({estimate.low, estimate.high}, key=lambda v: abs(v - ref)):
+        for d in ("raise", "lower"):
+            if (d == "raise" and x < ref) or (d == "lower" and x > ref):
+                continue
+            v = _past(x, d)
+            moved: float | tuple[float, float]
+            if edge == "threshold":
+                moved = v
+            else:
+                moved = (v, b) if edge == "low" else (a, v)
+                if moved[0] > moved[1]:
+                    continue
+            o = dataclasses.replace(test, threshold=moved).outcome(estimate)
+            if o != now and all(f.outcome != o for f in out):
+                out.append(Flip(float(x), d, edge, o))
+    return out
+
+
+def flips(test: Check, estimate: Estimate) -> list[Flip]:
+    """The thresholds at which the test's outcome would change, nearest first.
+
+    The outcome is a function of the interval [lo, hi] and the threshold (module docstring),
+    so it can only change where the threshold passes lo or hi. For "less", a pass (hi < t)
+    turns inconclusive once t is lowered past hi and fails past lo; a fail (lo >= t) turns
+    inconclusive once t is raised past lo and passes past hi. "greater" is the mirror image;
+    for "within" each edge of the band moves alone.
+
+    Parameters
+    ----------
+    test : Check
+    estimate : Estimate
+
+    Returns
+    -------
+    list of Flip
+        Ordered by how far the threshold (or edge) would move; empty without an interval.
+    """
+    if not (math.isfinite(estimate.low) and math.isfinite(estimate.high)):
+        return []
+    now = test.outcome(estimate)
+    edges = ("low", "high") if isinstance(test.threshold, tuple) else ("threshold",)
+    th = test.threshold
+    found = [f for e in edges for f in _edge_flips(test, estimate, e, now)]
+    if not isinstance(th, tuple):
+        return found
+    ref = {"low": float(th[0]), "high": float(th[1])}
+    return sorted(found, key=lambda f: abs(f.threshold - ref[f.edge]))
 
 
 def fmt_quantity(test: Check, value: float) -> str:

@@ -219,8 +219,9 @@ def _verdicts(
     outputs: _Outputs,
     bar: Progress,
 ) -> dict[str, Any]:
-    """The verdict stage (baselines, Monte Carlo, grid, claims) and its figures."""
-    from spacerobot.reproduce.figures import verdict_jobs
+    """The verdict stage (baselines, Monte Carlo, grid, claims) and its figures: the claim
+    panels (each claim's entry names its file under ``figure``) and the verdict figures."""
+    from spacerobot.reproduce.figures import claim_jobs, verdict_jobs
 
     t0 = time.perf_counter()
     scenarios = {cid: r.spec.scenario for cid, r in runs.items()}
@@ -229,10 +230,20 @@ def _verdicts(
     result = verdicts.run_verdicts(
         scenarios, data, statuses, bounds[0][1], settings.plan, outputs.tmp, bar.step
     )
+    t1 = time.perf_counter()
+    panels = {}
+    for job in claim_jobs(result.summary, result.distributions):
+        bar.step(f"drawing {job.stem}")
+        panels[job.stem] = outputs._figure(job, pdf=False)  # report figures: PNG only
+    for c in result.summary["claims"]:
+        c["figure"] = panels.get(f"claim_{c['id']}")
     for job in verdict_jobs(result.summary):
         bar.step(f"drawing {job.stem}")
         outputs._figure(job)
-    return result.summary | {"verdict_time_s": time.perf_counter() - t0}
+    return result.summary | {
+        "verdict_time_s": time.perf_counter() - t0,
+        "verdict_figures_time_s": time.perf_counter() - t1,
+    }
 
 
 def _invariants(run: _Run) -> tuple[Array, Array, Array]:
@@ -287,7 +298,7 @@ class _Outputs:
 
         write_tables(self.tmp / "data", cid, self.runs[cid].result.data)
 
-    def _figure(self, job: FigureJob) -> None:
+    def _figure(self, job: FigureJob, *, pdf: bool | None = None) -> str:
         import matplotlib as mpl
 
         from spacerobot.reproduce import figures
@@ -298,11 +309,11 @@ class _Outputs:
                 self.tmp / "figures",
                 job.stem,
                 dpi=self.settings.dpi,
-                pdf=self.settings.pdf,
+                pdf=self.settings.pdf if pdf is None else pdf,
             )
-        self.figures.append(
-            {"stem": job.stem, "title": job.title, "png": f"figures/{paths[0].name}"}
-        )
+        png = f"figures/{paths[0].name}"
+        self.figures.append({"stem": job.stem, "title": job.title, "png": png})
+        return png
 
     def _animate(self) -> None:
         from spacerobot.animation import write_gif
@@ -353,13 +364,15 @@ class _LazyData(Mapping[str, Mapping[str, Array]]):
         return len(self._runs)
 
 
-def _n_steps(n_cases: int) -> int:
+def _n_steps(n_cases: int, plan: verdicts.Plan) -> int:
     """Steps of the progress display: runs, metrics, tables, figures, GIF, gamma* and
     Theorem 4, the verdict stage and its figures, the report."""
+    from spacerobot.reproduce.claims import RULES
     from spacerobot.reproduce.figures import VERDICT_FIGURES, figure_jobs
 
     n_figures = len(figure_jobs({}, lambda: (np.zeros(0), np.zeros(0), np.zeros(0))))
-    return 3 * n_cases + n_figures + 1 + 1 + verdicts.n_steps() + len(VERDICT_FIGURES) + 1
+    n_verdict_figures = len(VERDICT_FIGURES) + len(RULES)
+    return 3 * n_cases + n_figures + 1 + 1 + verdicts.n_steps(plan) + n_verdict_figures + 1
 
 
 def _run_info(settings: Settings, runs: Mapping[str, _Run], progress: Progress) -> dict[str, Any]:
@@ -375,6 +388,8 @@ def _run_info(settings: Settings, runs: Mapping[str, _Run], progress: Progress) 
         "created": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
         "simulation_time_s": sum(r.seconds for r in runs.values()),
         "wall_time_s": progress.elapsed,
+        "n_resamples": settings.plan.n_resamples,
+        "n_bootstrap_seeds": settings.plan.n_seeds,
     }
 
 
@@ -443,7 +458,7 @@ def run(
         settings = dataclasses.replace(settings, plan=plan)
     folders.check_target(out, command="reproduce", force=force)  # before any work
     specs = case_specs(settings.t_final, settings.t_long)
-    bar = Progress(_n_steps(len(specs)), enabled=progress)
+    bar = Progress(_n_steps(len(specs), settings.plan), enabled=progress)
 
     def fill(tmp: Path) -> None:
         with precompile.in_background() as kernels:  # the verdict stage's, on the other core
@@ -460,6 +475,8 @@ def run(
             kernels.wait(PRECOMPILE_WAIT_S)  # else they compile on first use, as always
         found = _verdicts(runs, bounds, settings, outputs, bar)
         summary["run"]["verdict_time_s"] = found.pop("verdict_time_s")
+        summary["run"]["verdict_figures_time_s"] = found.pop("verdict_figures_time_s")
+        summary["run"]["verdict_stage_times_s"] = found.pop("stage_times_s")
         summary |= found
         summary["files"] = outputs.file_lists()
         figs = sorted(outputs.figures, key=lambda f: f["stem"])

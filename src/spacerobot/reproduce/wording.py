@@ -10,7 +10,16 @@ from typing import Any
 
 from spacerobot.reproduce.blocks import Block
 
-__all__ = ["README_BEGIN", "README_END", "readme_block", "verdict_summary", "wins"]
+__all__ = [
+    "README_BEGIN",
+    "README_END",
+    "part_text",
+    "readme_block",
+    "reason",
+    "tuning_sentence",
+    "verdict_summary",
+    "wins",
+]
 
 
 def _mm(v: Any) -> str:
@@ -41,14 +50,17 @@ def wins(b: Mapping[str, Any]) -> list[str]:
             f"{where}: {label(vals[0][0])} tracks best ({_mm(vals[0][1])} rms |z1| on [5, 10] s); "
             f"then {rest}."
         )
-    ratios = [
-        f"{label(n)} {_ratio_words(e['cases']['MC']['ratio_to_cnn_l2'])}"
-        for n, e in ctrls.items()
-        if "ratio_to_cnn_l2" in e["cases"]["MC"]
-    ]
-    out.append(
-        "Paired over the Monte Carlo plants, each baseline's error is " + "; ".join(ratios) + "."
-    )
+    for case, start in (("MC", "from the matched start"), ("MC_rest", "from rest")):
+        ratios = [
+            f"{label(n)} {_ratio_words(e['cases'][case]['ratio_to_cnn_l2'])}"
+            for n, e in ctrls.items()
+            if case in e["cases"] and "ratio_to_cnn_l2" in e["cases"][case]
+        ]
+        if ratios:
+            out.append(
+                f"Paired over the held-out Monte Carlo plants {start}, each controller's error "
+                "against CNN-L2 with the paper's gains is " + "; ".join(ratios) + "."
+            )
     return out
 
 
@@ -56,7 +68,8 @@ _CASE_WORDS = {
     "C1": "On C1 (the paper's plant and tau_d)",
     "C1_visible": "Under the visible disturbance (C1_visible)",
     "C1_rest": "From rest (C1_rest)",
-    "MC": "Over the Monte Carlo plants (medians)",
+    "MC": "Over the held-out Monte Carlo plants (medians)",
+    "MC_rest": "Over the held-out Monte Carlo plants from rest (medians)",
 }
 
 
@@ -77,26 +90,81 @@ def _and(items: Sequence[str]) -> str:
     return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
 
 
+def part_text(p: Mapping[str, Any]) -> str:
+    """A part with its estimate and threshold: "minor overshoot 26.3 % [25.4, 27.1] against
+    < 20 %" (and "unstable over the bootstrap seeds" where it is)."""
+    text = f"{p['name']} {p['display']} against {p['threshold_text']}"
+    if not p.get("stable", True):
+        n = len(p.get("seed_outcomes", []))
+        text += f" (unstable over {n} bootstrap seeds: decided inconclusive)"
+    return text
+
+
+def _parts(c: Mapping[str, Any], outcome: str) -> list[Mapping[str, Any]]:
+    return [p for p in c["parts"] if p["outcome"] == outcome]
+
+
 def _why(c: Mapping[str, Any]) -> str:
-    """Why a claim did not simply hold: its conditions, or its failing or straddling parts."""
+    """Why a claim did not simply hold: its conditions, or every failing or straddling part
+    with its numbers, then the parts that pass (none is left out)."""
     if c["verdict"] == "holds only under a condition":
         yes = [g["label"] for g in c["groups"] if g["outcome"] == "pass"]
         no = [g["label"] for g in c["groups"] if g["outcome"] != "pass"]
-        return f"{_and(yes)}, not {_and(no)}"
+        bad = [part_text(p) for p in c["parts"] if p["outcome"] != "pass"]
+        return f"{_and(yes)}, not {_and(no)}: " + "; ".join(bad)
     wanted = "fail" if c["verdict"] == "does not hold" else "inconclusive"
-    bad = [p for p in c["parts"] if p["outcome"] == wanted]
-    text = " and ".join(
-        f"{p['name']} {p['display']} against {p['threshold_text']}" for p in bad[:2]
-    )
-    text += f" and {len(bad) - 2} more" if len(bad) > 2 else ""
-    good = [p["name"] for p in c["parts"] if p["outcome"] == "pass"]
+    text = "; ".join(part_text(p) for p in _parts(c, wanted))
+    rest = [] if wanted == "inconclusive" else _parts(c, "inconclusive")
+    if rest:
+        text += "; undecided: " + "; ".join(part_text(p) for p in rest)
+    good = [p["name"] for p in _parts(c, "pass")]
     return text + (f"; {_and(good)} {'passes' if len(good) == 1 else 'pass'}" if good else "")
+
+
+def reason(c: Mapping[str, Any]) -> str:
+    """The one-line reason of a verdict, with the numbers of every part that decides it."""
+    if c["verdict"] == "holds":
+        return "every part passes: " + "; ".join(part_text(p) for p in c["parts"])
+    return _why(c)
+
+
+def tuning_sentence(b: Mapping[str, Any]) -> str:
+    """How the controllers were tuned, true to what the tuning found, and where the budget
+    held on the held-out plants."""
+    ctrls = b["controllers"]
+    tuned = [e for e in ctrls.values() if e.get("tuning") is not None]
+    ok = [e["short"] for e in tuned if e["tuning"]["feasible"]]
+    failed = [e["short"] for e in tuned if not e["tuning"]["feasible"]]
+    n = b.get("training", {}).get("n", "the")
+    if tuned and not failed:
+        head = f"With every controller, CNN-L2 included, tuned to the CNN law's torque budget on {n} training plants"
+    elif ok:
+        head = (
+            f"With {_and(ok)} tuned to the CNN law's torque budget on {n} training plants "
+            f"({_and(failed)}: no candidate met the budget, so the defaults are used)"
+        )
+    else:
+        head = (
+            f"With no controller tuned ({_and(failed)}: no candidate met the CNN law's torque "
+            f"budget on {n} training plants, so the defaults are used)"
+        )
+    held = [e["short"] for e in ctrls.values() if e.get("budget_held")]
+    broke = [e["short"] for e in ctrls.values() if not e.get("budget_held")]
+    tail = ""
+    if broke:
+        tail = (
+            f" (on the held-out plants the budget held for {_and(held) if held else 'none'}, "
+            f"not for {_and(broke)})"
+        )
+    return head + tail
 
 
 def verdict_summary(s: Mapping[str, Any]) -> str:
     """The verdicts, their sensitivity to mu and the baselines in a few sentences, from the summary.
 
-    The report's opening paragraph and the README's summary (:func:`readme_block`).
+    The report's summary paragraph; every claim that does not simply hold carries all its
+    deciding parts (:func:`_why`), and the tuning sentence is true to what the tuning found
+    (:func:`tuning_sentence`).
     """
     by: dict[str, list[str]] = {}
     for c in s["claims"]:
@@ -106,18 +174,18 @@ def verdict_summary(s: Mapping[str, Any]) -> str:
         f"{_and(items)} {_VERBS[v][len(items) > 1]}" for v, items in _ordered(by).items()
     )
     b = s["baselines"]
-    w, short = b["winners"], lambda case: b["controllers"][w[case]]["short"]
+    w = b["winners"]
+    short = lambda case: b["controllers"][w[case]]["short"]
     mu = s["gamma_mu_sensitivity"]
     mu_text = ""
     if len({r["verdict"] for r in mu["l2"]}) > 1:
         mu_text = "The L2 claim with other ridge weights of gamma*: "
         mu_text += mu_verdicts(mu["l2"], mu["main_mu"]) + " "
+    where = [f"{short(case)}'s {_WHERE[case]}" for case in w if w[case] is not None]
     return (
-        f"In short, over {s['population']['n']} random plants ({s['run']['mode']} run): {head}. "
+        f"Over {s['population']['n']} random plants ({s['run']['mode']} run): {head}. "
         + mu_text
-        + f"With every baseline tuned to the CNN law's torque budget on C1, the lowest steady "
-        f"error is {short('C1')}'s on C1, {short('C1_visible')}'s under the visible "
-        f"disturbance, {short('C1_rest')}'s from rest and {short('MC')}'s over the plants."
+        + f"{tuning_sentence(b)}, the lowest steady error is {_and(where)}."
     )
 
 
@@ -136,12 +204,11 @@ README_END = "<!-- /verdicts -->"
 
 def readme_block(s: Mapping[str, Any]) -> str:
     """The README's summary of the verdicts between its markers: one line per verdict, naming
-    the claims (and a conditional claim's condition), then where each controller wins; the
-    numbers and intervals are in the report."""
+    the claims each with its reason (the deciding parts and their numbers), then where each
+    controller wins."""
     by: dict[str, list[str]] = {}
     for c in s["claims"]:
-        cond = f" ({_why(c)})" if c["verdict"] == "holds only under a condition" else ""
-        by.setdefault(c["verdict"], []).append(f'"{c["short"]}"{cond}')
+        by.setdefault(c["verdict"], []).append(f'"{c["short"]}" ({reason(c)})')
     lines = [
         README_BEGIN,
         f"Verdicts over {s['population']['n']} random plants ({s['run']['mode']} run; the rules, "
@@ -152,10 +219,12 @@ def readme_block(s: Mapping[str, Any]) -> str:
     b = s["baselines"]
     best: dict[str, list[str]] = {}
     for case, name in b["winners"].items():
-        best.setdefault(b["controllers"][name]["short"], []).append(_WHERE[case])
+        if name is not None:
+            best.setdefault(b["controllers"][name]["short"], []).append(_WHERE[case])
     lines.append(
-        "- **baselines**, each tuned to the CNN law's torque budget on C1: the lowest steady "
-        "error is " + "; ".join(f"{who}'s {_and(where)}" for who, where in best.items()) + "."
+        f"- **baselines**: {tuning_sentence(b)}, the lowest steady error is "
+        + "; ".join(f"{who}'s {_and(where)}" for who, where in best.items())
+        + "."
     )
     mu = s["gamma_mu_sensitivity"]
     if len({r["verdict"] for r in mu["l2"]}) > 1:
@@ -166,7 +235,8 @@ def readme_block(s: Mapping[str, Any]) -> str:
 
 
 _WHERE = {"C1": "on C1", "C1_visible": "under the visible disturbance",
-          "C1_rest": "from rest", "MC": "over the plants"}  # fmt: skip
+          "C1_rest": "from rest", "MC": "over the held-out plants",
+          "MC_rest": "over the held-out plants from rest"}  # fmt: skip
 
 
 def mu_verdicts(rows: Sequence[Mapping[str, Any]], main: float) -> str:
