@@ -8,7 +8,10 @@ fresh ``python -m spacerobot.cli reproduce`` process into a temporary folder (re
 
 Prints the machine (with its load average before and after each run), the wall time of each
 process and the stages ``summary.json`` records: the paper's cases (their first run compiles),
-the verdict stage (tuning, Monte Carlo, grid, claims) and the whole job.
+the verdict stage (tuning, Monte Carlo, grid, claims) and the whole job, and the verdict
+stage's parts (the budget and tuning of every controller on the training plants, the Monte
+Carlo, the gamma* grid, the empirical L2 gain, the claims over the bootstrap seeds, the claim
+panels and figures), so the cost of each section is on record.
 
 Targets (issue 12): full (N >= 100 plants) <= 120 s cold, quick (N >= 30) <= 30 s warm.
 """
@@ -45,6 +48,8 @@ def _once(mode: str, cache: Path, out: Path) -> dict[str, float]:
         "load_before": load0,
         "load_after": os.getloadavg()[0],
         "plants": json.loads((out / "summary.json").read_text())["population"]["n"],
+        "parts": run.get("verdict_stage_times_s", {})
+        | {"claim panels and verdict figures": run.get("verdict_figures_time_s", float("nan"))},
     }
 
 
@@ -67,6 +72,8 @@ def main() -> None:
                 f"(job {r['job_s']:.1f} s: cases {r['cases_s']:.1f} s, verdict stage "
                 f"{r['verdicts_s']:.1f} s); load {r['load_before']:.1f} -> {r['load_after']:.1f}"
             )
+            for part, sec in r["parts"].items():
+                print(f"    {part}: {sec:.1f} s")
 
 
 if __name__ == "__main__":

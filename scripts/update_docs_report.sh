@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Regenerate the docs copy of the reproduction report from a full run:
 #   docs/reproduction/report.md, summary.json, figures/*.png and figures/anim_C1.gif,
+#   report_first_viewport.png (report.html's first 1280 x 900 viewport in headless chromium),
 # and the README's summary of the verdicts (between its "verdicts" markers) from that summary.
 # Usage: scripts/update_docs_report.sh          (uses `python` on PATH; PYTHON=... to choose)
 # The run goes to a temporary folder that is removed afterwards; only those files are copied
@@ -16,6 +17,8 @@ dest="$root/docs/reproduction"
 mkdir -p "$dest/figures"
 cp "$tmp/run/report.md" "$tmp/run/summary.json" "$dest/"
 cp "$tmp/run/figures/"*.png "$tmp/run/figures/anim_C1.gif" "$dest/figures/"
+chromium --headless --no-sandbox --disable-gpu --hide-scrollbars --window-size=1280,900 \
+    --screenshot="$dest/report_first_viewport.png" "file://$tmp/run/report.html" 2>/dev/null
 for f in "$dest/figures/"*; do
     [ -e "$tmp/run/figures/$(basename "$f")" ] || echo "stale (not written by this run): $f"
 done

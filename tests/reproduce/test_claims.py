@@ -216,3 +216,112 @@ def test_templates_are_filled_from_the_context() -> None:
     d = claim.to_dict()
     assert d["groups"][0]["condition"] == "from k1 = 2.5 to 3"
     assert claim.sentences[1].startswith("Step k1 = 2.5 -> 3 passes")
+
+
+# ---- stability, flip points, too few runs ---------------------------------------------------
+
+
+def test_an_unstable_part_is_decided_inconclusive() -> None:
+    """A threshold just inside the recorded seed's interval end: the recorded seed passes,
+    another of the 10 seeds does not, so the part is unstable and decided inconclusive."""
+    from spacerobot.analysis.bootstrap import bootstrap_estimate
+    from spacerobot.reproduce.rules import seeds_of
+
+    x = np.random.default_rng(4).normal(1.0, 0.3, 40)
+    lows = [bootstrap_estimate(x, statistic="mean", n_resamples=2000, seed=k).low
+            for k in seeds_of("c.m", 10)]  # fmt: skip
+    if lows[0] > min(lows):  # claimed "greater": pass at the recorded seed, not at another
+        th, comparison = (lows[0] + min(lows)) / 2, "greater"
+    else:  # the recorded interval starts lowest: the mirror case on its upper end
+        his = [bootstrap_estimate(x, statistic="mean", n_resamples=2000, seed=k).high
+               for k in seeds_of("c.m", 10)]  # fmt: skip
+        assert his[0] < max(his)
+        th, comparison = (his[0] + max(his)) / 2, "less"
+    rule = ClaimRule("c", "text", (Group("g", "", (Check("m", "v", "S", comparison, th,
+                     statistic="mean", name="the part"),)),), "m")  # fmt: skip
+    samples = {"S": {"v": x}}
+    claim = evaluate_claim(rule, samples, CTX, n_resamples=2000, n_seeds=10)
+    d = claim.to_dict()
+    part = d["parts"][0]
+    assert part["stable"] is False and part["outcome"] == INCONCLUSIVE
+    assert part["outcome_recorded_seed"] == PASS and d["unstable"] == ["m"]
+    assert len(set(part["seed_outcomes"])) > 1
+    assert d["verdict"] == INCONCLUSIVE  # the recorded seed alone would say 'holds'
+    assert "unstable, so decided as inconclusive" in d["conclusion"]
+    # with one seed there is nothing to disagree: the recorded outcome stands
+    assert evaluate_claim(rule, samples, CTX, n_resamples=2000, n_seeds=1).verdict == HOLDS
+
+
+def test_stable_parts_keep_their_outcome() -> None:
+    rule = cl.TRACKING
+    claim = evaluate_claim(rule, synthetic(rule, outcomes_for(rule, HOLDS)), CTX,
+                           n_resamples=999, n_seeds=10)  # fmt: skip
+    d = claim.to_dict()
+    assert all(p["stable"] and len(p["seed_outcomes"]) == 10 for p in d["parts"])
+    assert d["verdict"] == HOLDS and d["unstable"] == []
+
+
+def _flip_claim(lo: float, hi: float) -> dict:  # type: ignore[type-arg]
+    """The tracking claim with given intervals for its overshoot part (others pass)."""
+    from spacerobot.reproduce.claims import Claim
+
+    rule = cl.TRACKING
+    est = {t.id: Estimate(0.5 * t.threshold, 0.4 * t.threshold, 0.6 * t.threshold, 30)  # type: ignore[operator]
+           for t in rule.checks}  # fmt: skip
+    est["minor_overshoot"] = Estimate((lo + hi) / 2, lo, hi, 30)
+    d = rule.decide(est)
+    return Claim(rule, d, est, None, None, (), CTX).to_dict()
+
+
+def test_flip_points_and_the_verdict_there() -> None:
+    """The issue's case: overshoot 26.3 % [25.4, 27.1] against < 20 %: raising the threshold
+    past 25.4 % makes the claim inconclusive, past 27.1 % makes it hold."""
+    d = _flip_claim(0.254, 0.271)
+    assert d["verdict"] == DOES_NOT_HOLD
+    part = next(p for p in d["parts"] if p["id"] == "minor_overshoot")
+    assert part["flip_threshold"] == part["flips"][0]
+    (a, b) = part["flips"]
+    assert (a["threshold"], a["direction"], a["outcome"], a["claim_verdict"]) == (
+        0.254, "raise", INCONCLUSIVE, INCONCLUSIVE)  # fmt: skip
+    assert (b["threshold"], b["direction"], b["outcome"], b["claim_verdict"]) == (
+        0.271, "raise", PASS, HOLDS)  # fmt: skip
+    assert d["verdict_at_flip"]["minor_overshoot"] == INCONCLUSIVE
+    # each flip is where the outcome really changes: just short of it, it does not
+    t = cl.TRACKING.check("minor_overshoot")
+    e = Estimate(0.26, 0.254, 0.271, 30)
+    for f, before in ((a, FAIL), (b, INCONCLUSIVE)):
+        x = f["threshold"]
+        assert dataclasses.replace(t, threshold=x).outcome(e) == before
+        assert (
+            dataclasses.replace(t, threshold=float(np.nextafter(x, 1.0))).outcome(e) == f["outcome"]
+        )
+    # a passing part flips when the threshold is lowered past its upper end
+    small = next(p for p in d["parts"] if p["id"] == "small_error")
+    assert (
+        small["flips"][0]["direction"] == "lower" and small["flips"][0]["outcome"] == INCONCLUSIVE
+    )
+    assert small["flips"][0]["threshold"] == pytest.approx(0.6 * cl.TRACKING_RMS_MAX)
+
+
+def test_flip_points_of_a_band_and_without_data() -> None:
+    from spacerobot.reproduce.rules import flips
+
+    band = Check("z", "m", "S", "within", (-0.2, 0.2), quantity="ratio", reference="R")
+    fl = flips(band, Estimate(-0.5, -0.756, -0.287, 30))  # fails below the band
+    assert fl[0].edge == "low" and fl[0].threshold == -0.287 and fl[0].outcome == INCONCLUSIVE
+    assert fl[1].edge == "low" and fl[1].threshold == -0.756 and fl[1].outcome == PASS
+    assert flips(band, Estimate(math.nan, math.nan, math.nan, 0)) == []
+
+
+def test_too_few_runs_are_not_decided() -> None:
+    rule = cl.ASYMPTOTIC
+    full = synthetic(rule, outcomes_for(rule, HOLDS))
+    assert evaluate_claim(rule, full, CTX, n_resamples=999).to_dict()["decided"] is True  # N = 41
+    few = {s: {m: v[:6] for m, v in c.items()} for s, c in full.items()}
+    d = evaluate_claim(rule, few, CTX, n_resamples=999).to_dict()
+    assert d["decided"] is False and d["verdict"] == INCONCLUSIVE
+    assert "6 runs, the rule needs at least 30" in d["not_decided"]
+    part = next(p for p in d["parts"] if p["id"] == "decay_uncertain")
+    assert part["too_few_runs"] is True and part["outcome_recorded_seed"] == PASS
+    none = {s: {m: v[:0] if s == "C6_long" else v for m, v in c.items()} for s, c in full.items()}
+    assert "not decided: no run" in " ".join(evaluate_claim(rule, none, CTX).sentences)

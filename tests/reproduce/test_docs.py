@@ -31,7 +31,26 @@ def test_docs_summary_is_a_full_run_with_the_current_claims(summary: dict[str, A
     for c in summary["claims"]:
         assert {"id", "text", "rule", "metric", "threshold", "verdict", "estimate", "ci95",
                 "n"} <= set(c)  # fmt: skip
-    assert {"baselines", "gamma_mu_sensitivity", "gamma_grid"} <= set(summary)
+    assert {"baselines", "gamma_mu_sensitivity", "gamma_grid", "empirical_l2_gain"} <= set(summary)
+    assert summary["run"]["n_resamples"] >= 10_000 and summary["run"]["n_bootstrap_seeds"] >= 10
+    for c in summary["claims"]:
+        assert (DOCS / c["figure"]).is_file(), c["id"]
+        assert all("flip_threshold" in p and isinstance(p["stable"], bool) for p in c["parts"])
+    b = summary["baselines"]
+    assert b["disjoint"] and not set(b["training"]["seeds"]) & set(b["held_out"]["seeds"])
+
+
+def test_docs_report_opens_with_the_claim_panels(summary: dict[str, Any]) -> None:
+    """report.md shows every claim's panel figure, in the claims' order, before its first
+    table; the first viewport of report.html, as chromium shows it, is saved beside it."""
+    report = (DOCS / "report.md").read_text(encoding="utf-8")
+    first_table = report.index("\n| ")
+    at = [report.index(f"]({c['figure']})") for c in summary["claims"]]
+    assert at == sorted(at) and at[-1] < first_table
+    from PIL import Image
+
+    with Image.open(DOCS / "report_first_viewport.png") as im:
+        assert im.size == (1280, 900)
 
 
 def test_readme_summary_is_written_from_the_docs_summary(summary: dict[str, Any]) -> None:

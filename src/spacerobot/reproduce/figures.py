@@ -614,7 +614,9 @@ def _part_axis(ax: Axes, part: Mapping[str, Any], dist: Any) -> None:
             label=f"plants (n = {v.size})")  # fmt: skip
     th = part["threshold"]
     for i, x in enumerate(th if isinstance(th, list) else [th]):
-        ax.axhline(dist.scale * x, color="k", ls="--", lw=0.9, label="threshold" if i == 0 else None)
+        ax.axhline(
+            dist.scale * x, color="k", ls="--", lw=0.9, label="threshold" if i == 0 else None
+        )
     color = _OUTCOME_COLORS[part["outcome"]]
     est, (lo, hi) = part["estimate"], part["ci95"]
     if est is not None and lo is not None and hi is not None:
