@@ -116,10 +116,10 @@ def test_transient_sentence_is_computed() -> None:
 
 def test_tuning_sentence_only_where_tuning_succeeded() -> None:
     ok = tuning_sentence(_summary()["baselines"])
-    assert ok.startswith("With every controller, CNN-L2 included, tuned")
+    assert ok.startswith("Every controller, CNN-L2 included, was tuned")
     bad_summary = _summary(tuned_ok=False)
     bad = tuning_sentence(bad_summary["baselines"])
-    assert "every" not in bad and "task-space PD: no candidate met the budget" in bad
+    assert "every" not in bad and "for task-space PD no candidate met the budget" in bad
     assert "not for task-space PD" in bad  # the budget did not hold for it either
     assert bad in verdict_summary(bad_summary) and "every controller" not in verdict_summary(
         bad_summary

@@ -630,11 +630,17 @@ def _reading_text(r: Mapping[str, Any]) -> str:
     )
 
 
-def _panel(c: Mapping[str, Any], i: int) -> list[Block]:
+def _panel(c: Mapping[str, Any], i: int, mode: str) -> list[Block]:
+    undecided = ""
+    if c.get("decided") is False:
+        undecided = " (not decided in quick mode)" if mode == "quick" else " (not decided)"
     out = [
-        Block("h3", f"{i}. {c['short']}: {c['verdict']}"),
+        Block("h3", f"{i}. {c['short']}: {c['verdict']}{undecided}"),
         Block("p", f"Claim ({c['id']}): {c['text']} Verdict: {c['verdict']}. {c['sentences'][0]}"),
     ]
+    if undecided:
+        where = " in quick mode" if mode == "quick" else ""
+        out.append(Block("p", f"Not decided{where}: {c['not_decided']}."))
     if c.get("figure"):
         out.append(
             Block(
@@ -667,7 +673,7 @@ def _panels(s: Mapping[str, Any], figures: Sequence[Mapping[str, str]]) -> list[
         ),
     ]
     for i, c in enumerate(s["claims"], 1):
-        out += _panel(c, i)
+        out += _panel(c, i, s["run"]["mode"])
     return out
 
 

@@ -14,7 +14,9 @@ Output layout::
     OUT/summary.json  OUT/report.md  OUT/report.html
     OUT/figures/figNN_<case>_<what>.png and .pdf, OUT/figures/anim_C1.gif
     OUT/data/<case>.parquet and .csv, OUT/data/montecarlo.parquet and .csv
-    OUT/tuning/<baseline>/ (spacerobot tune), OUT/studies/gamma_grid/ (spacerobot study)
+    OUT/figures/claim_<claim>.png (the claim panels, PNG only)
+    OUT/tuning/<controller>.csv and .json (every controller's tuning on the training plants),
+    OUT/studies/gamma_grid/ (spacerobot study)
 
 References
 ----------
@@ -440,8 +442,13 @@ def run(
         The content of ``summary.json``: ``run``, ``parameters``, ``cases`` (id -> gains,
         disturbance, initial_condition, metrics, ...), ``gamma_star``, ``bounds``,
         ``theorem4``, ``population``, ``claims`` (each with ``id``, ``text``, ``rule``,
-        ``metric``, ``threshold``, ``verdict``, ``estimate``, ``ci95``, ``n``, ``parts``),
-        ``baselines``, ``gamma_mu_sensitivity``, ``gamma_grid`` and ``files``.
+        ``metric``, ``threshold``, ``verdict``, ``estimate``, ``ci95``, ``n``, ``parts`` (each
+        with ``flip_threshold``, ``flips``, ``stable`` and ``seed_outcomes``),
+        ``verdict_at_flip``, ``figure``, ``decided`` and, for three claims,
+        ``alternative_readings``), ``baselines`` (training and held-out seeds, per controller
+        its tuning, 95th percentiles and ``budget_held``), ``gamma_mu_sensitivity``,
+        ``gamma_grid``, ``empirical_l2_gain``, ``bootstrap`` and ``files``; ``run`` records
+        ``n_resamples``, ``n_bootstrap_seeds`` and the verdict stage's parts' times.
 
     Raises
     ------

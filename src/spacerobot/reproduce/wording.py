@@ -94,7 +94,9 @@ def part_text(p: Mapping[str, Any]) -> str:
     """A part with its estimate and threshold: "minor overshoot 26.3 % [25.4, 27.1] against
     < 20 %" (and "unstable over the bootstrap seeds" where it is)."""
     text = f"{p['name']} {p['display']} against {p['threshold_text']}"
-    if not p.get("stable", True):
+    if p.get("too_few_runs"):
+        text += f" (not decided: {p['n']} runs are too few)"
+    elif not p.get("stable", True):
         n = len(p.get("seed_outcomes", []))
         text += f" (unstable over {n} bootstrap seeds: decided inconclusive)"
     return text
@@ -130,33 +132,30 @@ def reason(c: Mapping[str, Any]) -> str:
 
 def tuning_sentence(b: Mapping[str, Any]) -> str:
     """How the controllers were tuned, true to what the tuning found, and where the budget
-    held on the held-out plants."""
+    held on the held-out plants (no final period)."""
     ctrls = b["controllers"]
     tuned = [e for e in ctrls.values() if e.get("tuning") is not None]
     ok = [e["short"] for e in tuned if e["tuning"]["feasible"]]
     failed = [e["short"] for e in tuned if not e["tuning"]["feasible"]]
     n = b.get("training", {}).get("n", "the")
+    where = f"the CNN law's torque budget on {n} training plants"
     if tuned and not failed:
-        head = f"With every controller, CNN-L2 included, tuned to the CNN law's torque budget on {n} training plants"
+        head = f"Every controller, CNN-L2 included, was tuned to {where}"
     elif ok:
         head = (
-            f"With {_and(ok)} tuned to the CNN law's torque budget on {n} training plants "
-            f"({_and(failed)}: no candidate met the budget, so the defaults are used)"
+            f"{_cap(_and(ok))} {'was' if len(ok) == 1 else 'were'} tuned to {where}; for "
+            f"{_and(failed)} no candidate met the budget, so the defaults are used"
         )
     else:
-        head = (
-            f"With no controller tuned ({_and(failed)}: no candidate met the CNN law's torque "
-            f"budget on {n} training plants, so the defaults are used)"
-        )
+        head = f"No controller could be tuned to {where} ({_and(failed)}: the defaults are used)"
     held = [e["short"] for e in ctrls.values() if e.get("budget_held")]
     broke = [e["short"] for e in ctrls.values() if not e.get("budget_held")]
-    tail = ""
-    if broke:
-        tail = (
-            f" (on the held-out plants the budget held for {_and(held) if held else 'none'}, "
-            f"not for {_and(broke)})"
-        )
-    return head + tail
+    if not broke:
+        return head + "; on the held-out plants the budget held for every controller"
+    return (
+        f"{head}; on the held-out plants the budget held for {_and(held) if held else 'none'}, "
+        f"not for {_and(broke)}"
+    )
 
 
 def verdict_summary(s: Mapping[str, Any]) -> str:
@@ -185,7 +184,7 @@ def verdict_summary(s: Mapping[str, Any]) -> str:
     return (
         f"Over {s['population']['n']} random plants ({s['run']['mode']} run): {head}. "
         + mu_text
-        + f"{tuning_sentence(b)}, the lowest steady error is {_and(where)}."
+        + f"{tuning_sentence(b)}. The lowest steady error is {_and(where)}."
     )
 
 
@@ -222,7 +221,7 @@ def readme_block(s: Mapping[str, Any]) -> str:
         if name is not None:
             best.setdefault(b["controllers"][name]["short"], []).append(_WHERE[case])
     lines.append(
-        f"- **baselines**: {tuning_sentence(b)}, the lowest steady error is "
+        f"- **baselines**: {tuning_sentence(b)}. The lowest steady error is "
         + "; ".join(f"{who}'s {_and(where)}" for who, where in best.items())
         + "."
     )
