@@ -630,7 +630,7 @@ def _part_axis(ax: Axes, part: Mapping[str, Any], dist: Any) -> None:
     ax.set_xticks([])
     ax.grid(True, axis="y")
     ax.set_ylabel(dist.unit or "(-)")
-    shaky = "" if part.get("stable", True) else ", unstable"
+    shaky = "" if part.get("stable", True) else "\n(unstable over the seeds)"
     title = f"{_wrap(part['name'])}\n{part['threshold_text']}: {part['outcome']}{shaky}"
     ax.set_title(title, fontsize=7, color=color)
 
@@ -652,10 +652,10 @@ def claim_panel(claim: Mapping[str, Any], dists: Mapping[str, Any]) -> Figure:
     """
     parts = claim["parts"]
     k = len(parts)
-    fig = Figure(figsize=(min(7.0, 1.9 * k + 0.8), 2.7))
+    fig = Figure(figsize=(min(7.4, 1.9 * k + 0.8), 2.9))
     FigureCanvasAgg(fig)
     axes = fig.subplots(1, k, squeeze=False)[0]
-    fig.subplots_adjust(left=0.6 / fig.get_figwidth(), right=0.98, top=0.68, bottom=0.2,
+    fig.subplots_adjust(left=0.6 / fig.get_figwidth(), right=0.96, top=0.64, bottom=0.2,
                         wspace=0.75)  # fmt: skip
     for ax, p in zip(axes, parts, strict=True):
         _part_axis(ax, p, dists[p["id"]])
