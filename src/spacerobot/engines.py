@@ -151,6 +151,10 @@ class Engine(Protocol):
     def structure(self, scenario: Scenario) -> tuple[Any, ...]:
         """What the runs of one compiled batch share."""
 
+    def network_size(self, scenario: Scenario) -> tuple[int, int]:
+        """``(p, L)``: the network input's channels and the basis length of the scenario's
+        controller ((0, 0) without networks)."""
+
     def lanes(self) -> int:
         """Runs per compiled batch on this machine."""
 
@@ -192,6 +196,7 @@ FACE: tuple[str, ...] = (
     "simulate",
     "simulate_many",
     "structure",
+    "network_size",
     "lanes",
     "stepping",
 )

@@ -38,6 +38,7 @@ _FACE: dict[str, str] = {
     "simulate": "spacerobot.planar.engine",
     "simulate_many": "spacerobot.planar.engine",
     "structure": "spacerobot.planar.engine",
+    "network_size": "spacerobot.planar.engine",
     "lanes": "spacerobot.planar.engine",
     "stepping": "spacerobot.planar.stepping:Plant",
 }  # fmt: skip

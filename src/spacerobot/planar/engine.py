@@ -46,6 +46,7 @@ __all__ = [
     "initial_state",
     "lanes",
     "metrics",
+    "network_size",
     "prepare",
     "simulate",
     "simulate_many",
@@ -278,6 +279,15 @@ def simulate(scenario: Scenario) -> SimulationResult:
 #: The fewest runs of one structure that go through the lockstep kernel together (fewer lanes
 #: do not pay for its per-loop overhead: they run one by one).
 MIN_LANES = 4
+
+
+def network_size(scenario: Scenario) -> tuple[int, int]:
+    """``(p, L)`` of the scenario's controller: the network input's channels and the basis
+    length ((0, 0) without networks)."""
+    c, n = scenario.controller, scenario.robot.n_joints
+    if not isinstance(c, CNNL2Controller):
+        return 0, 0
+    return layout.n_inputs(c.input_map, n), layout.network_size(c, n)
 
 
 def lanes() -> int:

@@ -17,12 +17,15 @@ Design specification, sections 5.2 to 5.4 and 6.
 from __future__ import annotations
 
 import dataclasses
+from typing import TYPE_CHECKING
 
 from spacerobot.control.controllers import CNNL2Controller
 from spacerobot.disturbances import PaperDisturbance
-from spacerobot.planar.model import PlanarRobot
 from spacerobot.scenarios import paper_scenario
 from spacerobot.simulation.scenario import Scenario
+
+if TYPE_CHECKING:
+    from spacerobot import PlanarRobot
 
 __all__ = ["CASE_IDS", "PAPER_CASE_IDS", "CaseSpec", "case_scenario", "case_specs", "gains_of"]
 

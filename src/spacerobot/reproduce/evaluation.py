@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -33,8 +33,10 @@ from spacerobot.analysis import (
     model_bounds,
 )
 from spacerobot.analysis.metrics import tracking_metrics
-from spacerobot.planar.model import PlanarRobot
 from spacerobot.simulation.result import SimulationResult
+
+if TYPE_CHECKING:
+    from spacerobot import PlanarRobot
 
 __all__ = [
     "METRIC_KEYS",

@@ -27,20 +27,22 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Callable, Mapping, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
 
 from spacerobot.analysis import count_overshoots, first_crossing, gamma_star, tracking_metrics
-from spacerobot.planar.model import PlanarRobot
 from spacerobot.reproduce.claims import OVERSHOOT_LEVEL
 from spacerobot.reproduce.evaluation import growth, ripple, window_rms
 from spacerobot.simulation.result import SimulationResult
 from spacerobot.simulation.runner import simulate_batch
 from spacerobot.simulation.scenario import Scenario
 from spacerobot.uncertainty import true_robot
+
+if TYPE_CHECKING:
+    from spacerobot import PlanarRobot
 
 __all__ = [
     "MU_VALUES",

@@ -10,7 +10,7 @@ from typing import Any
 
 from spacerobot.control.controllers import CNNL2Controller
 from spacerobot.disturbances import PaperDisturbance
-from spacerobot.planar import layout
+from spacerobot.engines import engine_for
 from spacerobot.references import Circle
 from spacerobot.simulation.scenario import Scenario
 
@@ -56,7 +56,10 @@ def _plant_rows(s: Scenario) -> list[dict[str, Any]]:
     return rows
 
 
-def _controller_rows(c: CNNL2Controller) -> list[dict[str, Any]]:
+def _controller_rows(scenario: Scenario) -> list[dict[str, Any]]:
+    c = scenario.controller
+    assert isinstance(c, CNNL2Controller)
+    channels, basis = engine_for(scenario).network_size(scenario)
     return [
         _row("k1, k2", f"{c.k1:g}, {c.k2:g} (C1; other cases per spec 5.4)", "-", PAPER, "gains"),
         _row("eta1, eta2", f"{c.eta1:g}, {c.eta2:g}", "-", PAPER, "leakage gains, eqs. (17)-(18)"),
@@ -72,8 +75,7 @@ def _controller_rows(c: CNNL2Controller) -> list[dict[str, Any]]:
         _row("W_hat(0)", "0", "-", PAPER + " (the estimate, spec 7 item 14)", "initial weights"),
         _row(
             "X",
-            f"{c.input_map.kind}, {layout.n_inputs(c.input_map, 2)} channels, "
-            f"L = {layout.network_size(c, 2)}",
+            f"{c.input_map.kind}, {channels} channels, L = {basis}",
             "-",
             "spec decision, section 2.3 (55 = 1 + 3 x 18 from Table 1)",
             "network input",
@@ -188,4 +190,4 @@ def parameter_rows(scenario: Scenario, t_final: float) -> list[dict[str, Any]]:
     c = scenario.controller
     if not isinstance(c, CNNL2Controller):
         raise TypeError("parameter_rows: expected the CNN L2 controller")
-    return _plant_rows(scenario) + _controller_rows(c) + _task_rows(scenario, t_final)
+    return _plant_rows(scenario) + _controller_rows(scenario) + _task_rows(scenario, t_final)

@@ -39,6 +39,7 @@ _FACE: dict[str, str] = {
     "simulate": "spacerobot.spatial.engine",
     "simulate_many": "spacerobot.spatial.engine",
     "structure": "spacerobot.spatial.engine",
+    "network_size": "spacerobot.spatial.engine",
     "lanes": "spacerobot.spatial.engine",
     "stepping": "spacerobot.spatial.stepping:Plant",
 }  # fmt: skip

@@ -62,6 +62,7 @@ __all__ = [
     "initial_state",
     "lanes",
     "metrics",
+    "network_size",
     "simulate",
     "simulate_many",
     "task_jacobian",
@@ -362,6 +363,15 @@ def structure(scenario: Scenario) -> tuple[Any, ...]:
 
 #: The fewest runs of one structure in a batch: 1 (no lockstep kernel, see :func:`lanes`).
 MIN_LANES = 1
+
+
+def network_size(scenario: Scenario) -> tuple[int, int]:
+    """``(p, L)`` of the scenario's controller: the network input's channels and the basis
+    length ((0, 0) without networks)."""
+    c, n, m = scenario.controller, scenario.robot.n_joints, scenario.task_dim
+    if not isinstance(c, CNNL2Controller):
+        return 0, 0
+    return layout.n_inputs(c.input_map, n, m), layout.network_size(c, n, m)
 
 
 def lanes() -> int:
