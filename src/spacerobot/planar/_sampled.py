@@ -443,19 +443,45 @@ def observe(pt, pn, x, nz, res, xm, ws, rec):  # type: ignore[no-untyped-def]
 
 
 @_jit(**_OPTS)
-def advance(pt, so, REF, TAUD, EFF, BIAS, x, k0, k1, n_steps, u, cmd, xm, rec, lo, smp, LOG, n_log, log_every, wp, KS, xs, Vl, L):  # type: ignore[no-untyped-def]  # fmt: skip
+def builtin_update(pt, pn, cp, ip, so, ref, xm, wl, KC, xs, rec, L, T):  # type: ignore[no-untyped-def]
+    """A built-in controller's update at the measured state xm, for a loop driven from
+    Python: as :func:`run`'s (the command, saturated, recorded for the log), then its states
+    over the period into xm's controller part. Returns ``(command (n,), status)``, status -1
+    to go on."""
+    n = n_of(pt)
+    d = 3 + n
+    V = wl[5]
+    manip, f10, f11, s0, s1 = law_at(pt, pn, cp, ip, ref, xm, KC[0], wl, L)
+    _saturate(so, V)
+    _record(wl, rec, manip, f10, f11, s0, s1)
+    stop = _sample_status(manip, so, V)
+    cmd = V[V_TAU][:n].copy()
+    if xm.shape[0] > 2 * d:
+        _controller_step(pt, pn, cp, ip, ref, xm, wl, KC, xs, L, T)
+    return cmd, stop
+
+
+@_jit(**_OPTS)
+def advance(pt, so, REF, TAUD, EFF, BIAS, x, k0, k1, n_steps, u, cmd, xm, rec, lo, smp, LOG, n_log, log_every, wp, KS, xs, Vl, L, commit, cnn):  # type: ignore[no-untyped-def]  # fmt: skip
     """Integrate steps k0 .. k1 - 1 of the plant under the held torque u, logging as
     :func:`run` does (the controller values of ``rec``, from :func:`observe`); the step
-    ``n_steps`` is the last (its first stage and log row only). Returns ``(status, rows
+    ``n_steps`` is the last (its first stage and log row only). With ``commit``, the
+    controller states of xm (a built-in controller's, updated over the period) replace x's
+    after the first stage of step k0, as :func:`run` orders it; ``cnn``: the log shows the
+    CNN law's values of the record. Returns ``(status, rows
     logged, steps done)``, status -1 while the run goes on."""
     k = k0
+    d = 3 + n_of(pt)
     for k in range(k0, k1):
         n_log = _first_stage(
             pt, so, REF, TAUD, EFF, BIAS, x, k, u, cmd, xm, rec, lo, smp, LOG, n_log,
-            log_every, wp, KS, Vl, L, False,
+            log_every, wp, KS, Vl, L, cnn,
         )  # fmt: skip
         if k == n_steps:
             return ST_OK, n_log, k
+        if commit and k == k0:
+            for i in range(2 * d, x.shape[0]):
+                x[i] = xm[i]
         stop = _other_stages(pt, so, REF, TAUD, EFF, BIAS, x, k, u, wp, KS, xs, None)
         if stop >= 0:
             return stop, n_log, k + 1

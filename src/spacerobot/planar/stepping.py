@@ -54,11 +54,13 @@ class Plant:
         self.x = p.x0.copy()
         self.log = np.zeros((p.n_rows, p.width))
         self.n_log = 0
-        (self._wl, self._wp, self._KS, _, self.xm, self._xs, self._rec, self._Vl, _, _, _, _) = (
-            _sampled.buffers(n, p.L, p.p_inputs, N, 2, p.width)
-        )
+        (self._wl, self._wp, self._KS, self._KC, self.xm, self._xs, self._rec, self._Vl, _, _,
+         _, _) = _sampled.buffers(n, p.L, p.p_inputs, N, 2, p.width)  # fmt: skip
         self._cmd = np.zeros(n)
         self._log_every = s.log_every
+        self._commit = False
+        self._law = False  # the record holds the built-in law's values
+        self._cnn = bool(p.cp[0] == 0.0)  # CP_KIND: the CNN law (its values in the log)
         self._ref = p.ref.view()  # read-only rows for the measurements
         self._ref.flags.writeable = False
 
@@ -75,7 +77,20 @@ class Plant:
             p.pt, p.pn, self.x, self._nz[k // self.period], p.res, self.xm, self._wl, self._rec
         )
         d = 3 + self.n_joints
+        self._law = False
         return self.xm[:d].copy(), self.xm[d : 2 * d].copy(), x, xd, float(manip)
+
+    def builtin(self, k: int) -> tuple[Array, int]:
+        """The scenario's built-in controller at the update of step k (after
+        :meth:`observe`): its command (saturated) and status code (-1: go on), its states
+        advanced over the period; the log rows of the period show its values."""
+        p = self._p
+        cmd, code = _sampled.builtin_update(
+            p.pt, p.pn, p.cp, p.ip, p.so, p.ref[2 * k], self.xm, self._wl, self._KC, self._xs,
+            self._rec, p.L, self.period * self.scenario.dt,
+        )  # fmt: skip
+        self._commit = self._law = True  # its new states enter x after the next first stage
+        return cmd, int(code)
 
     def advance(
         self, k0: int, k1: int, applied: Array, command: Array, last: int
@@ -88,8 +103,9 @@ class Plant:
         code, self.n_log, k = _sampled.advance(
             p.pt, p.so, p.ref, p.taud, p.eff, p.bias, self.x, k0, k1, last, applied, self._cmd,
             self.xm, self._rec, p.offsets, p.smp, self.log, self.n_log, self._log_every,
-            self._wp, self._KS, self._xs, self._Vl, p.L,
+            self._wp, self._KS, self._xs, self._Vl, p.L, self._commit, self._law and self._cnn,
         )  # fmt: skip
+        self._commit = False
         return int(code), int(k)
 
     def result(self, code: int, k: int, why: str = "", note: str = "") -> Any:

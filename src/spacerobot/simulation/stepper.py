@@ -156,6 +156,30 @@ class Stepper:
         self.k = end
         return self._observe()
 
+    def builtin_command(self) -> Array | None:
+        """The command of the scenario's own built-in controller at the current update, as
+        the compiled sampled loop computes it (its network weights and filter advanced over
+        the period; the log rows show its values): the base of a residual policy. None when
+        it ends the run (a singular model, an aborting torque limit).
+
+        Raises
+        ------
+        ValueError
+            For a controller that is not built in (a Python or compiled one).
+        """
+        from spacerobot.control.user import CompiledController, PythonController
+
+        if isinstance(self.scenario.controller, PythonController | CompiledController):
+            raise ValueError("builtin_command: the scenario's controller is not a built-in one")
+        if self.code >= 0:
+            raise ValueError("builtin_command: the run has ended; call reset() to start it over")
+        cmd, code = self._plant.builtin(self.k)
+        if code >= 0:
+            self._finish(code)
+            return None
+        result: Array = cmd
+        return result
+
     def command(self, tau: ArrayLike) -> Array | None:
         """``tau`` as a finite float64 (n,) array, saturated at the torque limit; else the run
         ends with "controller_error" (or "torque_limit" for an aborting limit) and None."""

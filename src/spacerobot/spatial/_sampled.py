@@ -132,7 +132,6 @@ def _update(pt, pn, tk, cp, ip, so, ref, t, xm, dx, L, ufn, params, state, mode,
     """One controller update at the measured state xm: the command (built-in law or user
     function), saturated, recorded for the log (``rec``, ``Jr``); the built-in law's state
     rates into dx. Returns ``(tau, status)``, status -1 to go on."""
-    R, sc = rec
     m = int(tk[TK_DIM])
     if mode == MODE_BUILTIN:
         ok, sig, tau, z2, qbar, qbd, s_hat, f1h, f2h, J, _, _, _, _ = law_at(
@@ -144,8 +143,17 @@ def _update(pt, pn, tk, cp, ip, so, ref, t, xm, dx, L, ufn, params, state, mode,
         ok = sig >= so[SO_SING]
         z2 = qbar = qbd = f2h = np.zeros(tau.shape[0])
         s_hat = f1h = np.zeros(m)
-    hit = _saturate(tau, so[SO_TAU_LIMIT])
-    for j, row in enumerate((tau, z2, qbar, qbd, f2h, s_hat, f1h)):
+    return tau, _recorded(so, ok, sig, finite, (tau, z2, qbar, qbd, f2h, s_hat, f1h), J, rec, Jr)
+
+
+@njit(**_OPTS)
+def _recorded(so, ok, sig, finite, rows, J, rec, Jr):  # type: ignore[no-untyped-def]
+    """Saturate an update's command (``rows[0]``), record its values (the rows ``RC_*``,
+    J0, sigma_min) for the log, and return its status: ST_CONTROLLER, ST_SING (ST_NAN),
+    ST_LIMIT or -1."""
+    R, sc = rec
+    hit = _saturate(rows[0], so[SO_TAU_LIMIT])
+    for j, row in enumerate(rows):
         for i in range(row.shape[0]):
             R[j, i] = row[i]
     for i in range(J.shape[0]):
@@ -153,12 +161,12 @@ def _update(pt, pn, tk, cp, ip, so, ref, t, xm, dx, L, ufn, params, state, mode,
             Jr[i, j] = J[i, j]
     sc[0] = sig
     if not finite:
-        return tau, ST_CONTROLLER
+        return ST_CONTROLLER
     if not ok:
-        return tau, ST_SING if sig == sig else ST_NAN
+        return ST_SING if sig == sig else ST_NAN
     if hit and so[SO_LIMIT_ABORT] != 0.0:
-        return tau, ST_LIMIT
-    return tau, -1
+        return ST_LIMIT
+    return -1
 
 
 @njit(**_OPTS)
@@ -341,10 +349,27 @@ def observe(pt, pn, tk, x, nz, res, xm, rec, Jr):  # type: ignore[no-untyped-def
 
 
 @njit(**_OPTS)
-def advance(pt, tk, so, REF, TAUD, EFF, BIAS, x, k0, k1, n_steps, u, cmd, xm, rec, Jr, lo, smp, LOG, n_log, log_every, KS, xs, L):  # type: ignore[no-untyped-def]  # fmt: skip
+def builtin_update(pt, pn, tk, cp, ip, so, ref, xm, KC, xs, rec, Jr, L, T):  # type: ignore[no-untyped-def]
+    """A built-in controller's update at the measured state xm, for a loop driven from
+    Python, as :func:`run`'s; its states over the period into xm's controller part. Returns
+    ``(command (n,), status)``, status -1 to go on."""
+    n = _k.n_coordinates(pt[0], pt[3])
+    ok, sig, tau, z2, qbar, qbd, s_hat, f1h, f2h, J, _, _, _, _ = law_at(
+        pt, pn, tk, cp, ip, so, ref, xm, KC[0], L
+    )
+    stop = _recorded(so, ok, sig, True, (tau, z2, qbar, qbd, f2h, s_hat, f1h), J, rec, Jr)
+    if xm.shape[0] > 13 + 2 * n:
+        _controller_step(pt, pn, tk, cp, ip, so, ref, xm, KC, xs, L, T, n)
+    return tau, stop
+
+
+@njit(**_OPTS)
+def advance(pt, tk, so, REF, TAUD, EFF, BIAS, x, k0, k1, n_steps, u, cmd, xm, rec, Jr, lo, smp, LOG, n_log, log_every, KS, xs, L, commit):  # type: ignore[no-untyped-def]  # fmt: skip
     """Integrate steps k0 .. k1 - 1 of the plant under the held torque u (``cmd``: the last
-    command, for the log); the step ``n_steps`` is the last. Returns ``(status, rows logged,
-    steps done)``, status -1 while the run goes on."""
+    command, for the log); the step ``n_steps`` is the last. With ``commit``, the controller
+    states of xm replace x's after the first stage of step k0 (see
+    :func:`spacerobot.planar._sampled.advance`). Returns ``(status, rows logged, steps
+    done)``, status -1 while the run goes on."""
     n = _k.n_coordinates(pt[0], pt[3])
     R = rec[0]
     for i in range(n):
@@ -359,6 +384,8 @@ def advance(pt, tk, so, REF, TAUD, EFF, BIAS, x, k0, k1, n_steps, u, cmd, xm, re
             return stop, n_log, k
         if k == n_steps:
             return ST_OK, n_log, k
+        if commit and k == k0:
+            x[13 + 2 * n :] = xm[13 + 2 * n :]
         stop = _other_stages(pt, tk, so, REF, TAUD, EFF, BIAS, x, k, u, KS, xs, n, None)
         if stop >= 0:
             return stop, n_log, k + 1

@@ -60,6 +60,8 @@ class Plant:
         self._ref = p.ref.view()  # read-only rows for the measurements
         self._ref.flags.writeable = False
         self._nq = 7 + n
+        self._KC = np.zeros((4, N))
+        self._commit = False
 
     def reference(self, k: int) -> tuple[Array, Array, Array]:
         """``(x_d, xd_d, xdd_d)`` of the tool position at step k (read-only views)."""
@@ -76,6 +78,18 @@ class Plant:
         nq = self._nq
         return self.xm[:nq].copy(), self.xm[nq : nq + self.n_joints + 6].copy(), x, xd, float(sig)
 
+    def builtin(self, k: int) -> tuple[Array, int]:
+        """The scenario's built-in controller at the update of step k (after
+        :meth:`observe`): its command (saturated) and status code (-1: go on), its states
+        advanced over the period; the log rows of the period show its values."""
+        p = self._p
+        cmd, code = _sampled.builtin_update(
+            p.pt, p.pn, p.tk, p.cp, p.ip, p.so, p.ref[2 * k], self.xm, self._KC, self._xs,
+            self._rec, self._Jr, p.L, self.period * self.scenario.dt,
+        )  # fmt: skip
+        self._commit = True  # its new states enter x after the next step's first stage
+        return cmd, int(code)
+
     def advance(
         self, k0: int, k1: int, applied: Array, command: Array, last: int
     ) -> tuple[int, int]:
@@ -86,8 +100,9 @@ class Plant:
         code, self.n_log, k = _sampled.advance(
             p.pt, p.tk, p.so, p.ref, p.taud, p.eff, p.bias, self.x, k0, k1, last, applied,
             command, self.xm, self._rec, self._Jr, p.offsets, p.smp, self.log, self.n_log,
-            self._log_every, self._KS, self._xs, p.L,
+            self._log_every, self._KS, self._xs, p.L, self._commit,
         )  # fmt: skip
+        self._commit = False
         return int(code), int(k)
 
     def result(self, code: int, k: int, why: str = "", note: str = "") -> Any:
