@@ -44,6 +44,7 @@ FIGURES = (
     "fig12_C6_weights", "fig12_C6_weight_norms", "fig13_k1_overlay", "fig14_k2_overlay",
     "fig15_C1_theta0", "fig16_C1_invariants", "fig17_torques", "fig18_disturbance",
     "fig19_asymptotic", "fig20_cnn", "fig21_baselines", "fig22_gamma_grid",
+    "fig23_rms_vs_period", "fig24_rms_vs_delay",
 )  # fmt: skip
 #: The claim panels (PNG only), one per claim.
 PANELS = tuple(f"claim_{r.id}" for r in RULES)
@@ -54,6 +55,7 @@ SMALL = Plan(
     n_resamples=999,
     n_seeds=3,
     l2_grid=False,
+    implementation_plants=4,
 )
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -467,3 +469,35 @@ def test_browser_shows_an_image_before_the_first_table(
         gray = im.convert("L")
         dark = sum(gray.histogram()[:128])
     assert dark > 0.005 * 1280 * 900  # text and a figure, not an empty page
+
+
+def test_implementation_schema(quick: tuple[Path, dict[str, Any]]) -> None:
+    """summary.json["implementation"]: per controller (CNN-L2 and the three tuned baselines)
+    the rms error against the period (1 to 20 ms) and the delay (0 to 3 periods at 100 Hz),
+    the delay margin; the tracking claim at 100 Hz with a one-period delay, by its rule."""
+    out, summary = quick
+    imp = summary["implementation"]
+    assert set(imp["controllers"]) == {"cnn_l2", "pd", "computed_torque", "backstepping"}
+    assert imp["n_plants"] == 4 and imp["periods_s"] == [0.001, 0.002, 0.005, 0.01, 0.02]
+    for c in imp["controllers"].values():
+        assert [r["period_s"] for r in c["rms_vs_period"]] == imp["periods_s"]
+        assert [r["delay_periods"] for r in c["rms_vs_delay"]] == [0, 1, 2, 3]
+        assert all(r["n"] == 4 for r in c["rms_vs_period"] + c["rms_vs_delay"])
+        margins = [m for m in c["delay_margins_s"] if m is not None]
+        assert c["delay_margin_s"] == min(margins) and 0 <= c["delay_margin_s"] <= 0.128
+        # no delay at 100 Hz is the same runs in both tables
+        assert (
+            c["rms_vs_delay"][0]["rms_z1_5_10_median"]
+            == c["rms_vs_period"][3]["rms_z1_5_10_median"]
+        )
+    t = imp["tracking_at_100hz_one_period_delay"]
+    assert t["verdict"] in (
+        "holds",
+        "does not hold",
+        "inconclusive",
+        "holds only under a condition",
+    )
+    assert {p["id"] for p in t["parts"]} == {"small_error", "minor_overshoot", "converges"}
+    report = (out / "report.md").read_text()
+    assert "Robustness to implementation" in report and "fig23_rms_vs_period.png" in report
+    assert "the paper's tracking claim" in report

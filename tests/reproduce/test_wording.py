@@ -8,6 +8,8 @@ from __future__ import annotations
 import copy
 from typing import Any
 
+import pytest
+
 from spacerobot.reproduce.report import (
     SECTIONS,
     Section,
@@ -152,3 +154,26 @@ def test_sections_can_be_added() -> None:
     extra = Section("implementation", lambda summary, figures: [])
     blocks = build_blocks(s, [], sections=[next(x for x in SECTIONS if x.id == "opening"), extra])
     assert blocks and blocks[0].kind == "h2"
+
+
+@pytest.mark.parametrize(
+    "verdict, words",
+    [
+        ("holds", "survives this implementation."),
+        ("does not hold", "does not survive this implementation."),
+        ("inconclusive", "is not decided by this implementation (its verdict is inconclusive)."),
+    ],
+)
+def test_the_implementation_sentence_follows_the_verdict(verdict: str, words: str) -> None:
+    """The sentence on the tracking claim at 100 Hz with a one-period delay is computed from
+    the rule's verdict, for each outcome."""
+    from spacerobot.reproduce.report import implementation_sentence
+
+    imp = {"tracking_at_100hz_one_period_delay": {
+        "period_s": 0.01, "delay_s": 0.01, "verdict": verdict, "n": 7,
+        "parts": [{"name": "small error", "outcome": "pass"},
+                  {"name": "minor overshoot", "outcome": "fail"}],
+    }}  # fmt: skip
+    text = implementation_sentence(imp)
+    assert text.endswith(words) and "over 7 plants" in text
+    assert "small error: pass; minor overshoot: fail" in text

@@ -582,15 +582,70 @@ VERDICT_FIGURES = (
 )
 
 
+#: The figures of the implementation part: (stem, title).
+IMPLEMENTATION_FIGURES = (
+    ("fig23_rms_vs_period", "Tracking error against the control period (no delay)"),
+    ("fig24_rms_vs_delay", "Tracking error against the delay at 100 Hz"),
+)
+
+
+def implementation(imp: Mapping[str, Any], which: str) -> Figure:
+    """The median rms |z1| on [5, 10] s over the plants (and its quartiles as a band) per
+    controller, against the control period (``which = "period"``) or the delay at 100 Hz
+    (``"delay"``); a setting where some runs failed is marked with their share.
+
+    Parameters
+    ----------
+    imp : mapping
+        ``summary.json``'s ``implementation``.
+    which : {"period", "delay"}
+    """
+    key, xkey, xlabel = (
+        ("rms_vs_period", "period_s", "control period (ms)")
+        if which == "period"
+        else ("rms_vs_delay", "delay_s", "delay at 100 Hz (ms)")
+    )
+    fig = Figure(figsize=(WIDTH, 2.8))
+    FigureCanvasAgg(fig)
+    ax = fig.subplots()
+    fig.subplots_adjust(left=0.15, right=0.97, top=0.88, bottom=0.16)
+    for i, (name, c) in enumerate(imp["controllers"].items()):
+        rows = c[key]
+        x = np.array([1e3 * r[xkey] for r in rows])
+        med = np.array([1e3 * r["rms_z1_5_10_median"] for r in rows])
+        lo = np.array([1e3 * r["rms_z1_5_10_q25"] for r in rows])
+        hi = np.array([1e3 * r["rms_z1_5_10_q75"] for r in rows])
+        color = _COLORS[i % 6]
+        ax.plot(x, med, "o-", color=color, ms=3, lw=1.0, label=c.get("label", name))
+        ax.fill_between(x, lo, hi, color=color, alpha=0.15, lw=0)
+        for xi, yi, r in zip(x, med, rows, strict=True):
+            if r["n_success"] < r["n"]:
+                ax.annotate(f"{r['n'] - r['n_success']}/{r['n']} failed", (xi, yi),
+                            fontsize=5, color=color, xytext=(2, 2), textcoords="offset points")  # fmt: skip
+    if which == "period":
+        ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel("rms $|z_1|$, 5-10 s (mm)")
+    ax.set_title(f"C1 on {imp['n_plants']} Monte Carlo plants: median and quartiles", fontsize=7)
+    ax.legend(fontsize=5, frameon=False)
+    return fig
+
+
 def verdict_jobs(summary: Mapping[str, Any]) -> list[FigureJob]:
-    """The figures of the verdict stage, from ``summary.json``'s ``baselines`` and
-    ``gamma_grid``."""
+    """The figures of the verdict stage, from ``summary.json``'s ``baselines``,
+    ``gamma_grid`` and (where present) ``implementation``."""
     build = (lambda: baselines(summary["baselines"]),
              lambda: gamma_grid(summary["gamma_grid"]["rows"]))  # fmt: skip
-    return [
+    jobs = [
         FigureJob(stem, title, b, ())
         for (stem, title), b in zip(VERDICT_FIGURES, build, strict=True)
     ]
+    imp = summary.get("implementation")
+    if imp:
+        for (stem, title), which in zip(IMPLEMENTATION_FIGURES, ("period", "delay"), strict=True):
+            jobs.append(FigureJob(stem, title, functools.partial(implementation, imp, which), ()))
+    return jobs
 
 
 # ---- the claim panels: each part's Monte Carlo distribution beside its rule ---------------

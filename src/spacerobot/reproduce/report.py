@@ -28,6 +28,7 @@ __all__ = [
     "Section",
     "build_blocks",
     "fmt",
+    "implementation_sentence",
     "readme_block",
     "render_html",
     "render_markdown",
@@ -606,7 +607,11 @@ def _figures(s: Mapping[str, Any], figures: Sequence[Mapping[str, str]]) -> list
     """The paper's Figs 1-12 and the other figures (the claim panels are in the panels)."""
     panels = {c.get("figure") for c in s["claims"]}
     out = [Block("h2", "Figures")]
-    out += [Block("figure", f["title"], path=f["png"]) for f in figures if f["png"] not in panels]
+    out += [
+        Block("figure", f["title"], path=f["png"])
+        for f in figures
+        if f["png"] not in panels and f["stem"] not in _IMPLEMENTATION_STEMS
+    ]
     return out
 
 
@@ -727,6 +732,75 @@ def _l2_gain(s: Mapping[str, Any], figures: Sequence[Mapping[str, str]]) -> list
     ]  # fmt: skip
 
 
+#: The implementation part's figures (shown in its section, not among the other figures).
+_IMPLEMENTATION_STEMS = ("fig23_rms_vs_period", "fig24_rms_vs_delay")
+
+
+def implementation_sentence(imp: Mapping[str, Any]) -> str:
+    """Whether the paper's tracking claim survives a 100 Hz controller with a one-period
+    delay: the recorded rule's verdict on the CNN law's runs there, with its parts."""
+    t = imp["tracking_at_100hz_one_period_delay"]
+    parts = "; ".join(
+        f"{p['name']}: {p['outcome']}" for p in t["parts"] if p.get("name") is not None
+    )
+    survives = {
+        "holds": "survives",
+        "does not hold": "does not survive",
+    }.get(t["verdict"], "is not decided by")
+    return (
+        f"On a flight computer (the CNN law at {1e3 * t['period_s']:g} ms, the command applied "
+        f"{1e3 * t['delay_s']:g} ms after its measurement), the tracking claim's recorded rule "
+        f"gives '{t['verdict']}' over {t['n']} plants ({parts}): the paper's tracking claim "
+        f"{survives} this implementation"
+        + ("." if survives != "is not decided by" else " (its verdict is inconclusive).")
+    )
+
+
+def _implementation(s: Mapping[str, Any], figures: Sequence[Mapping[str, str]]) -> list[Block]:
+    imp = s.get("implementation")
+    if not imp:
+        return []
+    rows = []
+    for c in imp["controllers"].values():
+        by_p = {r["period_s"]: r for r in c["rms_vs_period"]}
+        by_d = {r["delay_periods"]: r for r in c["rms_vs_delay"]}
+        capped = " (at least: the cap)" if c["margin_capped"] else ""
+        rows.append((
+            c["label"],
+            *(1e3 * by_p[p]["rms_z1_5_10_median"] for p in imp["periods_s"]),
+            *(1e3 * by_d[k]["rms_z1_5_10_median"] for k in imp["delay_periods"]),
+            f"{1e3 * c['delay_margin_s']:g} ms{capped}",
+            f"{1e3 * c['delay_margin_median_s']:g} ms",
+        ))  # fmt: skip
+    figs = [
+        Block("figure", f["title"], path=f["png"])
+        for f in figures
+        if f["stem"] in _IMPLEMENTATION_STEMS
+    ]
+    return [
+        Block("h2", "Robustness to implementation: the control period, the delay, the margin"),
+        Block(
+            "p",
+            f"CNN-L2 (the paper's gains) and the tuned baselines on C1 as sampled-data "
+            f"controllers ({fmt(imp['horizon'])}-s runs on the first {imp['n_plants']} Monte "
+            "Carlo plants, from the matched start): the torque held between updates, the "
+            "controller's states updated once per period, no sensor noise. The delay margin "
+            f"is the largest delay (whole ms, up to {1e3 * imp['margin_max_s']:g} ms) at which "
+            f"the {1e3 * imp['margin_period_s']:g}-ms run still finishes without diverging, by "
+            "bisection per plant (a run failing at a delay is taken to fail at longer ones); "
+            "the table gives the smallest over the plants and the median.",
+        ),
+        Block("p", implementation_sentence(imp)),
+        *figs,
+        table(
+            ("controller", *(f"rms, T = {1e3 * p:g} ms (mm)" for p in imp["periods_s"]),
+             *(f"rms, delay {k} T (mm)" for k in imp["delay_periods"]),
+             "delay margin (smallest)", "delay margin (median)"),
+            rows,
+        ),
+    ]  # fmt: skip
+
+
 def _opening(s: Mapping[str, Any], figures: Sequence[Mapping[str, str]]) -> list[Block]:
     return _intro(s)
 
@@ -771,6 +845,7 @@ SECTIONS: tuple[Section, ...] = (
     Section("population", _only_summary(_population)),
     Section("baselines", _only_summary(_baselines, "baselines")),
     Section("empirical_l2_gain", _l2_gain),
+    Section("implementation", _implementation),
     Section("parameters", _only_summary(_parameters)),
     Section("cases", _only_summary(_cases)),
     Section("metrics", _only_summary(_metrics)),

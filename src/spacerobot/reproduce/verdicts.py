@@ -95,6 +95,9 @@ class Plan:
     l2_grid : bool
         The empirical L2 gain over the whole k1 x k2 grid (else for the L2 claim's gain
         settings only).
+    implementation_plants : int
+        The Monte Carlo plants (its first draws) of the implementation part (sampled-data
+        control: the control period, the delay, the delay margin); 0 leaves it out.
     """
 
     population: Population
@@ -102,6 +105,7 @@ class Plan:
     n_resamples: int = N_RESAMPLES
     n_seeds: int = N_SEEDS
     l2_grid: bool = True
+    implementation_plants: int = 16
 
 
 #: The full run: 100 plants, 30 of them also over the long horizon; 20 training plants.
@@ -109,14 +113,18 @@ FULL_PLAN = Plan(Population(n=100, n_long=30), bl.Tuning(generations=1, n_train=
 #: The quick run: 30 plants, no long runs (the asymptotic claim is not decided), 5 training
 #: plants and the tuning's first generation only, the empirical L2 gain at the L2 claim's
 #: gain settings only.
-QUICK_PLAN = Plan(Population(n=30, n_long=0), bl.Tuning(generations=0, n_train=5), l2_grid=False)
+QUICK_PLAN = Plan(
+    Population(n=30, n_long=0), bl.Tuning(generations=0, n_train=5), l2_grid=False,
+    implementation_plants=8,
+)  # fmt: skip
 
 
 def n_steps(plan: Plan) -> int:
     """Progress steps of :func:`run_verdicts`: budget, tuning, baseline runs, Monte Carlo,
     grid, empirical L2 gain, claims."""
     n_mc = len(MC_SETTINGS) + int(plan.population.n_long > 0) + 2 * len(bl.TUNED)
-    return 1 + len(bl.TUNED) + 1 + n_mc + 1 + 1 + 1
+    n_imp = 2 * (1 + len(bl.BASELINES)) if plan.implementation_plants > 0 else 0
+    return 1 + len(bl.TUNED) + 1 + n_mc + 1 + 1 + 1 + n_imp
 
 
 # ---- the nominal plant ----------------------------------------------------------------------
@@ -636,6 +644,8 @@ def run_verdicts(
         if e["id"] in readings:
             e["alternative_readings"] = readings[e["id"]]
     clock.lap("claims and alternative readings (bootstrap over the seeds)")
+    imp = _implementation(scenarios, pop, base, plan, ctx, step)
+    clock.lap("implementation (control period, delay, delay margin)")
     summary = {
         "population": _population_entry(pop, frames),
         "claims": entries,
@@ -645,9 +655,30 @@ def run_verdicts(
         "empirical_l2_gain": l2,
         "bootstrap": _bootstrap_entry(plan),
     }
+    if imp is not None:
+        summary["implementation"] = imp
     clock.lap("baselines' summary and mu sensitivity")
     summary["stage_times_s"] = clock.laps
     return VerdictResult(summary, claims, grid, distributions(claims, samples, nominal))
+
+
+def _implementation(
+    scenarios: Mapping[str, Scenario], pop: Population, base: _BaselineRuns, plan: Plan,
+    ctx: Context, step: Callable[[str], None],
+) -> dict[str, Any] | None:  # fmt: skip
+    """The implementation part (:mod:`spacerobot.reproduce.implementation`): CNN-L2 with the
+    paper's gains and the tuned baselines on the first plants of the population."""
+    from spacerobot.reproduce.implementation import implementation
+
+    if plan.implementation_plants <= 0:
+        return None
+    plants = pop.plants(scenarios["C1"].robot)[: plan.implementation_plants]
+    gains = {bl.CNN_NAME: base.cnn_gains} | {b.name: base.tuned[b.name].gains for b in bl.BASELINES}
+
+    def on_plants(name: str, g: Mapping[str, float]) -> list[Scenario]:
+        return _on_plants(plants, name, g, base.rates, pop.horizon)
+
+    return implementation(on_plants, gains, pop.horizon, ctx, step, n_resamples=plan.n_resamples)
 
 
 class _Clock:
