@@ -14,7 +14,13 @@ the 230-state closed loop):
     a short horizon, scaled to 20 s, after checking that its right-hand side equals the
     compiled one at the initial state to 1e-12.
 
-Targets (design): (a) <= 15 s, (b) <= 1 s, (c) run <= 0.2 s, (d) >= 100x slower than (c).
+(e) the sampled-data loop at 100 Hz (``Sampling(period=0.01)``), medians of interleaved
+    repeats: the built-in task-space PD, the same law as a compiled user controller
+    (``sr.compiled_controller``) and as a Python controller (``sr.PythonController``, the
+    hand-written ``examples/controllers/task_pd.py``), with the ratios to the built-in PD.
+
+Targets (design): (a) <= 15 s, (b) <= 1 s, (c) run <= 0.2 s, (d) >= 100x slower than (c);
+(e) compiled user PD <= 1.5x and Python PD <= 3x the built-in PD (issue 16).
 """
 
 from __future__ import annotations
@@ -27,12 +33,14 @@ import os
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import argparse
+import dataclasses
 import json
 import statistics
 import subprocess
 import sys
 import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -105,6 +113,50 @@ def numpy_run(horizon: float) -> tuple[float, float]:
     return dev, (time.perf_counter() - start) / horizon
 
 
+def _task_pd_compiled(t, q, qd, x, xd, ref, J, M, c, params, state, tau):  # type: ignore[no-untyped-def]
+    """tau = J^T (-kp (x - x_d) - kd (xd - xd_d)): the built-in TaskSpacePD as a compiled
+    user controller (params = [kp, kd])."""
+    kp, kd = params[0], params[1]
+    for i in range(tau.shape[0]):
+        s = 0.0
+        for a in range(J.shape[0]):
+            s += J[a, i] * (-kp * (x[a] - ref[0, a]) - kd * (xd[a] - ref[1, a]))
+        tau[i] = s
+
+
+def sampled_runs(repeats: int) -> dict[str, float]:
+    """Medians (s) of C1 at 100 Hz with the built-in PD, the compiled user PD and the Python
+    PD, interleaved; each checked to track as the built-in one does."""
+    import spacerobot as sr
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples" / "controllers"))
+    from task_pd import TaskPD
+
+    base = dataclasses.replace(
+        paper_scenario("C1"), controller=sr.TaskSpacePD(), sampling=sr.Sampling(period=0.01)
+    )
+    kp, kd = base.controller.kp, base.controller.kd
+    scenarios = {
+        "built-in PD": base,
+        "compiled user PD": dataclasses.replace(
+            base, controller=sr.compiled_controller(_task_pd_compiled, params=[kp, kd])
+        ),
+        "Python PD": dataclasses.replace(base, controller=sr.PythonController(TaskPD(kp, kd))),
+    }
+    reference = simulate(base)
+    for name, s in scenarios.items():
+        dev = float(np.abs(simulate(s).z1 - reference.z1).max())
+        if not dev <= 1e-9:
+            raise RuntimeError(f"{name}: z1 differs from the built-in PD's by {dev:.3g} m")
+    times: dict[str, list[float]] = {name: [] for name in scenarios}
+    for _ in range(repeats):
+        for name, s in scenarios.items():
+            start = time.perf_counter()
+            simulate(s)
+            times[name].append(time.perf_counter() - start)
+    return {name: statistics.median(v) for name, v in times.items()}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5, help="warm repeats (median)")
@@ -138,6 +190,17 @@ def main() -> None:
         f"(measured over {args.horizon:g} s; rhs equals the compiled one to {dev:.1e}), "
         f"{scaled / loop:.0f}x the compiled loop  (target >= 100x)"
     )
+    sampled = sampled_runs(args.repeats)
+    builtin = sampled["built-in PD"]
+    print(
+        f"(e) C1 at 100 Hz, median of {args.repeats} (each z1 within 1e-9 m of the built-in PD's):"
+    )
+    for name, seconds in sampled.items():
+        target = {"compiled user PD": "  (target <= 1.5x)", "Python PD": "  (target <= 3x)"}
+        print(
+            f"    {name:18s}: {seconds:.3f} s, {seconds / builtin:.2f}x the built-in PD"
+            f"{target.get(name, '')}"
+        )
 
 
 if __name__ == "__main__":
