@@ -128,6 +128,11 @@ BAD_STUDIES = {
     "seed 3.0": ({"seed": 3.0}, "seed"),
     "override 1500 parts deep": ({"overrides": {DEEP: 1.0}}, f"overrides.{DEEP[:57]}...: {TOO_DEEP}"),
     "grid field 1500 parts deep": ({"grid": {DEEP: [1.0]}}, f"grid.{DEEP[:57]}...: {TOO_DEEP}"),
+    # issue 19: a table or list of the scenario overridden by a number (was a TypeError)
+    "disturbance overridden by a number": ({"overrides": {"disturbance": 5}}, "disturbance: input should be a valid list"),
+    "true_robot overridden by a number": ({"overrides": {"true_robot": 5}}, "true_robot: input should be"),
+    "disturbance term a number": ({"overrides": {"disturbance": [5]}}, "disturbance[0]"),
+    "disturbance a number in the grid": ({"grid": {"disturbance": [5]}}, "disturbance: input should be a valid list"),
 }  # fmt: skip
 
 
@@ -139,6 +144,7 @@ def test_bad_study_fields_are_one_line(case, files, cli, one_line_error):
 
 K1 = {"low": 1.0, "high": 20.0}
 BAD_TUNES = {
+    "disturbance overridden by a number": (_tune({"controller.k1": K1}, overrides={"disturbance": 5}), "disturbance: input should be a valid list"),
     "parameter through a number": (_tune({"controller.k1.x": K1}), "parameters.controller.k1.x: controller.k1 is not a table"),
     "unknown parameter": (_tune({"controller.kk": K1}), "controller.kk: unknown key"),
     "an end outside the field's range": (_tune({"controller.k1": {"low": -5.0, "high": 20.0}}), "controller.k1.low = -5.0"),

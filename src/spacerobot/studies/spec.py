@@ -370,7 +370,8 @@ def scenario_dict_of(
     tr = d.setdefault("true_robot", {})
     if isinstance(tr, dict) and "seed" not in tr:
         tr["seed"] = run.seed
-    for term in d.get("disturbance", []) or []:
+    terms = d.get("disturbance")
+    for term in terms if isinstance(terms, list) else ():  # another type: refused below
         if isinstance(term, dict) and term.get("type") == "noise" and "seed" not in term:
             term["seed"] = run.seed
     if validate:
