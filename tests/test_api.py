@@ -142,3 +142,71 @@ def test_planar_arrays_any_real_dtype():
     H = sr.mass_matrix(robot, q)
     for arr in (q.astype(">f8"), q.astype(np.float16), q.astype(np.int64)):
         np.testing.assert_array_equal(sr.mass_matrix(robot, arr), H)
+
+
+# ----------------------------------------------------------------- scenario files (issue 19)
+
+
+def test_load_scenario_returns_a_scenario_and_the_file_spec_has_its_own_name(tmp_path):
+    """``sr.load_scenario(path)`` is the Scenario (a user passes it to ``sr.simulate``);
+    ``sr.load_scenario_file(path)`` is the validated file (``ScenarioFile``), and resolving
+    it gives the same scenario."""
+    from spacerobot.config import ScenarioFile, resolve, scenario_file_from_dict
+
+    path = tmp_path / "c1.toml"
+    path.write_text('name = "short"\nt_final = 0.1\n[controller]\nk1 = 3.0\n', encoding="utf-8")
+    scenario = sr.load_scenario(path)
+    assert type(scenario) is sr.Scenario and scenario.controller.k1 == 3.0
+    spec = sr.load_scenario_file(path)
+    assert type(spec) is ScenarioFile and spec.name == "short"
+    assert resolve(spec, source=path) == scenario
+    assert sr.simulate(scenario).status == "success"
+    from spacerobot.config import scenario_from_dict
+
+    assert (
+        scenario_from_dict({"name": "short", "t_final": 0.1, "controller": {"k1": 3.0}}) == scenario
+    )
+    assert scenario_file_from_dict({"name": "short"}).name == "short"
+
+
+def test_errors_show_at_most_about_200_characters_of_a_value():
+    """A huge value in an error (a tuple passed as a scenario, a 10-kB string as a gain, a
+    list of 100,000 numbers as a reference centre) is shown cut to about 200 characters."""
+    from spacerobot._errors import shown
+
+    pair = (sr.paper_scenario("C1", t_final=0.1), "x" * 10_000)
+    text = shown(pair)
+    assert len(text) <= 200 and text.startswith("(Scenario(")
+    assert shown(3.5) == "3.5" and shown("k1") == "'k1'"
+    assert len(shown(list(range(100_000)))) <= 200
+    for make in (
+        lambda: sr.CNNL2Controller(k1="k" * 10_000),
+        lambda: sr.Circle(centre=tuple(range(100_000)), radius=1.0),
+        lambda: sr.Step(joint="j" * 10_000, time=1.0, magnitude=1.0),
+        lambda: sr.InitialCondition(kind="m" * 10_000),
+        lambda: sr.Scenario(robot=pair, true_robot=pair, controller=sr.CNNL2Controller(),
+                            reference=sr.Circle.paper(sr.paper2015())),
+    ):  # fmt: skip
+        with pytest.raises(ValueError) as info:
+            make()
+        assert len(str(info.value)) <= 300, str(info.value)[:400]
+
+
+def test_the_two_arm_preset_runs_the_pose_task_from_its_pose_home():
+    """``circle_scenario("satellite_two_arms", task="pose")`` starts from the preset's
+    pose_home (its home has a straight right wrist, singular for the pose) and runs; the
+    position task keeps its home (its runs are unchanged)."""
+    preset = sr.ROBOT_PRESETS["satellite_two_arms"]
+    pose = sr.circle_scenario("satellite_two_arms", task="pose", t_final=0.2)
+    assert pose.home == preset.pose_home != preset.home
+    assert pose.initial_condition.q0[7:] == preset.pose_home
+    assert sr.circle_scenario("satellite_two_arms", t_final=0.2).home == preset.home
+    assert sr.simulate(pose).status == "success"
+
+
+@pytest.mark.xfail(strict=True, reason="simulation/runner.py: owned by the engine-contract change")
+def test_a_tuple_passed_to_simulate_is_named_in_a_short_message():
+    pair = (sr.paper_scenario("C1", t_final=0.1), "x" * 10_000)
+    with pytest.raises(ValueError) as info:
+        sr.simulate(pair)  # type: ignore[arg-type]
+    assert len(str(info.value)) <= 300

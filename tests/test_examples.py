@@ -16,7 +16,7 @@ import pytest
 import tomli_w
 
 from spacerobot.cli import main
-from spacerobot.config import load_scenario
+from spacerobot.config import load_scenario, load_scenario_file
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 ALL = sorted(EXAMPLES.glob("*.toml"))
@@ -38,7 +38,7 @@ def test_examples_cover_the_paper_cases_and_every_reference_type():
 
     names = {p.stem for p in SCENARIOS}
     assert {f"paper_C{i}" for i in range(1, 7)} <= names
-    specs = [load_scenario(p)[1] for p in SCENARIOS]
+    specs = [load_scenario_file(p) for p in SCENARIOS]
     planar = {s.reference.type for s in specs if s.kind == "planar"}
     spatial = {s.reference.type for s in specs if s.kind == "spatial"}
     assert planar == {n for n, c in REFERENCES.items() if c.dim == 2} - {"callable"}
@@ -68,7 +68,7 @@ def test_example_validates_and_runs(path, tmp_path, capsys):
     assert printed.err == ""
     assert len(printed.out.splitlines()) == 1 and ": success: " in printed.out
     summary = json.loads((out / "summary.json").read_text())
-    scenario, _ = load_scenario(run)
+    scenario = load_scenario(run)
     assert summary["status"] == "success"
     assert summary["metrics"]["final_time"] == pytest.approx(scenario.t_final)
     assert (out / "scenario.toml").is_file()

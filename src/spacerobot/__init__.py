@@ -34,6 +34,7 @@ _EXPORTS: dict[str, str] = {
     "PAPER_CASES": "spacerobot.scenarios",
     "ROBOT_PRESETS": "spacerobot.scenarios",
     "load_scenario": "spacerobot.config",
+    "load_scenario_file": "spacerobot.config",
     "InputError": "spacerobot.config.errors",
     "true_robot": "spacerobot.uncertainty",
     # robots
@@ -97,7 +98,7 @@ def __dir__() -> list[str]:
 
 
 if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerly
-    from spacerobot.config import load_scenario
+    from spacerobot.config import load_scenario, load_scenario_file
     from spacerobot.config.errors import InputError
     from spacerobot.control.controllers import (
         Backstepping,

@@ -15,6 +15,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from spacerobot._errors import shown
+
 Array = NDArray[np.float64]
 
 #: Smallest norm of a base quaternion that is renormalised rather than refused as zero.
@@ -38,11 +40,11 @@ def as_real(name: str, value: ArrayLike) -> Array:
     if arr.dtype.kind == "O":  # mixed entries: each must be a real number (None is not 0 or NaN)
         bad = [x for x in arr.ravel() if x is None or isinstance(x, bool | np.bool_ | complex)]
         if bad:
-            raise ValueError(f"{name}: expected real numbers, got {bad[0]!r}")
+            raise ValueError(f"{name}: expected real numbers, got {shown(bad[0])}")
         try:
             arr = np.asarray(value, dtype=np.float64)
         except (TypeError, ValueError):
-            raise ValueError(f"{name}: expected real numbers, got {value!r}") from None
+            raise ValueError(f"{name}: expected real numbers, got {shown(value)}") from None
     elif arr.dtype.kind not in "fiu":
         what = {"b": "booleans", "c": "complex numbers"}.get(arr.dtype.kind, str(arr.dtype))
         raise ValueError(f"{name}: expected real numbers, got {what}")

@@ -11,6 +11,8 @@ import sys
 from collections.abc import Callable, Mapping
 from typing import Any
 
+from spacerobot._errors import shown
+
 __all__ = ["lazy"]
 
 
@@ -20,7 +22,7 @@ def lazy(package: str, exports: Mapping[str, str]) -> Callable[[str], Any]:
     def __getattr__(name: str) -> Any:
         module = exports.get(name)
         if module is None:
-            raise AttributeError(f"module {package!r} has no attribute {name!r}")
+            raise AttributeError(f"module {shown(package)} has no attribute {shown(name)}")
         value = getattr(importlib.import_module(module), name)
         setattr(sys.modules[package], name, value)
         return value

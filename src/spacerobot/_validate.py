@@ -15,6 +15,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from spacerobot._errors import shown
+
 Array = NDArray[np.float64]
 
 
@@ -44,11 +46,11 @@ def number(field: str, value: Any, *, refuse_nan: bool = False) -> float:
     A boolean is not a number (``True`` is refused, not read as 1.0), nor is None.
     """
     if isinstance(value, bool | np.bool_) or value is None:
-        raise ValueError(f"{field}: expected a number, got {value!r}")
+        raise ValueError(f"{field}: expected a number, got {shown(value)}")
     try:
         x = float(value)
     except (TypeError, ValueError):
-        raise ValueError(f"{field}: expected a number, got {value!r}") from None
+        raise ValueError(f"{field}: expected a number, got {shown(value)}") from None
     if refuse_nan and math.isnan(x):
         raise ValueError(f"{field}: must not be NaN")
     return x
@@ -76,7 +78,7 @@ def numbers(field: str, value: Any, count: int) -> tuple[float, ...]:
     try:
         items = list(value)
     except TypeError:
-        raise ValueError(f"{field}: expected {words} numbers, got {value!r}") from None
+        raise ValueError(f"{field}: expected {words} numbers, got {shown(value)}") from None
     if len(items) != count:
         raise ValueError(f"{field}: expected {words} numbers, got {len(items)}")
     return tuple(finite(field, v) for v in items)
@@ -88,9 +90,9 @@ def index(field: str, value: Any) -> int:
         if isinstance(value, float) and value.is_integer():
             value = int(value)
         else:
-            raise ValueError(f"{field}: expected a non-negative integer, got {value!r}")
+            raise ValueError(f"{field}: expected a non-negative integer, got {shown(value)}")
     if value < 0:
-        raise ValueError(f"{field}: expected a non-negative integer, got {value!r}")
+        raise ValueError(f"{field}: expected a non-negative integer, got {shown(value)}")
     return int(value)
 
 

@@ -324,9 +324,10 @@ def _lines(text: str) -> None:
 
 
 def _validate(args: argparse.Namespace) -> int:
-    from spacerobot.config import load_scenario
+    from spacerobot.config import load_scenario_file, resolve
 
-    scenario, spec = load_scenario(args.scenario)
+    spec = load_scenario_file(args.scenario)
+    scenario = resolve(spec, source=args.scenario)
     echo(f"{args.scenario}: valid ({scenario.name}: {scenario.kind} {scenario.robot.name}, "
          f"{scenario.controller.name}, {scenario.reference.name}, {scenario.t_final:g} s at "
          f"dt = {scenario.dt:g} s)")  # fmt: skip
@@ -346,9 +347,10 @@ def _validate(args: argparse.Namespace) -> int:
 
 def _simulate(args: argparse.Namespace) -> int:
     from spacerobot import folders
-    from spacerobot.config import load_scenario
+    from spacerobot.config import load_scenario_file, resolve
 
-    scenario, spec = load_scenario(args.scenario)
+    spec = load_scenario_file(args.scenario)
+    scenario = resolve(spec, source=args.scenario)
     out = args.out if args.out else os.path.join("results", _safe_name(scenario.name))
     folders.check_target(out, command="simulate", force=args.force)  # before the run
     from spacerobot.outputs import write_run

@@ -27,6 +27,7 @@ from typing import Any, ClassVar, final
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from spacerobot._errors import shown
 from spacerobot._validate import called, finite, number, plain, positive, result, set_field, times
 
 __all__ = [
@@ -334,7 +335,7 @@ class CallableDisturbance(Disturbance):
 
     def __post_init__(self) -> None:
         if not callable(self.fn):
-            raise ValueError(f"fn: expected a callable, got {self.fn!r}")
+            raise ValueError(f"fn: expected a callable, got {shown(self.fn)}")
 
     def evaluate(self, t: ArrayLike, n_joints: int) -> Array:
         ts, scalar = times(t)
@@ -371,7 +372,7 @@ class Sum(Disturbance):
         terms = tuple(self.terms)
         for i, term in enumerate(terms):
             if not isinstance(term, Disturbance):
-                raise ValueError(f"terms[{i}]: expected a Disturbance, got {term!r}")
+                raise ValueError(f"terms[{i}]: expected a Disturbance, got {shown(term)}")
         set_field(self, "terms", terms)
 
     def evaluate(self, t: ArrayLike, n_joints: int) -> Array:
@@ -494,7 +495,7 @@ def fault_tables(
     eta, bias = np.ones((ts.size, n)), np.zeros((ts.size, n))
     for i, fault in enumerate(faults):
         if not isinstance(fault, ActuatorFault):
-            raise ValueError(f"faults[{i}]: expected an ActuatorFault, got {fault!r}")
+            raise ValueError(f"faults[{i}]: expected an ActuatorFault, got {shown(fault)}")
         _check_joint(fault.joint, n)
         on = fault.active(ts)
         eta[on, fault.joint] *= fault.effectiveness
@@ -531,11 +532,11 @@ def _n_joints(n_joints: int) -> int:
 def _index(field: str, value: Any) -> int:
     """A non-negative integer (booleans and floats are refused)."""
     if isinstance(value, bool):
-        raise ValueError(f"{field}: expected an integer, got {value!r}")
+        raise ValueError(f"{field}: expected an integer, got {shown(value)}")
     try:
         i = operator.index(value)
     except TypeError:
-        raise ValueError(f"{field}: expected an integer, got {value!r}") from None
+        raise ValueError(f"{field}: expected an integer, got {shown(value)}") from None
     if i < 0:
         raise ValueError(f"{field}: must be non-negative, got {i}")
     return i
@@ -545,10 +546,12 @@ def _components(value: Any) -> tuple[int, ...]:
     try:
         comps = tuple(value)
     except TypeError:
-        raise ValueError(f"components: expected a sequence of integers, got {value!r}") from None
+        raise ValueError(
+            f"components: expected a sequence of integers, got {shown(value)}"
+        ) from None
     for i, c in enumerate(comps):
         if isinstance(c, bool) or not isinstance(c, int | np.integer) or not -1 <= c <= 2:
-            raise ValueError(f"components[{i}]: expected -1, 0, 1 or 2, got {c!r}")
+            raise ValueError(f"components[{i}]: expected -1, 0, 1 or 2, got {shown(c)}")
     return tuple(int(c) for c in comps)
 
 
@@ -558,5 +561,5 @@ def _std(value: Any) -> float | tuple[float, ...]:
     else:
         stds = tuple(_finite(f"std[{i}]", v) for i, v in enumerate(value))
     if any(s < 0 for s in stds):
-        raise ValueError(f"std: must be non-negative, got {value!r}")
+        raise ValueError(f"std: must be non-negative, got {shown(value)}")
     return stds[0] if np.ndim(value) == 0 else stds

@@ -33,7 +33,7 @@ import os
 from collections.abc import Callable
 from pathlib import Path
 
-from spacerobot._errors import InputError
+from spacerobot._errors import InputError, shown
 from spacerobot._fsops import (
     _NEW,
     MARKER,
@@ -261,12 +261,12 @@ def _not_ours(target: Path, command: str, ignore: str = "") -> str | None:
         return None
     marker = read_marker(target)
     if marker is None:
-        return f"holds files spacerobot did not write ({_first_entry(target, ignore)!r})"
+        return f"holds files spacerobot did not write ({shown(_first_entry(target, ignore))})"
     if marker.command != command or marker.entries is None:
-        return f"holds the results of 'spacerobot {marker.command}' ({marker.run!r})"
+        return f"holds the results of 'spacerobot {marker.command}' ({shown(marker.run)})"
     extra = _unlisted(target, {*marker.entries, MARKER}, ignore)
     if extra is not None:
-        return f"holds files spacerobot did not write there ({extra!r})"
+        return f"holds files spacerobot did not write there ({shown(extra)})"
     return None
 
 

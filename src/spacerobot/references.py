@@ -33,6 +33,7 @@ from typing import Any, ClassVar, final
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from spacerobot._errors import shown
 from spacerobot._timelaw import blend
 from spacerobot._validate import (
     called,
@@ -400,11 +401,11 @@ class CallableReference(Reference):
         self, fn: Callable[[float], ArrayLike], scale: tuple[ArrayLike, float, float]
     ) -> None:
         if not callable(fn):
-            raise ValueError(f"fn: expected a callable, got {fn!r}")
+            raise ValueError(f"fn: expected a callable, got {shown(fn)}")
         try:
             centre, size, speed = scale
         except (TypeError, ValueError):
-            raise ValueError(f"scale: expected (centre, R, speed), got {scale!r}") from None
+            raise ValueError(f"scale: expected (centre, R, speed), got {shown(scale)}") from None
         set_field(self, "fn", fn)
         set_field(self, "centre", _point("scale centre", centre))
         set_field(self, "size", positive("scale R", size))
@@ -594,7 +595,7 @@ def _waypoints(value: Any) -> tuple[tuple[float, float], ...]:
     try:
         points = tuple(_point(f"waypoints[{i}]", p) for i, p in enumerate(value))
     except TypeError:
-        raise ValueError(f"waypoints: expected a sequence of (x, y), got {value!r}") from None
+        raise ValueError(f"waypoints: expected a sequence of (x, y), got {shown(value)}") from None
     if len(points) < 2:
         raise ValueError(f"waypoints: need at least two points, got {len(points)}")
     return points

@@ -29,6 +29,7 @@ import math
 from collections.abc import Callable
 from typing import Any
 
+from spacerobot._errors import shown
 from spacerobot.control.controllers import CNNL2Controller, Controller
 from spacerobot.disturbances import PaperDisturbance
 from spacerobot.planar.model import PlanarRobot, paper2015
@@ -71,12 +72,16 @@ class RobotPreset:
     build : callable
         Makes the (nominal) robot.
     home : tuple of float, optional
-        A comfortable joint configuration (rad) for spatial robots.
+        A comfortable joint configuration (rad) for spatial robots: the start and q_home of
+        the position task.
     tool : str, optional
         The tracked tool frame of spatial robots.
     task_joints : tuple of int, optional
         The joints that serve the task (the others are held at home).
     description : str
+    pose_home : tuple of float, optional
+        The start and q_home of the pose task, where ``home`` is singular for it (default
+        ``home``).
     """
 
     name: str
@@ -86,6 +91,46 @@ class RobotPreset:
     tool: str | None = None
     task_joints: tuple[int, ...] | None = None
     description: str = ""
+    pose_home: tuple[float, ...] | None = None
+
+    def scenario_defaults(
+        self, robot: Any = None, *, task: str = "position", tool: str | None = None
+    ) -> dict[str, Any]:
+        """The tracked frame, task joints and home of this preset's scenarios.
+
+        Parameters
+        ----------
+        robot : SpatialRobot, optional
+            The preset's URDF as loaded with options (:func:`~spacerobot.load_urdf`'s
+            ``lock_joints``, ...): the home and the task joints follow its joints by name
+            (a locked joint leaves both). Default the preset's own robot.
+        task : {"position", "pose"}
+            The pose task starts from ``pose_home`` where one is given.
+        tool : str, optional
+            The tool the robot was loaded with: another one than the preset's is tracked,
+            served by every joint (the preset's task joints serve its own tool).
+
+        Returns
+        -------
+        dict
+            ``{"frame": ..., "task_joints": ..., "home": ...}`` (None where the scenario's
+            defaults apply).
+        """
+        home = self.pose_home if task == "pose" and self.pose_home is not None else self.home
+        frame, joints = self.tool, self.task_joints
+        if tool is not None and tool != self.tool:
+            frame, joints = tool, None
+        if robot is not None and (home is not None or joints is not None):
+            names = self.build().coordinate_names
+            mine = robot.coordinate_names
+            if names != mine:
+                where = {name: i for i, name in enumerate(names)}
+                if home is not None:
+                    home = tuple(home[where[n]] if n in where else 0.0 for n in mine)
+                if joints is not None:
+                    kept = {names[j] for j in joints}
+                    joints = tuple(i for i, n in enumerate(mine) if n in kept)
+        return {"frame": frame, "task_joints": joints, "home": home}
 
 
 ROBOT_PRESETS: dict[str, RobotPreset] = {
@@ -99,7 +144,10 @@ ROBOT_PRESETS: dict[str, RobotPreset] = {
         RobotPreset("satellite_two_arms", "spatial", _satellite_two_arms,
                     home=(0.0, 0.6, -1.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.6, 0.0, 1.5, 0.0, 0.8),
                     tool="right_tool", task_joints=tuple(range(7, 13)),
-                    description="a satellite with a boom and two arms; the right arm tracks"),
+                    description="a satellite with a boom and two arms; the right arm tracks",
+                    # the right wrist bent (right_joint5 = 0.8): straight, the axes of
+                    # right_joint2, 4 and 6 are parallel and the tool loses a rotation
+                    pose_home=(0.0, 0.6, -1.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.6, 0.0, 1.5, 0.8, 0.8)),
     )
 }  # fmt: skip
 """Registry: robot name -> :class:`RobotPreset`."""
@@ -135,7 +183,7 @@ def paper_scenario(
     Scenario
     """
     if case not in PAPER_CASES:
-        raise ValueError(f"case: unknown {case!r}; choose one of {', '.join(PAPER_CASES)}")
+        raise ValueError(f"case: unknown {shown(case)}; choose one of {', '.join(PAPER_CASES)}")
     spec = PAPER_CASES[case]
     nominal = paper2015()
     plant = (
@@ -206,7 +254,7 @@ def circle_scenario(
     """
     from spacerobot.spatial.closed_form import frame_pose, start_configuration
 
-    nominal, defaults = _spatial_robot(robot)
+    nominal, defaults = _spatial_robot(robot, options.get("task", "position"))
     for key, value in defaults.items():
         options.setdefault(key, value)
     q0, _ = start_configuration(
@@ -234,19 +282,19 @@ def circle_scenario(
     )
 
 
-def _spatial_robot(robot: Any) -> tuple[Any, dict[str, Any]]:
-    """The nominal spatial robot and the preset's scenario defaults (frame, home, joints)."""
+def _spatial_robot(robot: Any, task: str) -> tuple[Any, dict[str, Any]]:
+    """The nominal spatial robot and the preset's scenario defaults (frame, home, joints) for
+    the task."""
     if not isinstance(robot, str):
         from spacerobot.spatial.model import SpatialRobot
 
         if not isinstance(robot, SpatialRobot):
             raise ValueError(
-                f"robot: expected a spatial preset name or a SpatialRobot, got {robot!r}"
+                f"robot: expected a spatial preset name or a SpatialRobot, got {shown(robot)}"
             )
         return robot, {}
     preset = ROBOT_PRESETS.get(robot)
     if preset is None or preset.kind != "spatial":
         names = [p.name for p in ROBOT_PRESETS.values() if p.kind == "spatial"]
-        raise ValueError(f"robot: unknown {robot!r}; choose one of {', '.join(names)}")
-    defaults = {"frame": preset.tool, "task_joints": preset.task_joints, "home": preset.home}
-    return preset.build(), defaults
+        raise ValueError(f"robot: unknown {shown(robot)}; choose one of {', '.join(names)}")
+    return preset.build(), preset.scenario_defaults(task=task)

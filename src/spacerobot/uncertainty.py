@@ -18,6 +18,7 @@ from typing import TypeVar
 
 import numpy as np
 
+from spacerobot._errors import shown
 from spacerobot.planar.model import PlanarRobot
 
 __all__ = ["UNCERTAINTY_PRESETS", "true_robot"]
@@ -70,7 +71,7 @@ def true_robot(
     """
     if preset not in UNCERTAINTY_PRESETS:
         raise ValueError(
-            f"uncertainty: unknown preset {preset!r}; choose one of {', '.join(UNCERTAINTY_PRESETS)}"
+            f"uncertainty: unknown preset {shown(preset)}; choose one of {', '.join(UNCERTAINTY_PRESETS)}"
         )
     if preset == "ideal":
         return robot
@@ -99,7 +100,7 @@ def _spatial(nominal: RobotT, preset: str, delta: float, seed: int) -> RobotT:
     from spacerobot.spatial.model import SpatialRobot
 
     if not isinstance(nominal, SpatialRobot):
-        raise ValueError(f"robot: expected a PlanarRobot or a SpatialRobot, got {nominal!r}")
+        raise ValueError(f"robot: expected a PlanarRobot or a SpatialRobot, got {shown(nominal)}")
     if preset == "com_offset":
         raise ValueError(
             "uncertainty: 'com_offset' applies to planar robots; choose paper, pert30, random "

@@ -178,8 +178,8 @@ def test_written_scenario_repeats_bit_identically(short_run, cli):
     rc, _, _, folder = short_run
     assert rc == 0
     written = folder / "out" / "scenario.toml"
-    scenario, _ = load_scenario(written)
-    original, _ = load_scenario(folder / "short.toml")
+    scenario = load_scenario(written)
+    original = load_scenario(folder / "short.toml")
     assert scenario.t_final == original.t_final and scenario.dt == original.dt
     assert scenario.robot.packed.tolist() == original.robot.packed.tolist()
     assert scenario.true_robot.packed.tolist() == original.true_robot.packed.tolist()

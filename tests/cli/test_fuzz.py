@@ -34,7 +34,13 @@ from hypothesis import strategies as st
 from hypothesis.errors import NoSuchExample
 
 from spacerobot.cli import main
-from spacerobot.config import InputError, ScenarioFile, scenario_from_dict
+from spacerobot.config import (
+    InputError,
+    ScenarioFile,
+    resolve,
+    scenario_file_from_dict,
+    scenario_from_dict,
+)
 
 FUZZ = settings(
     max_examples=150, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
@@ -279,7 +285,8 @@ def test_bases_are_valid():
 @given(d=st.one_of(mutated(), perturbed()))
 def test_scenario_from_dict_returns_or_raises_input_error(d):
     try:
-        scenario, spec = scenario_from_dict(d)
+        spec = scenario_file_from_dict(d)
+        scenario = resolve(spec)
     except InputError as exc:
         event("InputError")
         _one_line(str(exc))

@@ -63,15 +63,15 @@ def test_issue_file_validates_and_simulates(text, scenario_file, cli, tmp_path):
 
 def test_preset_and_urdf_files_run_the_same_robot(scenario_file):
     """The shipped URDF named by path is the preset robot: same scenario, same numbers."""
-    a, _ = load_scenario(scenario_file(ISSUE_FILE, "a.toml"))
-    b, _ = load_scenario(scenario_file(_urdf_file(), "b.toml"))
+    a = load_scenario(scenario_file(ISSUE_FILE, "a.toml"))
+    b = load_scenario(scenario_file(_urdf_file(), "b.toml"))
     ra, rb = sr.simulate(a), sr.simulate(b)
     assert np.array_equal(ra.data["q"], rb.data["q"])
 
 
 def test_file_equals_the_api_scenario(scenario_file):
     """The file and ``circle_scenario`` with the same gains run bit-identically."""
-    s, _ = load_scenario(scenario_file(ISSUE_FILE))
+    s = load_scenario(scenario_file(ISSUE_FILE))
     api = sr.circle_scenario("satellite_7dof", sr.CNNL2Controller(k1=10.0, k2=5.0), t_final=1.0)
     ra, rb = sr.simulate(s), sr.simulate(api)
     for key in ra.data:
@@ -208,7 +208,7 @@ def test_a_scenario_file_on_the_bare_urdf_runs_from_the_bent_start(tmp_path, cli
     assert run.rc == 0 and "start: the tool is singular at the neutral configuration" in run.out
     run = cli("simulate", path, "--out", tmp_path / "out")
     assert run.rc == 0 and "success" in run.out, run
-    scenario, _ = sr.load_scenario(path)
+    scenario = sr.load_scenario(path)
     assert scenario.initial_condition.q0[7:] == tuple(0.5 * (-1) ** i for i in range(7))
 
 
@@ -223,7 +223,7 @@ def test_a_circle_beside_the_tool_of_a_robot_with_mimic_followers(tmp_path, cli)
     )
     run = cli("validate", path)
     assert run.rc == 0 and "valid" in run.out, run
-    scenario, _ = sr.load_scenario(path)
+    scenario = sr.load_scenario(path)
     api = sr.circle_scenario(scenario.robot)
     assert scenario.reference.centre == api.reference.centre
 
@@ -237,3 +237,117 @@ def test_a_task_joint_out_of_range_is_one_line(tmp_path, cli, assert_bad_input) 
     )
     assert_bad_input(cli("validate", path), file=path, field="task_joints", folder=tmp_path,
                      keep=[path.name])  # fmt: skip
+
+
+# ------------------------------------------------------- presets take the loader's options (19)
+
+SAT7 = ("joint1", "joint2", "joint3", "joint4", "joint5", "joint6", "joint7")
+
+
+def test_a_preset_takes_the_urdf_loader_options(scenario_file, cli) -> None:
+    """A preset is a shipped URDF: ``tool`` and ``lock_joints`` apply to it (they said
+    "applies to planar robots only"). The robot is the URDF loaded with those options, the
+    preset's home and task joints follow the joints by name, and the tool is tracked."""
+    text = ISSUE_FILE.replace(
+        'preset = "satellite_7dof"',
+        'preset = "satellite_7dof"\ntool = "link6"\nlock_joints = { joint7 = 0.3 }',
+    )
+    path = scenario_file(text)
+    run = cli("validate", path)
+    assert run.rc == 0 and "valid (sat7: spatial" in run.out, run.err
+    assert "locked joint7 = 0.3" in run.out, run.out
+    scenario = load_scenario(path)
+    robot = sr.load_urdf(sr.model_path("satellite_7dof"), tool="link6", lock_joints={"joint7": 0.3})
+    assert scenario.robot.joint_names == SAT7[:6] == robot.joint_names
+    assert np.array_equal(scenario.robot.joint_origins, robot.joint_origins)
+    assert np.array_equal(scenario.robot.inertias, robot.inertias)
+    assert scenario.robot.end_effectors[0] == "link6" and scenario.frame == "link6"
+    home = sr.ROBOT_PRESETS["satellite_7dof"].home
+    assert scenario.home == home[:6] and scenario.initial_condition.q0[7:] == home[:6]
+    assert cli("simulate", path, "--out", path.parent / "out").rc == 0
+
+
+def test_a_preset_with_a_locked_task_joint_keeps_the_other_task_joints(tmp_path, cli) -> None:
+    """satellite_two_arms tracks its right tool with the right arm (joints 7..12); with
+    right_joint1 locked, the task joints are the other five, renumbered."""
+    path = tmp_path / "two.toml"
+    path.write_text(
+        'kind = "spatial"\nt_final = 0.1\n[robot]\npreset = "satellite_two_arms"\n'
+        "lock_joints = { right_joint1 = 0.0 }\n"
+    )
+    assert cli("validate", path).rc == 0
+    s = load_scenario(path)
+    names = [s.robot.joint_names[j] for j in s.task_joints]
+    assert names == [f"right_joint{i}" for i in range(2, 7)]
+    assert s.frame == "right_tool"
+
+
+def test_another_tool_of_a_preset_is_served_by_every_joint(tmp_path) -> None:
+    """The preset's task joints serve its own tool; for another tool every joint serves."""
+    path = tmp_path / "left.toml"
+    path.write_text(
+        'kind = "spatial"\nt_final = 0.1\n[robot]\npreset = "satellite_two_arms"\n'
+        'tool = "left_tool"\n'
+    )
+    s = load_scenario(path)
+    assert s.frame == "left_tool" and s.task_joints is None
+
+
+@pytest.mark.parametrize(
+    ("robot", "field", "hint"),
+    [
+        ('tool = "nowhere"', "robot.tool", "no link named 'nowhere'"),
+        ("lock_joints = { joint9 = 0.0 }", "robot.lock_joints", "no joint named 'joint9'"),
+        ('base_link = "nowhere"', "robot.base_link", "no link named 'nowhere'"),
+    ],
+)
+def test_bad_loader_options_of_a_preset_name_the_option(
+    robot, field, hint, scenario_file, cli, assert_bad_input, tmp_path
+) -> None:
+    path = scenario_file(
+        ISSUE_FILE.replace('preset = "satellite_7dof"', f'preset = "satellite_7dof"\n{robot}')
+    )
+    line = assert_bad_input(cli("validate", path), file=path, field=field, folder=tmp_path,
+                            keep=[path.name])  # fmt: skip
+    assert hint in line and "planar" not in line, line
+
+
+def test_a_long_urdf_path_is_one_line(tmp_path, cli, assert_bad_input) -> None:
+    """A path too long for the file system (an OSError from stat) is "no URDF file"."""
+    path = tmp_path / "long.toml"
+    path.write_text(f'kind = "spatial"\n[robot]\nurdf = "{"k" * 5000}.urdf"\n')
+    line = assert_bad_input(cli("validate", path), file=path, field="robot.urdf", folder=tmp_path,
+                            keep=[path.name])  # fmt: skip
+    assert "no URDF file" in line and len(line) < 600
+
+
+def test_an_unknown_frame_is_named_as_the_frame(scenario_file, cli, assert_bad_input, tmp_path):
+    path = scenario_file(ISSUE_FILE.replace("t_final = 1.0", 't_final = 1.0\nframe = "nowhere"'))
+    line = assert_bad_input(cli("validate", path), file=path, field="frame", folder=tmp_path,
+                            keep=[path.name])  # fmt: skip
+    assert ": frame: no frame named 'nowhere'" in line, line
+
+
+# ------------------------------------------------------ every shipped preset runs every task (19)
+
+
+@pytest.mark.parametrize("task", ["position", "pose"])
+@pytest.mark.parametrize("preset", ["satellite_7dof", "satellite_two_arms"])
+def test_every_preset_starts_regular_for_every_task(preset, task, tmp_path, cli) -> None:
+    """The default start of each shipped preset is regular for each task: the smallest
+    singular value of the task Jacobian J0 there (the free-floating J* over the task joints,
+    pose rows included) clears the run's threshold 10 times over, and a short run from the
+    file succeeds (satellite_two_arms stopped at t = 0 for the pose: its right wrist was
+    straight, right_joint5 = 0, aligning the axes of joints 2, 4 and 6)."""
+    path = tmp_path / "s.toml"
+    path.write_text(
+        f'kind = "spatial"\nt_final = 0.2\ntask = "{task}"\n[robot]\npreset = "{preset}"\n'
+    )
+    s = load_scenario(path)
+    J = sr.generalized_jacobian(s.robot, s.initial_condition.q0, frame=s.frame)
+    cols = list(s.task_joints) if s.task_joints is not None else list(range(s.robot.n_joints))
+    rows = 6 if task == "pose" else 3
+    sigma = np.linalg.svd(J[:rows, cols], compute_uv=False).min()
+    assert sigma >= 10 * s.singularity_threshold, sigma
+    run = cli("simulate", path, "--out", tmp_path / "out")
+    assert run.rc == 0 and ": success:" in run.out, run

@@ -221,19 +221,26 @@ def test_pose_task_holds_the_tool_attitude() -> None:
 def test_scenario_dictionary_round_trip() -> None:
     """scenario_from_dict(scenario_to_dict(s)) of a spatial mapping runs identically; bad
     fields raise spacerobot.config.InputError naming the field (the studies-engine hook)."""
-    from spacerobot.config import InputError, scenario_from_dict, scenario_to_dict
+    from spacerobot.config import (
+        InputError,
+        resolve,
+        scenario_file_from_dict,
+        scenario_from_dict,
+        scenario_to_dict,
+    )
 
-    s, spec = scenario_from_dict(
+    spec = scenario_file_from_dict(
         {"kind": "spatial", "robot": "satellite_7dof", "t_final": 0.5,
          "controller": {"type": "cnn_l2", "k1": 8.0},
          "true_robot": {"uncertainty": "random", "delta": 0.2, "seed": 9},
          "disturbance": [{"type": "visible"}, {"type": "step", "joint": 6, "time": 0.1,
                                                 "magnitude": 0.5}]}
     )  # fmt: skip
+    s = resolve(spec)
     assert s.controller.k1 == 8.0  # type: ignore[attr-defined]
     taud = s.disturbance.evaluate(np.array([0.3]), 7)  # type: ignore[union-attr]
     assert taud.shape == (1, 7) and taud[0, 6] == 0.5 and taud[0, 0] != 0.0
-    again, _ = scenario_from_dict(scenario_to_dict(spec, s))
+    again = scenario_from_dict(scenario_to_dict(spec, s))
     a, b = sr.simulate(s), sr.simulate(again)
     assert np.array_equal(a.final_state, b.final_state)
     for bad, field in (

@@ -213,7 +213,7 @@ def test_planar_metric_names_are_what_a_run_produces(files):
     """The list tuning checks against is the simulator's: a short planar run's metrics."""
     from spacerobot.config import scenario_from_dict
 
-    scenario, _ = scenario_from_dict({"t_final": 0.2})
+    scenario = scenario_from_dict({"t_final": 0.2})
     metrics = simulate(scenario).metrics
     assert set(metrics) - {"status"} == set(METRIC_NAMES)
     assert set(METRIC_KEYS) <= set(METRIC_NAMES)

@@ -31,6 +31,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from spacerobot._errors import shown
+
 __all__ = [
     "QUANTITIES",
     "STATISTICS",
@@ -138,9 +140,11 @@ def paired_quantity(x: ArrayLike, ref: ArrayLike | None = None, quantity: str = 
     if quantity == "value":
         return a
     if quantity not in QUANTITIES:
-        raise ValueError(f"quantity: unknown {quantity!r}; choose one of {', '.join(QUANTITIES)}")
+        raise ValueError(
+            f"quantity: unknown {shown(quantity)}; choose one of {', '.join(QUANTITIES)}"
+        )
     if ref is None:
-        raise ValueError(f"quantity {quantity!r} needs the reference values")
+        raise ValueError(f"quantity {shown(quantity)} needs the reference values")
     b = np.asarray(ref, dtype=np.float64).ravel()
     if a.shape != b.shape:
         raise ValueError(f"ref: expected {a.size} values (one per draw), got {b.size}")
@@ -185,7 +189,9 @@ def bootstrap_estimate(
     ``scipy.stats.bootstrap`` (method "percentile").
     """
     if statistic not in STATISTICS:
-        raise ValueError(f"statistic: unknown {statistic!r}; choose one of {', '.join(STATISTICS)}")
+        raise ValueError(
+            f"statistic: unknown {shown(statistic)}; choose one of {', '.join(STATISTICS)}"
+        )
     if not 0.0 < confidence < 1.0:
         raise ValueError(f"confidence: must lie in (0, 1), got {confidence}")
     x = np.asarray(sample, dtype=np.float64).ravel()

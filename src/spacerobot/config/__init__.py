@@ -2,8 +2,9 @@
 
 * :mod:`~spacerobot.config.schema`: the TOML format (:class:`ScenarioFile`), one schema for
   both kinds of robot (``kind = "planar"`` or ``"spatial"``).
-* :mod:`~spacerobot.config.load`: :func:`load_scenario`, :func:`scenario_from_dict`,
-  :func:`resolve` and :func:`scenario_to_dict`.
+* :mod:`~spacerobot.config.load`: :func:`load_scenario` (a file to its Scenario),
+  :func:`load_scenario_file` (the validated file), :func:`scenario_from_dict`,
+  :func:`scenario_file_from_dict`, :func:`resolve` and :func:`scenario_to_dict`.
 * :mod:`~spacerobot.config.errors`: :class:`InputError`, the one-line wording of bad input.
 
 Names are imported on first use: ``from spacerobot.config import InputError`` loads neither
@@ -18,7 +19,9 @@ _EXPORTS = {
     "InputError": "errors",
     "ScenarioFile": "schema",
     "load_scenario": "load",
+    "load_scenario_file": "load",
     "resolve": "load",
+    "scenario_file_from_dict": "load",
     "scenario_from_dict": "load",
     "scenario_to_dict": "load",
     "workspace_annulus": "load",

@@ -11,7 +11,7 @@ from __future__ import annotations
 import difflib
 from typing import Any
 
-from spacerobot._errors import InputError
+from spacerobot._errors import InputError, shortened, shown
 from spacerobot._terminal import printable
 
 __all__ = ["InputError", "first_line", "one_line", "printable"]
@@ -30,13 +30,13 @@ def one_line(exc: Any, root: Any) -> str:
     loc = _loc_text(err["loc"])
     kind = err["type"]
     if kind == "extra_forbidden":
-        key = printable(str(err["loc"][-1]))
+        key = printable(shortened(str(err["loc"][-1])))
         hint = _did_you_mean(key, err["loc"][:-1], root)
         return f"{loc}: unknown key{hint}"
     if kind == "union_tag_invalid":
         ctx = err.get("ctx", {})
         tag = printable(str(ctx.get("tag")))
-        return f"{loc}.type: unknown {tag!r}; choose one of {ctx.get('expected_tags')}"
+        return f"{loc}.type: unknown {shown(tag)}; choose one of {ctx.get('expected_tags')}"
     if kind == "union_tag_not_found":
         return f"{loc}: needs a 'type' key ({err.get('ctx', {}).get('discriminator', 'type')})"
     if kind == "missing":
@@ -48,12 +48,9 @@ def one_line(exc: Any, root: Any) -> str:
             return f"{loc + '.' if loc else ''}{head}: {rest}"
         return f"{loc}: {msg}" if loc else msg
     value = err.get("input")
-    shown = (
-        repr(value)
-        if not isinstance(value, dict | list) or len(repr(value)) < 60
-        else type(value).__name__
-    )
-    text = first_line(f"{err['msg'].lower()} (got {shown})")
+    text = shown(value)  # a table or list of any size is named by its type
+    text = text if not isinstance(value, dict | list) or len(text) < 60 else type(value).__name__
+    text = first_line(f"{err['msg'].lower()} (got {text})")
     return f"{loc}: {text}" if loc else text
 
 
@@ -64,7 +61,7 @@ def _loc_text(loc: tuple[Any, ...]) -> str:
         if isinstance(part, int):
             out += f"[{part}]"
         elif not _is_union_tag(part):
-            out += ("." if out else "") + printable(str(part))
+            out += ("." if out else "") + printable(shortened(str(part)))
     return out
 
 
@@ -84,8 +81,8 @@ def _did_you_mean(key: str, loc: tuple[Any, ...], root: Any) -> str:
     names = _fields_at(root, [p for p in loc if not isinstance(p, int)])
     match = difflib.get_close_matches(key, names, n=1, cutoff=0.6)
     if match:
-        return f" {key!r}; did you mean {match[0]!r}?"
-    return f" {key!r}; allowed: {', '.join(sorted(names))}" if names else f" {key!r}"
+        return f" {shown(key)}; did you mean {shown(match[0])}?"
+    return f" {shown(key)}; allowed: {', '.join(sorted(names))}" if names else f" {shown(key)}"
 
 
 def _fields_at(model: Any, path: list[Any]) -> list[str]:

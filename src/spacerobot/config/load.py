@@ -1,8 +1,8 @@
 """Scenario files to :class:`~spacerobot.simulation.scenario.Scenario`, and back.
 
-:func:`load_scenario` reads and validates a TOML file (:class:`~spacerobot.config.schema.
-ScenarioFile`), resolves it into a scenario of the planar or the spatial engine (its ``kind``)
-and checks the physics a schema cannot see: a start at a singularity, a reference outside the
+:func:`load_scenario` reads and validates a TOML file (:func:`load_scenario_file`: the
+:class:`~spacerobot.config.schema.ScenarioFile`), resolves it (:func:`resolve`) into a scenario
+of the planar or the spatial engine (its ``kind``) and checks the physics a schema cannot see: a start at a singularity, a reference outside the
 workspace. :func:`scenario_to_dict` writes the fully resolved scenario, every default explicit,
 so a run can be repeated exactly. Bad input raises :class:`~spacerobot.config.errors.InputError`
 with one line naming the file, the field, what is wrong and how to fix it. Nothing here compiles
@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 import pydantic
 
+from spacerobot._errors import shown
 from spacerobot._toml import read_toml
 from spacerobot.config import schema as S
 from spacerobot.config.errors import InputError, first_line, one_line
@@ -44,18 +45,50 @@ from spacerobot.references import (
 from spacerobot.simulation.scenario import InitialCondition, Scenario
 from spacerobot.uncertainty import true_robot
 
-__all__ = ["load_scenario", "resolve", "scenario_from_dict", "scenario_to_dict"]
+__all__ = [
+    "load_scenario",
+    "load_scenario_file",
+    "resolve",
+    "scenario_file_from_dict",
+    "scenario_from_dict",
+    "scenario_to_dict",
+]
 
 _STUDY_KEYS = {"base", "grid", "replicates", "random", "parameters", "objective"}
 
 
-def load_scenario(path: str | Path) -> tuple[Scenario, S.ScenarioFile]:
-    """Read, validate and resolve a scenario file (planar or spatial).
+def load_scenario(path: str | Path) -> Scenario:
+    """Read, validate and resolve a scenario file (planar or spatial) into the Scenario.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The TOML file; a relative URDF path in it is taken from the file's folder.
 
     Returns
     -------
-    (Scenario, ScenarioFile)
-        The scenario to simulate and the validated file.
+    Scenario
+        The scenario to simulate (``spacerobot.simulate(load_scenario(path))``). The
+        validated file itself is :func:`load_scenario_file`'s.
+
+    Raises
+    ------
+    InputError
+        One line: ``FILE: FIELD: what is wrong; how to fix it``.
+    """
+    return resolve(load_scenario_file(path), source=path)
+
+
+def load_scenario_file(path: str | Path) -> S.ScenarioFile:
+    """Read and validate a scenario file: the file as written, its defaults filled in.
+
+    Nothing is resolved (no robot is built): :func:`resolve` with ``source=path`` makes the
+    Scenario from it, as :func:`load_scenario` does. The command line uses both: the file's
+    ``outputs`` table and the Scenario.
+
+    Returns
+    -------
+    ScenarioFile
 
     Raises
     ------
@@ -71,14 +104,12 @@ def load_scenario(path: str | Path) -> tuple[Scenario, S.ScenarioFile]:
             "run it with 'spacerobot study' or 'spacerobot tune'"
         )
     try:
-        return scenario_from_dict(raw, base_dir=p.parent)
+        return scenario_file_from_dict(raw)
     except InputError as exc:
         raise InputError(f"{p}: {exc}") from None
 
 
-def scenario_from_dict(
-    raw: dict[str, Any], *, base_dir: str | Path | None = None
-) -> tuple[Scenario, S.ScenarioFile]:
+def scenario_from_dict(raw: dict[str, Any], *, base_dir: str | Path | None = None) -> Scenario:
     """Validate a scenario mapping (as read from TOML) and build the Scenario.
 
     Parameters
@@ -87,24 +118,62 @@ def scenario_from_dict(
         The mapping; ``kind`` selects the planar (default) or the spatial engine.
     base_dir : path, optional
         Where relative paths (a URDF) are resolved; default the working directory.
+
+    Returns
+    -------
+    Scenario
+        The validated mapping itself is :func:`scenario_file_from_dict`'s.
+    """
+    return resolve(scenario_file_from_dict(raw), base_dir=base_dir)
+
+
+def scenario_file_from_dict(raw: dict[str, Any]) -> S.ScenarioFile:
+    """Validate a scenario mapping (as read from TOML) against the schema; nothing is built.
+
+    Raises
+    ------
+    InputError
+        One line naming the field.
     """
     try:
-        spec = S.ScenarioFile.model_validate(raw)
+        return S.ScenarioFile.model_validate(raw)
     except pydantic.ValidationError as exc:
         raise InputError(one_line(exc, S.ScenarioFile)) from None
     except RecursionError:
         raise InputError("the scenario is nested too deeply; flatten it") from None
-    return resolve(spec, base_dir=base_dir), spec
 
 
-def resolve(spec: S.ScenarioFile, *, base_dir: str | Path | None = None) -> Scenario:
-    """Build the Scenario of a validated file, with the physical checks of the inputs."""
+def resolve(
+    spec: S.ScenarioFile,
+    *,
+    base_dir: str | Path | None = None,
+    source: str | Path | None = None,
+) -> Scenario:
+    """Build the Scenario of a validated file, with the physical checks of the inputs.
+
+    Parameters
+    ----------
+    spec : ScenarioFile
+    base_dir : path, optional
+        Where relative paths (a URDF) are resolved; default the folder of ``source``, else
+        the working directory.
+    source : path, optional
+        The file ``spec`` was read from: named at the start of every error.
+    """
+    folder = base_dir if base_dir is not None else Path(source).parent if source else None
+    try:
+        return _resolve(spec, Path(folder) if folder is not None else Path.cwd())
+    except InputError as exc:
+        raise InputError(f"{source}: {exc}" if source is not None else str(exc)) from None
+
+
+def _resolve(spec: S.ScenarioFile, base_dir: Path) -> Scenario:
     try:
         if spec.kind == "planar":
             scenario = _planar(spec)
             _check_planar_physics(scenario)
             return scenario
-        return _spatial(spec, Path(base_dir) if base_dir is not None else Path.cwd())
+        return _spatial(spec, base_dir)
     except InputError:
         raise
     except ValueError as exc:
@@ -214,7 +283,9 @@ def _planar_robot(r: Any, where: str) -> PlanarRobot:
 def _planar(spec: S.ScenarioFile) -> Scenario:
     r, tr = spec.robot, spec.true_robot
     if r.preset not in (None, *S.PLANAR_PRESETS):
-        raise InputError(f'robot.preset: {r.preset!r} is a spatial robot; set kind = "spatial"')
+        raise InputError(
+            f'robot.preset: {shown(r.preset)} is a spatial robot; set kind = "spatial"'
+        )
     _refuse("planar", {f"robot.{k}": getattr(r, k) for k in ("urdf", *S.URDF_OPTIONS)},
             {f"robot.{k}": None for k in ("urdf", "base_link", "tool", "lock_joints")}
             | {"robot.mimic": "independent"})  # fmt: skip
@@ -331,12 +402,15 @@ def workspace_annulus(robot: PlanarRobot) -> tuple[float, float]:
 # --------------------------------------------------------------------------- spatial
 
 
-def _spatial_robot(r: Any, base_dir: Path) -> tuple[Any, dict[str, Any]]:
-    """The nominal spatial robot and its preset's scenario defaults."""
+def _spatial_robot(r: Any, base_dir: Path, task: str) -> tuple[Any, dict[str, Any]]:
+    """The nominal spatial robot and its preset's scenario defaults for the task.
+
+    A preset is a shipped URDF: the loader's options apply to it as to a file of one's own,
+    and its home and task joints follow the joints that remain (by name)."""
     from spacerobot.scenarios import ROBOT_PRESETS
 
     if r.preset in S.PLANAR_PRESETS:
-        raise InputError(f"robot.preset: {r.preset!r} is a planar robot; set kind = \"planar\" or choose "
+        raise InputError(f"robot.preset: {shown(r.preset)} is a planar robot; set kind = \"planar\" or choose "
                          f"{' or '.join(S.SPATIAL_PRESETS)}")  # fmt: skip
     _refuse("spatial", {f"robot.{k}": getattr(r, k) for k in S.PLANAR_NUMBERS},
             dict.fromkeys(f"robot.{k}" for k in S.PLANAR_NUMBERS))  # fmt: skip
@@ -345,40 +419,65 @@ def _spatial_robot(r: Any, base_dir: Path) -> tuple[Any, dict[str, Any]]:
     if r.urdf is not None:
         if r.preset is not None:
             raise InputError("robot.preset: give a preset or a urdf, not both")
-        return _urdf_robot(r, base_dir), {}
-    options = {k: getattr(r, k) for k in S.URDF_OPTIONS}
-    _refuse("spatial", {f"robot.{k}": v for k, v in options.items()},
-            {"robot.base_link": None, "robot.tool": None, "robot.lock_joints": None,
-             "robot.mimic": "independent"})  # fmt: skip
+        return _urdf_robot(r, _urdf_path(r.urdf, base_dir)), {}
     preset = ROBOT_PRESETS[r.preset or "satellite_7dof"]
-    defaults = {"frame": preset.tool, "task_joints": preset.task_joints, "home": preset.home}
-    return preset.build(), defaults
+    if not _urdf_options(r):
+        return preset.build(), preset.scenario_defaults(task=task)
+    from spacerobot.spatial.urdf import model_path
+
+    robot = _urdf_robot(r, Path(model_path(preset.name)), preset=preset.name)
+    return robot, preset.scenario_defaults(robot, task=task, tool=r.tool)
 
 
-def _urdf_robot(r: Any, base_dir: Path) -> Any:
-    from spacerobot.spatial.urdf import load_urdf
-
-    path = Path(r.urdf)
+def _urdf_path(urdf: str, base_dir: Path) -> Path:
+    path = Path(urdf)
     if not path.is_absolute():
         path = base_dir / path
-    if not path.is_file():
+    try:
+        found = path.is_file()
+    except OSError:  # a name too long for the file system, ...
+        found = False
+    if not found:
         raise InputError(
-            f"robot.urdf: no URDF file at {path} (a relative path is taken from the scenario "
-            "file's folder); check the path"
+            f"robot.urdf: no URDF file at {shown(str(path))} (a relative path is taken from the "
+            "scenario file's folder); check the path"
         )
-    options: dict[str, Any] = {"base_link": r.base_link}
+    return path
+
+
+def _urdf_options(r: Any) -> dict[str, Any]:
+    """The loader's options that ``[robot]`` sets (those left at their default are left out)."""
+    options: dict[str, Any] = {}
+    if r.base_link is not None:
+        options["base_link"] = r.base_link
     if r.tool is not None:
         options["tool"] = r.tool
     if r.lock_joints:
         options["lock_joints"] = dict(r.lock_joints)
     if r.mimic != "independent":
         options["mimic"] = r.mimic
+    return options
+
+
+#: The loader's options, named ``robot.OPTION`` when :func:`load_urdf` refuses one.
+_OPTION_ERRORS = tuple(f"{k}: " for k in S.URDF_OPTIONS)
+
+
+def _urdf_robot(r: Any, path: Path, preset: str | None = None) -> Any:
+    """The URDF at ``path`` loaded with the options of ``[robot]``; a bad option is named as
+    ``robot.OPTION``, anything else about the file as ``robot.urdf`` (or ``robot.preset``)."""
+    from spacerobot.spatial.urdf import load_urdf
+
     try:
-        return load_urdf(path, **options)
+        return load_urdf(path, **_urdf_options(r))
     except TypeError as exc:  # a loader option this version does not know
         raise InputError(f"robot: {first_line(str(exc))}") from None
     except ValueError as exc:
-        raise InputError(f"robot.urdf: {path}: {first_line(str(exc))}") from None
+        text = first_line(str(exc))
+        if text.startswith(_OPTION_ERRORS):
+            raise InputError(f"robot.{text}") from None
+        where = f"robot.preset: {preset}" if preset is not None else f"robot.urdf: {path}"
+        raise InputError(f"{where}: {text}") from None
 
 
 def _spatial_plant(nominal: Any, tr: Any) -> Any:
@@ -416,7 +515,7 @@ def _spatial_plant(nominal: Any, tr: Any) -> Any:
 
 
 def _spatial(spec: S.ScenarioFile, base_dir: Path) -> Scenario:
-    nominal, defaults = _spatial_robot(spec.robot, base_dir)
+    nominal, defaults = _spatial_robot(spec.robot, base_dir, spec.task)
     plant = _spatial_plant(nominal, spec.true_robot)
     out = spec.outputs
     if out.log_weights:
@@ -429,6 +528,10 @@ def _spatial(spec: S.ScenarioFile, base_dir: Path) -> Scenario:
     for key in ("task_joints", "home", "desired_attitude"):
         if task[key] is not None:
             task[key] = tuple(task[key])
+    try:  # before the start and the reference are placed from it
+        nominal.frame_id(task["frame"])
+    except ValueError as exc:
+        raise InputError(first_line(str(exc))) from None
     ic = common["initial_condition"]
     if ic.q0 is not None:
         q0 = ic.q0
@@ -467,7 +570,7 @@ def _spatial_reference(ref: Any, robot: Any, q0: tuple[float, ...], frame: str |
     if isinstance(ref, S.PointSpec):
         return Point3D(position=ref.position, size=ref.size)
     if not isinstance(ref, S.CircleSpec):
-        raise ValueError(f"type: {ref.type!r} is a planar reference; use 'circle' or 'point'")
+        raise ValueError(f"type: {shown(ref.type)} is a planar reference; use 'circle' or 'point'")
     if ref.centre == "paper" or ref.phase == "paper":
         raise ValueError("centre: 'paper' is the planar paper circle; use 'auto' or 3 numbers")
     if isinstance(ref.centre, tuple) and len(ref.centre) != 3:

@@ -71,17 +71,24 @@ class RobotSpec(_Model):
         None, description="Spatial: a URDF file (path relative to this file); not with preset."
     )
     base_link: str | None = Field(
-        None, description="Spatial URDF: the free-floating base link (default: the root)."
+        None,
+        description="Spatial (a URDF or a preset): the free-floating base link (default: the "
+        "root).",
     )
     tool: str | None = Field(
-        None, description="Spatial URDF: the tool frame (default: the first leaf link)."
+        None,
+        description="Spatial (a URDF or a preset): the tool frame, tracked (default: the "
+        "preset's tool, or the leaf behind the most joints).",
     )
     lock_joints: dict[str, FiniteFloat] | None = Field(
-        None, description="Spatial URDF: joints fixed at a value, {name = value} (rad or m)."
+        None,
+        description="Spatial (a URDF or a preset): joints fixed at a value, {name = value} "
+        "(rad or m); a preset's home and task joints keep the others.",
     )
     mimic: Literal["independent", "follow", "lock"] = Field(
         "independent",
-        description="Spatial URDF: mimic joints load as independent joints (as Pinocchio does), "
+        description="Spatial (a URDF or a preset): mimic joints load as independent joints (as "
+        "Pinocchio does), "
         "follow their master, or are locked.",
     )
     base_mass: Mass | None = Field(None, description="Planar: m0, base mass, kg (Table 1: 40).")

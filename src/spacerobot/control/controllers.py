@@ -53,7 +53,7 @@ def _gains(owner: object, positive: tuple[str, ...], non_negative: tuple[str, ..
         ok = isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
         if not ok or (v <= 0 if field in positive else v < 0):
             kind = "positive" if field in positive else "non-negative"
-            raise ValueError(f"controller.{field}: must be a {kind} number, got {v!r}")
+            raise ValueError(f"controller.{field}: must be a {kind} number, got {check.shown(v)}")
         check.set_field(owner, field, float(v))
 
 
@@ -134,15 +134,19 @@ class CNNL2Controller(Controller):
                ("eta1", "eta2", "rho1", "k_null"))  # fmt: skip
         if not isinstance(self.order, int) or isinstance(self.order, bool) or self.order < 1:
             raise ValueError(
-                f"controller.order: the Chebyshev order must be an integer >= 1, got {self.order!r}"
+                f"controller.order: the Chebyshev order must be an integer >= 1, got {check.shown(self.order)}"
             )
         if not isinstance(self.networks, bool):
-            raise ValueError(f"controller.networks: expected true or false, got {self.networks!r}")
+            raise ValueError(
+                f"controller.networks: expected true or false, got {check.shown(self.networks)}"
+            )
         if not isinstance(self.input_map, InputMap):
-            raise ValueError(f"controller.input_map: expected an InputMap, got {self.input_map!r}")
+            raise ValueError(
+                f"controller.input_map: expected an InputMap, got {check.shown(self.input_map)}"
+            )
         if self.derivative not in DERIVATIVES:
             raise ValueError(
-                f"controller.derivative: unknown {self.derivative!r}; choose 'analytic' or 'filter'"
+                f"controller.derivative: unknown {check.shown(self.derivative)}; choose 'analytic' or 'filter'"
             )
         if self.input_map.kind == "velocity" and self.derivative == "analytic":
             raise ValueError(

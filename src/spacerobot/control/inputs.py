@@ -68,7 +68,9 @@ class InputMap:
 
     def __post_init__(self) -> None:
         if self.kind not in INPUT_MAPS:
-            raise ValueError(f"input_map.kind: unknown {self.kind!r}; choose one of {INPUT_MAPS}")
+            raise ValueError(
+                f"input_map.kind: unknown {check.shown(self.kind)}; choose one of {INPUT_MAPS}"
+            )
         for field in ("z1_scale", "qd_scale", "z1d_scale", "radius", "speed"):
             v = getattr(self, field)
             if v is not None:
@@ -78,8 +80,10 @@ class InputMap:
                 c = tuple(check.finite("input_map.centre", x) for x in self.centre)
             except TypeError:
                 raise ValueError(
-                    f"input_map.centre: expected 2 or 3 numbers, got {self.centre!r}"
+                    f"input_map.centre: expected 2 or 3 numbers, got {check.shown(self.centre)}"
                 ) from None
             if len(c) not in (2, 3) or not all(math.isfinite(x) for x in c):
-                raise ValueError(f"input_map.centre: expected 2 or 3 numbers, got {self.centre!r}")
+                raise ValueError(
+                    f"input_map.centre: expected 2 or 3 numbers, got {check.shown(self.centre)}"
+                )
             check.set_field(self, "centre", c)

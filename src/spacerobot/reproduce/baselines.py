@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from spacerobot import dynamics
+from spacerobot._errors import shown
 from spacerobot.control.controllers import CNNL2Controller, ComputedTorque, Controller, TaskSpacePD
 from spacerobot.simulation.scenario import InitialCondition, Scenario
 
@@ -157,7 +158,7 @@ def controller_of(name: str, gains: Mapping[str, float]) -> Controller:
         return TaskSpacePD(**gains)
     if name == "computed_torque":
         return ComputedTorque(**gains)
-    raise ValueError(f"baseline: unknown {name!r}")
+    raise ValueError(f"baseline: unknown {shown(name)}")
 
 
 def with_controller(

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 
+from spacerobot._errors import shown
 from spacerobot.control.controllers import CNNL2Controller
 from spacerobot.disturbances import PaperDisturbance
 from spacerobot.planar.model import PlanarRobot
@@ -169,7 +170,7 @@ def case_scenario(
     """
     row = next((r for r in _ROWS if r.id == case_id), None)
     if row is None:
-        raise ValueError(f"case: unknown {case_id!r}; choose one of {', '.join(CASE_IDS)}")
+        raise ValueError(f"case: unknown {shown(case_id)}; choose one of {', '.join(CASE_IDS)}")
     s = _scenario(row, t_final, t_long, plant)
     return dataclasses.replace(s, log_weights=False, log_theta=log_theta)
 

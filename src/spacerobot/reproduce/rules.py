@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from spacerobot._errors import shown
 from spacerobot.analysis.bootstrap import (
     Estimate,
     bootstrap_estimate,
@@ -124,7 +125,7 @@ class Check:
 
     def __post_init__(self) -> None:
         if self.comparison not in _COMPARISONS:
-            raise ValueError(f"comparison: unknown {self.comparison!r}; choose {_COMPARISONS}")
+            raise ValueError(f"comparison: unknown {shown(self.comparison)}; choose {_COMPARISONS}")
         if (self.comparison == "within") != isinstance(self.threshold, tuple):
             raise ValueError("threshold: 'within' takes (low, high), the others one number")
         if (self.quantity == "value") != (self.reference is None):
@@ -288,7 +289,7 @@ class ClaimRule:
         if len(ids) != len(set(ids)):
             raise ValueError(f"claim {self.id}: test ids must be unique, got {ids}")
         if self.headline not in ids:
-            raise ValueError(f"claim {self.id}: headline {self.headline!r} is not a test")
+            raise ValueError(f"claim {self.id}: headline {shown(self.headline)} is not a test")
 
     @property
     def checks(self) -> tuple[Check, ...]:

@@ -67,7 +67,7 @@ class InitialCondition:
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
             raise ValueError(
-                f"initial_condition.kind: unknown {self.kind!r}; choose matched, rest or explicit"
+                f"initial_condition.kind: unknown {check.shown(self.kind)}; choose matched, rest or explicit"
             )
         for field in ("q0", "qd_m0"):
             value = getattr(self, field)
@@ -82,7 +82,7 @@ def _numbers(field: str, value: Any) -> tuple[float, ...]:
     try:
         items = list(value)
     except TypeError:
-        raise ValueError(f"{field}: expected a list of numbers, got {value!r}") from None
+        raise ValueError(f"{field}: expected a list of numbers, got {check.shown(value)}") from None
     return tuple(check.finite(field, v, refuse_nan=True) for v in items)
 
 
@@ -197,18 +197,20 @@ def _validate_common(s: Scenario) -> None:
     from spacerobot.spatial.model import SpatialRobot
 
     if not isinstance(s.robot, PlanarRobot | SpatialRobot):
-        raise ValueError(f"robot: expected a PlanarRobot or a SpatialRobot, got {s.robot!r}")
+        raise ValueError(
+            f"robot: expected a PlanarRobot or a SpatialRobot, got {check.shown(s.robot)}"
+        )
     if type(s.true_robot) is not type(s.robot):
         raise ValueError("true_robot: must be the same kind of robot as robot")
     if not isinstance(s.controller, Controller):
-        raise ValueError(f"controller: expected a controller, got {s.controller!r}")
+        raise ValueError(f"controller: expected a controller, got {check.shown(s.controller)}")
     if not isinstance(s.reference, Reference):
-        raise ValueError(f"reference: expected a reference, got {s.reference!r}")
+        raise ValueError(f"reference: expected a reference, got {check.shown(s.reference)}")
     for field in ("t_final", "dt", "singularity_threshold", "divergence_limit"):
         v = getattr(s, field)
         x = check.finite(field, v, refuse_nan=True)
         if not x > 0:
-            raise ValueError(f"{field}: must be a positive finite number, got {v!r}")
+            raise ValueError(f"{field}: must be a positive finite number, got {check.shown(v)}")
     if s.dt > s.t_final:
         raise ValueError(f"dt: the step {s.dt} s is longer than t_final = {s.t_final} s")
     ratio = s.t_final / s.dt
@@ -221,20 +223,20 @@ def _validate_common(s: Scenario) -> None:
     if abs(ratio - steps) > 1e-9 * ratio:
         raise ValueError(f"dt: t_final = {s.t_final} s is not a whole number of {s.dt} s steps")
     if isinstance(s.log_every, bool) or not isinstance(s.log_every, int):
-        raise ValueError(f"log_every: must be an integer, got {s.log_every!r}")
+        raise ValueError(f"log_every: must be an integer, got {check.shown(s.log_every)}")
     if not 1 <= s.log_every <= max(steps, 1):
         raise ValueError(
-            f"log_every: must be an integer from 1 to the number of steps ({steps}), got {s.log_every!r}"
+            f"log_every: must be an integer from 1 to the number of steps ({steps}), got {check.shown(s.log_every)}"
         )
     if s.torque_limit is not None and not check.finite("torque_limit", s.torque_limit) > 0:
         raise ValueError(f"torque_limit: must be positive (or none), got {s.torque_limit}")
     if s.torque_limit_mode not in ("saturate", "abort"):
         raise ValueError(
-            f"torque_limit_mode: choose 'saturate' or 'abort', got {s.torque_limit_mode!r}"
+            f"torque_limit_mode: choose 'saturate' or 'abort', got {check.shown(s.torque_limit_mode)}"
         )
     if not isinstance(s.initial_condition, InitialCondition):
         raise ValueError(
-            f"initial_condition: expected an InitialCondition, got {s.initial_condition!r}"
+            f"initial_condition: expected an InitialCondition, got {check.shown(s.initial_condition)}"
         )
     n = s.robot.n_joints
     qd_m0 = s.initial_condition.qd_m0
@@ -242,7 +244,7 @@ def _validate_common(s: Scenario) -> None:
         raise ValueError(f"initial_condition.qd_m0: needs {n} joint rates, got {len(qd_m0)}")
     for i, f in enumerate(s.faults):
         if not isinstance(f, ActuatorFault):
-            raise ValueError(f"faults[{i}]: expected an ActuatorFault, got {f!r}")
+            raise ValueError(f"faults[{i}]: expected an ActuatorFault, got {check.shown(f)}")
         if not 0 <= f.joint < n:
             raise ValueError(f"faults[{i}].joint: {f.joint} is not a joint index in 0..{n - 1}")
 
@@ -258,7 +260,7 @@ def _validate_planar(s: Scenario) -> None:
     check_controller(s.controller)
     if s.reference.dim != 2:
         raise ValueError(
-            f"reference: a planar robot needs a planar reference, got {s.reference.name!r}"
+            f"reference: a planar robot needs a planar reference, got {check.shown(s.reference.name)}"
         )
     for field in ("frame", "task_joints", "home", "desired_attitude"):
         if getattr(s, field) is not None:
@@ -291,17 +293,17 @@ def _validate_spatial(s: Scenario) -> None:
     check_controller(s.controller)
     s.robot.frame_id(s.frame)
     if s.task not in TASKS:
-        raise ValueError(f"task: unknown {s.task!r}; choose one of {tuple(TASKS)}")
+        raise ValueError(f"task: unknown {check.shown(s.task)}; choose one of {tuple(TASKS)}")
     if s.reference.dim != 3:
         raise ValueError(
-            f"reference: a spatial robot needs a 3-D reference, got {s.reference.name!r}"
+            f"reference: a spatial robot needs a 3-D reference, got {check.shown(s.reference.name)}"
         )
     if s.task_joints is not None:
         try:
             tj = tuple(check.index("task_joints", j) for j in s.task_joints)
         except TypeError:
             raise ValueError(
-                f"task_joints: expected joint indices, got {s.task_joints!r}"
+                f"task_joints: expected joint indices, got {check.shown(s.task_joints)}"
             ) from None
         if not tj or len(set(tj)) != len(tj) or not all(0 <= j < n for j in tj):
             raise ValueError(f"task_joints: expected distinct joint indices in 0..{n - 1}")

@@ -23,6 +23,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from spacerobot._errors import shown
+
 Array = NDArray[np.float64]
 
 MAX_BYTES = 100 * 2**20
@@ -97,7 +99,9 @@ def _xml_root(path: str) -> Any:
 
     size = os.path.getsize(path)
     if size > MAX_BYTES:
-        raise fail(f"{path!r} is {size / 2**20:.0f} MB; at most {MAX_BYTES // 2**20} MB is read")
+        raise fail(
+            f"{shown(path)} is {size / 2**20:.0f} MB; at most {MAX_BYTES // 2**20} MB is read"
+        )
     parser = etree.XMLParser(
         recover=False,
         resolve_entities=False,
@@ -114,12 +118,14 @@ def _xml_root(path: str) -> Any:
         line, column = exc.position if exc.position else ("?", "?")
         msg = re.sub(r", line \d+, column \d+$", "", str(exc.msg))
         raise fail(
-            f"{path!r} is not well-formed XML: line {line}, column {column}: {msg}"
+            f"{shown(path)} is not well-formed XML: line {line}, column {column}: {msg}"
         ) from None
     except OSError as exc:
-        raise ValueError(f"path: cannot read {path!r} ({exc})") from None
+        raise ValueError(f"path: cannot read {shown(path)} ({exc})") from None
     if tree.docinfo.doctype:
-        raise fail(f"{path!r} has a DOCTYPE (DTD, entities), which a URDF does not use; remove it")
+        raise fail(
+            f"{shown(path)} has a DOCTYPE (DTD, entities), which a URDF does not use; remove it"
+        )
     return tree.getroot()
 
 
@@ -132,7 +138,7 @@ def _numbers(elem: Any, attr: str, count: int, default: str | None = None) -> tu
     raw = elem.get(attr, default)
     tag = elem.tag
     if raw is None:
-        raise fail(f"{_where(elem)}: <{tag}> needs the attribute {attr!r}")
+        raise fail(f"{_where(elem)}: <{tag}> needs the attribute {shown(attr)}")
     parts = raw.split()
     if len(parts) != count or not all(_NUMBER.fullmatch(p) for p in parts):
         raise fail(f'{_where(elem)}: <{tag} {attr}="{raw}"> needs {count} plain number(s)')
@@ -178,23 +184,23 @@ def _origin(elem: Any) -> Array:
 
 
 def _inertial(elem: Any, link: str) -> Inertial | None:
-    inertial = _one(elem, "inertial", f"link {link!r}")
+    inertial = _one(elem, "inertial", f"link {shown(link)}")
     if inertial is None:
         return None
-    owner = f"link {link!r}"
+    owner = f"link {shown(link)}"
     mass_el = _one(inertial, "mass", owner)
     if mass_el is None:
-        raise fail(f"{_where(inertial)}: link {link!r} has an <inertial> without <mass>")
+        raise fail(f"{_where(inertial)}: link {shown(link)} has an <inertial> without <mass>")
     (mass,) = _numbers(mass_el, "value", 1)
     if mass < 0:
-        raise fail(f"{_where(mass_el)}: link {link!r} has mass {mass}; masses must be >= 0")
+        raise fail(f"{_where(mass_el)}: link {shown(link)} has mass {mass}; masses must be >= 0")
     inertia_el = _one(inertial, "inertia", owner)
     if inertia_el is None:
-        raise fail(f"{_where(inertial)}: link {link!r} has an <inertial> without <inertia>")
+        raise fail(f"{_where(inertial)}: link {shown(link)} has an <inertial> without <inertia>")
     missing = [a for a in _INERTIA if inertia_el.get(a) is None]
     if missing:
         raise fail(
-            f"{_where(inertia_el)}: link {link!r} <inertia> lacks {', '.join(missing)} "
+            f"{_where(inertia_el)}: link {shown(link)} <inertia> lacks {', '.join(missing)} "
             "(give all of ixx, ixy, ixz, iyy, iyz, izz)"
         )
     ixx, ixy, ixz, iyy, iyz, izz = (_numbers(inertia_el, a, 1)[0] for a in _INERTIA)
@@ -203,7 +209,7 @@ def _inertial(elem: Any, link: str) -> Inertial | None:
     least = float(np.linalg.eigvalsh(inertia).min())
     if least < -1e-12 * scale:
         raise fail(
-            f"{_where(inertia_el)}: link {link!r} has an inertia that is not positive "
+            f"{_where(inertia_el)}: link {shown(link)} has an inertia that is not positive "
             f"semi-definite (an eigenvalue of {least:.3g} kg m^2)"
         )
     return Inertial(mass, _origin(_one(inertial, "origin", owner)), inertia)
@@ -217,19 +223,19 @@ def _name(elem: Any, what: str) -> str:
 
 
 def _link_ref(elem: Any, tag: str, joint: str) -> str:
-    ref = _one(elem, tag, f"joint {joint!r}")
+    ref = _one(elem, tag, f"joint {shown(joint)}")
     if ref is None or not ref.get("link"):
-        raise fail(f'{_where(elem)}: joint {joint!r} needs <{tag} link="..."/>')
+        raise fail(f'{_where(elem)}: joint {shown(joint)} needs <{tag} link="..."/>')
     return str(ref.get("link"))
 
 
 def _mimic(elem: Any, joint: str) -> Mimic | None:
-    mimic = _one(elem, "mimic", f"joint {joint!r}")
+    mimic = _one(elem, "mimic", f"joint {shown(joint)}")
     if mimic is None:
         return None
     master = mimic.get("joint")
     if not master:
-        raise fail(f'{_where(mimic)}: joint {joint!r} has a <mimic> without joint="..."')
+        raise fail(f'{_where(mimic)}: joint {shown(joint)} has a <mimic> without joint="..."')
     (mul,) = _numbers(mimic, "multiplier", 1, "1")
     (off,) = _numbers(mimic, "offset", 1, "0")
     return Mimic(str(master), mul, off)
@@ -239,8 +245,8 @@ def _joint(elem: Any) -> Joint:
     name = _name(elem, "joint")
     kind = elem.get("type")
     if not kind:
-        raise fail(f"{_where(elem)}: joint {name!r} has no type")
-    axis_el = _one(elem, "axis", f"joint {name!r}")
+        raise fail(f"{_where(elem)}: joint {shown(name)} has no type")
+    axis_el = _one(elem, "axis", f"joint {shown(name)}")
     axis = np.array(_numbers(axis_el, "xyz", 3, "1 0 0") if axis_el is not None else (1.0, 0, 0))
     return Joint(
         name=name,
@@ -248,7 +254,7 @@ def _joint(elem: Any) -> Joint:
         type=str(kind),
         parent=_link_ref(elem, "parent", name),
         child=_link_ref(elem, "child", name),
-        origin=_origin(_one(elem, "origin", f"joint {name!r}")),
+        origin=_origin(_one(elem, "origin", f"joint {shown(name)}")),
         axis=axis,
         mimic=_mimic(elem, name),
     )
@@ -265,7 +271,7 @@ def read(path: str) -> Document:
     root = _xml_root(path)
     if root.tag != "robot":
         raise fail(
-            f"{path!r} line {root.sourceline}: the root element is <{root.tag}>, not <robot>"
+            f"{shown(path)} line {root.sourceline}: the root element is <{root.tag}>, not <robot>"
         )
     links: dict[str, Link] = {}
     joints: list[Joint] = []
@@ -281,7 +287,7 @@ def read(path: str) -> Document:
         if tag == "link":
             name = _name(elem, "link")
             if name in links:
-                raise fail(f"{_where(elem)}: two links are named {name!r}")
+                raise fail(f"{_where(elem)}: two links are named {shown(name)}")
             if len(links) >= MAX_LINKS:
                 raise fail(f"more than {MAX_LINKS:,} links; not supported")
             links[name] = Link(name, int(elem.sourceline or 0), _inertial(elem, name))

@@ -49,6 +49,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from spacerobot._errors import shown
 from spacerobot.spatial import _urdf_xml as _x
 from spacerobot.spatial._urdf_xml import Joint, fail
 from spacerobot.spatial.model import LoadReport, SingularMassMatrixError, SpatialRobot
@@ -94,20 +95,22 @@ def _check_joints(links: Mapping[str, _x.Link], joints: list[Joint]) -> dict[str
     seen: set[str] = set()
     for j in joints:
         if j.name in seen:
-            raise fail(f"two joints are named {j.name!r}")
+            raise fail(f"two joints are named {shown(j.name)}")
         seen.add(j.name)
         if j.type not in (*_SUPPORTED, "floating"):
             raise fail(
-                f"joint {j.name!r} has unknown or unsupported type {j.type!r}; "
+                f"joint {shown(j.name)} has unknown or unsupported type {shown(j.type)}; "
                 f"supported: {', '.join(_SUPPORTED)} (and floating from the root)"
             )
         for role, link in (("parent", j.parent), ("child", j.child)):
             if link not in links:
-                raise fail(f"joint {j.name!r} names {role} link {link!r}, which does not exist")
+                raise fail(
+                    f"joint {shown(j.name)} names {role} link {shown(link)}, which does not exist"
+                )
         if j.child in parent_of:
             raise fail(
-                f"link {j.child!r} is the child of joints {parent_of[j.child].name!r} and "
-                f"{j.name!r}; a kinematic tree needs one parent per link"
+                f"link {shown(j.child)} is the child of joints {shown(parent_of[j.child].name)} and "
+                f"{shown(j.name)}; a kinematic tree needs one parent per link"
             )
         parent_of[j.child] = j
     return parent_of
@@ -144,10 +147,10 @@ def _floating_base(
     if not any(j.type == "floating" for j in kids):
         return root
     if len(kids) != 1:
-        raise fail(f"root link {root!r} has a floating joint and other joints")
+        raise fail(f"root link {shown(root)} has a floating joint and other joints")
     inertial = links[root].inertial
     if inertial is not None and not inertial.is_zero:
-        raise fail(f"root link {root!r} has mass, so its floating joint cannot be dropped")
+        raise fail(f"root link {shown(root)} has mass, so its floating joint cannot be dropped")
     return kids[0].child
 
 
@@ -161,7 +164,7 @@ def _lock_values(
         return {}
     if not isinstance(lock_joints, Mapping):
         raise ValueError(
-            f"lock_joints: expected a mapping of joint names to positions, got {lock_joints!r}"
+            f"lock_joints: expected a mapping of joint names to positions, got {shown(lock_joints)}"
         )
     unknown = [str(k) for k in lock_joints if k not in joints]
     if unknown:
@@ -170,13 +173,17 @@ def _lock_values(
     for name, value in lock_joints.items():
         if joints[name].type not in _MOVING:
             raise ValueError(
-                f"lock_joints: joint {name!r} is {joints[name].type}; only revolute, continuous "
+                f"lock_joints: joint {shown(name)} is {joints[name].type}; only revolute, continuous "
                 "and prismatic joints can be locked"
             )
         if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
-            raise ValueError(f"lock_joints: {name!r} needs a number (rad or m), got {value!r}")
+            raise ValueError(
+                f"lock_joints: {shown(name)} needs a number (rad or m), got {shown(value)}"
+            )
         if not math.isfinite(float(value)):
-            raise ValueError(f"lock_joints: {name!r} needs a finite position, got {value!r}")
+            raise ValueError(
+                f"lock_joints: {shown(name)} needs a finite position, got {shown(value)}"
+            )
         out[str(name)] = float(value)
     return out
 
@@ -190,7 +197,7 @@ def _resolve_mimic(
     while cur.mimic is not None and cur.type in _MOVING and (cur is j or cur.name not in locks):
         m = cur.mimic
         if m.master not in joints:
-            raise fail(f"joint {cur.name!r} mimics {m.master!r}, which does not exist")
+            raise fail(f"joint {shown(cur.name)} mimics {shown(m.master)}, which does not exist")
         if m.master in seen:
             raise fail(f"mimic joints {', '.join(map(repr, seen))} mimic each other in a cycle")
         mul, off = mul * m.multiplier, off + mul * m.offset
@@ -219,7 +226,7 @@ def _joint_plan(
         if j.name in locks:
             if mimic == "follow":
                 raise ValueError(
-                    f"lock_joints: {j.name!r} mimics {m.master!r}; with mimic='follow' lock "
+                    f"lock_joints: {shown(j.name)} mimics {shown(m.master)}; with mimic='follow' lock "
                     "its master instead (or use mimic='independent')"
                 )
             continue
@@ -263,7 +270,7 @@ def _unit_axis(joint: Joint) -> Array:
     axis = joint.axis
     norm = float(np.linalg.norm(axis))
     if norm < 1e-12:
-        raise fail(f"joint {joint.name!r} has a zero or invalid <axis>")
+        raise fail(f"joint {shown(joint.name)} has a zero or invalid <axis>")
     return axis / norm
 
 
@@ -318,7 +325,7 @@ class _Builder:
                 _add_link(self.bodies[body], placement, _inertial(child, self.notes))
             else:
                 raise fail(
-                    f"joint {j.name!r} of type {j.type!r} is inside the tree; only a massless "
+                    f"joint {shown(j.name)} of type {shown(j.type)} is inside the tree; only a massless "
                     "root link may have a floating joint"
                 )
             self._enter(j.child, body, placement)
@@ -353,7 +360,9 @@ def _end_effectors(
     if end_effectors is not None and (
         isinstance(end_effectors, str) or not all(isinstance(e, str) for e in end_effectors)
     ):
-        raise ValueError(f"end_effectors: expected a sequence of link names, got {end_effectors!r}")
+        raise ValueError(
+            f"end_effectors: expected a sequence of link names, got {shown(end_effectors)}"
+        )
     if end_effectors is not None:
         ee = tuple(end_effectors)
     else:  # the leaves behind the most rotary joints first: a frame fixed to the base is no tool
@@ -371,11 +380,11 @@ def _end_effectors(
         ee = tuple(sorted(builder.leaves, key=depth, reverse=True))  # stable: depth-first ties
     for e in ee:
         if e not in builder.frames:
-            raise ValueError(f"end_effectors: no link named {e!r}")
+            raise ValueError(f"end_effectors: no link named {shown(e)}")
     if tool is None:
         return ee
     if not isinstance(tool, str) or tool not in builder.frames:
-        raise ValueError(f"tool: no link named {tool!r}")
+        raise ValueError(f"tool: no link named {shown(tool)}")
     return (tool, *(e for e in ee if e != tool))
 
 
@@ -387,8 +396,8 @@ def _rebase(
     body, P = builder.frames[base_link]
     if body != 0:
         raise ValueError(
-            f"base_link: {base_link!r} is not part of the base body (it moves relative to "
-            f"the root {builder.bodies[0].name!r}); re-rooting a URDF across a joint is not "
+            f"base_link: {shown(base_link)} is not part of the base body (it moves relative to "
+            f"the root {shown(builder.bodies[0].name)}); re-rooting a URDF across a joint is not "
             "supported"
         )
     inv = np.eye(4)
@@ -454,7 +463,7 @@ def _report(
     merged = tuple((k, body_names[b]) for k, (b, _) in frames.items() if k not in body_names)
     ignored = []
     if dropped is not None:
-        ignored.append(f"the massless root link {dropped!r} and its floating joint")
+        ignored.append(f"the massless root link {shown(dropped)} and its floating joint")
     if notes.zero_inertials:
         ignored.append(f"zero-mass <inertial> of {', '.join(notes.zero_inertials)}")
     massless = [b.name for b in bodies[1:] if b.mass == 0.0]
@@ -472,7 +481,7 @@ def _report(
 
 def _check_base_link(base_link: str | None, doc: _x.Document) -> None:
     if base_link is not None and (not isinstance(base_link, str) or base_link not in doc.links):
-        raise ValueError(f"base_link: no link named {base_link!r}")
+        raise ValueError(f"base_link: no link named {shown(base_link)}")
 
 
 def _tree(doc: _x.Document) -> tuple[str, str, dict[str, list[Joint]]]:
@@ -536,10 +545,10 @@ def load_urdf(
         ``lock_joints: ...`` and ``mimic: ...`` for bad options.
     """
     if mimic not in MIMIC_MODES:
-        raise ValueError(f"mimic: expected one of {', '.join(MIMIC_MODES)}, got {mimic!r}")
+        raise ValueError(f"mimic: expected one of {', '.join(MIMIC_MODES)}, got {shown(mimic)}")
     path = os.fspath(path)
     if not os.path.isfile(path):
-        raise ValueError(f"path: no URDF file at {path!r}")
+        raise ValueError(f"path: no URDF file at {shown(path)}")
     doc = _x.read(path)
     root, base, children = _tree(doc)
     _check_base_link(base_link, doc)
@@ -551,7 +560,9 @@ def load_urdf(
     if len(builder.bodies) < 2:
         raise fail("no revolute, continuous or prismatic joint (after locking): nothing moves")
     if base_link is not None and base_link not in builder.frames:
-        raise ValueError(f"base_link: {base_link!r} is not part of the robot under {base!r}")
+        raise ValueError(
+            f"base_link: {shown(base_link)} is not part of the robot under {shown(base)}"
+        )
     masses, coms, inertias = _inertial_arrays(builder.bodies)
     frames = builder.frames
     if base_link is not None and base_link != base:
@@ -580,7 +591,7 @@ def model_path(name: str) -> str:
     """
     resource = importlib.resources.files("spacerobot") / "models" / f"{name}.urdf"
     if not resource.is_file():
-        raise ValueError(f"name: no shipped model {name!r}")
+        raise ValueError(f"name: no shipped model {shown(name)}")
     return str(resource)
 
 

@@ -30,7 +30,13 @@ from typing import Any
 
 import pandas as pd
 
-from spacerobot.config import InputError, scenario_from_dict, scenario_to_dict
+from spacerobot.config import (
+    InputError,
+    resolve,
+    scenario_file_from_dict,
+    scenario_from_dict,
+    scenario_to_dict,
+)
 from spacerobot.folders import adopt, open_workspace
 from spacerobot.studies._files import folder_lock, write_atomic
 from spacerobot.studies.spec import RunSpec, expand, load_study, scenario_dict_of, study_hash
@@ -64,7 +70,8 @@ def simulate_dict(d: dict[str, Any]) -> tuple[str, str, dict[str, Any], dict[str
     """
     from spacerobot.simulation.runner import simulate
 
-    scenario, spec = scenario_from_dict(d)
+    spec = scenario_file_from_dict(d)
+    scenario = resolve(spec)
     result = simulate(scenario)
     return result.status, result.message, result.metrics, scenario_to_dict(spec, scenario)
 
@@ -93,7 +100,8 @@ def run_chunk(
         t0 = time.perf_counter()
         d = scenario_dict_of(base, run)
         try:
-            scenario, spec = scenario_from_dict(d)
+            spec = scenario_file_from_dict(d)
+            scenario = resolve(spec)
         except InputError as exc:
             rows[pos] = _row(run, d, "invalid", str(exc), {}, time.perf_counter() - t0)
             continue
@@ -142,7 +150,7 @@ def _warm_up(base: dict[str, Any], run: RunSpec) -> None:
     if d.get("log_every", 1) > 1:
         d["log_every"] = 1
     try:
-        scenario, _ = scenario_from_dict(d)
+        scenario = scenario_from_dict(d)
     except InputError:
         return
     engine = engine_of(scenario)
@@ -169,7 +177,7 @@ def _lanes(base: dict[str, Any], run: RunSpec) -> int:
     from spacerobot.simulation.runner import engine_of
 
     try:
-        scenario, _ = scenario_from_dict(scenario_dict_of(base, run))
+        scenario = scenario_from_dict(scenario_dict_of(base, run))
     except InputError:
         return 1
     return int(engine_of(scenario).lanes())

@@ -39,6 +39,7 @@ import numpy as np
 import pydantic
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, Strict
 
+from spacerobot._errors import shortened, shown
 from spacerobot._toml import read_toml
 from spacerobot.config.errors import InputError
 from spacerobot.config.errors import one_line as _one_line
@@ -100,7 +101,7 @@ class Distribution(_Model):
         }
         for key in need[self.dist]:
             if getattr(self, key) is None:
-                raise ValueError(f"dist = {self.dist!r} needs {key!r}")
+                raise ValueError(f"dist = {shown(self.dist)} needs {shown(key)}")
         if self.dist in ("uniform", "loguniform") and not self.low < self.high:  # type: ignore[operator]
             raise ValueError("needs low < high")
         if self.dist == "loguniform" and not self.low > 0:  # type: ignore[operator]
@@ -248,35 +249,37 @@ def _set(d: dict[str, Any], dotted: str, value: Any, where: str) -> None:
     """Set a dotted field (``controller.k1``, ``disturbance.0.amplitude``) in a nested dict."""
     parts = dotted.split(".")
     if len(parts) > MAX_PATH_PARTS:
-        shown = dotted if len(dotted) <= 60 else dotted[:57] + "..."
         raise InputError(
-            f"{where}.{shown}: a field of {len(parts)} dotted parts is too deep (at most "
-            f"{MAX_PATH_PARTS}); check the key"
+            f"{where}.{shortened(dotted)}: a field of {len(parts)} dotted parts is too deep (at "
+            f"most {MAX_PATH_PARTS}); check the key"
         )
+    dotted = shortened(dotted)  # as the messages below name it
     node: Any = d
     for i, part in enumerate(parts[:-1]):
         nxt_is_index = parts[i + 1].isdigit()
         if isinstance(node, list):
             if not part.isdigit() or int(part) >= len(node):
                 raise InputError(
-                    f"{where}.{dotted}: {part!r} is not an index of a list of {len(node)}"
+                    f"{where}.{dotted}: {shown(part)} is not an index of a list of {len(node)}"
                 )
             node = node[int(part)]
             continue
         if not isinstance(node, dict):
-            raise InputError(f"{where}.{dotted}: {'.'.join(parts[:i])} is not a table")
+            raise InputError(f"{where}.{dotted}: {shortened('.'.join(parts[:i]))} is not a table")
         if part not in node:
             node[part] = [] if nxt_is_index else {}
         node = node[part]
     last = parts[-1]
     if isinstance(node, list):
         if not last.isdigit() or int(last) >= len(node):
-            raise InputError(f"{where}.{dotted}: {last!r} is not an index of a list of {len(node)}")
+            raise InputError(
+                f"{where}.{dotted}: {shown(last)} is not an index of a list of {len(node)}"
+            )
         node[int(last)] = value
     elif isinstance(node, dict):
         node[last] = value
     else:
-        raise InputError(f"{where}.{dotted}: {'.'.join(parts[:-1])} is not a table")
+        raise InputError(f"{where}.{dotted}: {shortened('.'.join(parts[:-1]))} is not a table")
 
 
 def _has(d: dict[str, Any], dotted: str) -> bool:

@@ -22,6 +22,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
+from spacerobot._errors import shown
 from spacerobot.config import InputError
 
 __all__ = ["ResultStore", "StoreError"]
@@ -213,8 +214,7 @@ def _decoded(raw: tuple[Any, ...], path: Path) -> dict[str, Any]:
 
 
 def _broken(path: Path, run_id: Any, what: str) -> StoreError:
-    shown = repr(run_id)[:40]
-    return _refuse(path, f"has a broken row (run {shown}: {what})")
+    return _refuse(path, f"has a broken row (run {shown(run_id)}: {what})")
 
 
 def _size(path: Path) -> int:

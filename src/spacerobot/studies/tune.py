@@ -42,6 +42,7 @@ import pandas as pd
 import pydantic
 from pydantic import BaseModel, ConfigDict, Field, Strict, StrictBool
 
+from spacerobot._errors import shown
 from spacerobot._terminal import printable
 from spacerobot._toml import read_toml
 from spacerobot.config.errors import InputError
@@ -120,7 +121,7 @@ class Constraints(_Model):
                 or not math.isfinite(value)
             ):
                 raise InputError(
-                    f"constraints.{key}: needs a finite upper bound on that metric, got {value!r}"
+                    f"constraints.{key}: needs a finite upper bound on that metric, got {shown(value)}"
                 )
             out[key] = float(value)
         return out
@@ -216,8 +217,10 @@ def _unknown_metric(
     field: str, name: str, names: tuple[str, ...], others: tuple[str, ...]
 ) -> InputError:
     match = difflib.get_close_matches(name, [*names, *others], n=1, cutoff=0.6)
-    hint = f"did you mean {match[0]!r}? " if match else ""
-    return InputError(f"{field}: unknown metric {name!r}; {hint}the metrics are {', '.join(names)}")
+    hint = f"did you mean {shown(match[0])}? " if match else ""
+    return InputError(
+        f"{field}: unknown metric {shown(name)}; {hint}the metrics are {', '.join(names)}"
+    )
 
 
 def _check_parameters(spec: TuneSpec, base: dict[str, Any]) -> None:
@@ -225,7 +228,7 @@ def _check_parameters(spec: TuneSpec, base: dict[str, Any]) -> None:
     middle = {key: par.midpoint() for key, par in spec.parameters.items()}
     points = [("at the middle of every interval", middle)]
     for key, par in spec.parameters.items():
-        points += [(f"{key}.{end} = {getattr(par, end)!r}", {**middle, key: getattr(par, end)})
+        points += [(f"{key}.{end} = {shown(getattr(par, end))}", {**middle, key: getattr(par, end)})
                    for end in ("low", "high")]  # fmt: skip
     for label, params in points:
         d = scenario_dict_of(base, _run_of(params, 0, spec.seed), where="parameters")
