@@ -96,6 +96,30 @@ def index(field: str, value: Any) -> int:
     return int(value)
 
 
+#: How far R R^T of a rotation may be from the identity (entry by entry): 7 digits written.
+ROTATION_TOLERANCE = 1e-6
+
+
+def rotation(field: str, R: tuple[float, ...]) -> None:
+    """Refuse 9 numbers (row-major) that are no rotation: rows not orthonormal to
+    :data:`ROTATION_TOLERANCE`, or a reflection (det -1); messages name ``field``."""
+    rows = (R[0:3], R[3:6], R[6:9])
+    worst = max(
+        abs(sum(a * b for a, b in zip(rows[i], rows[j], strict=True)) - (i == j))
+        for i in range(3)
+        for j in range(3)
+    )
+    if not worst <= ROTATION_TOLERANCE:
+        raise ValueError(
+            f"{field}: not a rotation: its rows are not orthonormal (R R^T differs from I by "
+            f"{worst:.3g} > {ROTATION_TOLERANCE:g}); give a rotation matrix, row-major, to 7 "
+            "digits or more"
+        )
+    (a, b, c), (d, e, f), (g, h, i) = rows
+    if a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g) < 0:
+        raise ValueError(f"{field}: a reflection (det -1), not a rotation; flip one row's sign")
+
+
 def called(kind: str, fn: Callable[[float], ArrayLike], t: float, shape: tuple[int, ...]) -> Array:
     """``fn(t)`` as float64, checked to have ``shape`` and finite values (messages name kind)."""
     value = np.asarray(fn(t), dtype=np.float64)

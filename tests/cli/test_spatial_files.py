@@ -351,3 +351,17 @@ def test_every_preset_starts_regular_for_every_task(preset, task, tmp_path, cli)
     assert sigma >= 10 * s.singularity_threshold, sigma
     run = cli("simulate", path, "--out", tmp_path / "out")
     assert run.rc == 0 and ": success:" in run.out, run
+
+
+def test_a_desired_attitude_that_is_no_rotation_is_one_line(
+    scenario_file, cli, assert_bad_input, tmp_path
+):
+    """The issue's ``[2,0,0, 0,1,0, 0,0,1]`` passed validate; now exit 2 naming the field."""
+    text = ISSUE_FILE.replace(
+        "t_final = 1.0", 't_final = 1.0\ntask = "pose"\ndesired_attitude = [2,0,0, 0,1,0, 0,0,1]'
+    )
+    path = scenario_file(text)
+    for command in ("validate", "simulate"):
+        line = assert_bad_input(cli(command, path), file=path, field="desired_attitude",
+                                folder=tmp_path, keep=[path.name])  # fmt: skip
+        assert "not a rotation" in line

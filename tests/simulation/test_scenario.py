@@ -118,3 +118,44 @@ def test_spatial_actuator_fault():
     assert np.array_equal(faulty.data["q"][before], ok.data["q"][before])
     assert not np.array_equal(faulty.data["q"][on], ok.data["q"][on])
     assert np.array_equal(ok.data["tau_m"], ok.data["tau"])
+
+
+def _rotation_z(angle: float) -> tuple[float, ...]:
+    c, s = np.cos(angle), np.sin(angle)
+    return (c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
+
+
+@pytest.mark.parametrize(
+    ("matrix", "words"),
+    [
+        ((2.0, 0, 0, 0, 1, 0, 0, 0, 1), "not a rotation: its rows are not orthonormal"),
+        ((1.0, 0.1, 0, 0, 1, 0, 0, 0, 1), "not a rotation: its rows are not orthonormal"),
+        ((0.0,) * 9, "not a rotation: its rows are not orthonormal"),
+        ((1.0, 0, 0, 0, 1, 0, 0, 0, -1), "a reflection (det -1), not a rotation"),
+    ],
+    ids=["scaled", "sheared", "zero", "reflection"],
+)
+def test_a_desired_attitude_that_is_no_rotation_is_refused(matrix, words):
+    """Issue 19: R_d = diag(2, 1, 1) passed; the run stopped at t = 0 as a "singularity"."""
+    base = sr.circle_scenario("satellite_7dof", t_final=0.1, task="pose")
+    with pytest.raises(ValueError, match=r"^desired_attitude: ") as info:
+        replace(base, desired_attitude=matrix)
+    assert words in str(info.value) and "\n" not in str(info.value)
+
+
+def test_a_desired_attitude_within_rounding_of_a_rotation_is_taken():
+    """A rotation written to 9 digits is accepted (|R R^T - I| <= 1e-6), as is the exact one;
+    one written to 3 digits is not."""
+    base = sr.circle_scenario("satellite_7dof", t_final=0.1, task="pose")
+    exact = _rotation_z(0.3)
+    assert replace(base, desired_attitude=exact).desired_attitude == exact
+    nine = tuple(round(v, 9) for v in exact)
+    assert replace(base, desired_attitude=nine).desired_attitude == nine
+    with pytest.raises(ValueError, match="desired_attitude: not a rotation"):
+        replace(base, desired_attitude=tuple(round(v, 3) for v in exact))
+
+
+def test_a_desired_attitude_needs_the_pose_task():
+    base = sr.circle_scenario("satellite_7dof", t_final=0.1)
+    with pytest.raises(ValueError, match=r"desired_attitude: applies to the pose task only"):
+        replace(base, desired_attitude=_rotation_z(0.3))

@@ -317,6 +317,10 @@ def _validate_spatial(s: Scenario) -> None:
             if len(tup) != size:
                 raise ValueError(f"{field}: expected {size} finite numbers, got {len(tup)}")
             check.set_field(s, field, tup)
+    if s.desired_attitude is not None and s.task != "pose":
+        raise ValueError('desired_attitude: applies to the pose task only; set task = "pose"')
+    if s.desired_attitude is not None:
+        check.rotation("desired_attitude", s.desired_attitude)
     q0 = s.initial_condition.q0
     if q0 is not None:
         if len(q0) != s.robot.nq:
