@@ -31,7 +31,7 @@ NOT_ERRORS = {
 #: Files of the engine contract that another change owns (issue 19's first part); each is
 #: expected to fail here until that change routes its messages through ``shown``.
 ELSEWHERE = {
-    "dynamics.py", "plant.py", "simulation/runner.py", "planar/model.py", "planar/plant.py",
+    "dynamics.py", "plant.py", "simulation/runner.py", "planar/plant.py",
     "spatial/build.py", "spatial/dynamics.py", "spatial/model.py", "spatial/regularity.py",
 }  # fmt: skip
 

@@ -1,8 +1,10 @@
-"""Private helpers that the time-function modules share: argument checks and time vectors.
+"""Private helpers of the public dataclasses: argument checks and time vectors.
 
 :mod:`spacerobot.references` and :mod:`spacerobot.disturbances` are frozen dataclasses of
 numbers, evaluated on a vector of times; these functions check their fields (each message
-names the field) and their times, and hand results back in the caller's shape.
+names the field) and their times, and hand results back in the caller's shape. The
+controllers, the scenario and the robots check their numbers here too: :func:`number` (and
+:func:`integer`) is the one place that decides what a number is, any real number but a boolean.
 """
 
 from __future__ import annotations
@@ -10,6 +12,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Callable
+from numbers import Integral, Real
 from typing import Any
 
 import numpy as np
@@ -40,20 +43,48 @@ def set_field(obj: object, field: str, value: Any) -> None:
     object.__setattr__(obj, field, value)
 
 
-def number(field: str, value: Any, *, refuse_nan: bool = False) -> float:
-    """``float(value)``; with ``refuse_nan``, a NaN is refused as 'must not be NaN'.
+def _scalar(value: Any) -> Any:
+    """A 0-d numpy array as its scalar (``np.array(3.0)`` is the number 3.0); else ``value``."""
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        return value[()]
+    return value
 
-    A boolean is not a number (``True`` is refused, not read as 1.0), nor is None.
+
+def is_real(value: Any) -> bool:
+    """Whether ``value`` is a real number: any :class:`numbers.Real` (Python's int and float,
+    numpy's integers and floats, fractions) or a 0-d array of one, but not a boolean."""
+    value = _scalar(value)
+    return isinstance(value, Real) and not isinstance(value, bool | np.bool_)
+
+
+def number(field: str, value: Any, *, refuse_nan: bool = False) -> float:
+    """A real number as a float; with ``refuse_nan``, a NaN is refused as 'must not be NaN'.
+
+    Any real number is taken (:func:`is_real`: ``np.int64(3)``, ``np.float32(0.5)``,
+    ``Fraction(1, 3)``); a boolean is not a number (``True`` is refused, not read as 1.0), nor
+    is None or a string of digits. This is the one place that decides what a number is.
     """
-    if isinstance(value, bool | np.bool_) or value is None:
+    if not is_real(value):
         raise ValueError(f"{field}: expected a number, got {shown(value)}")
     try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{field}: expected a number, got {shown(value)}") from None
+        x = float(_scalar(value))
+    except OverflowError:  # an int or fraction beyond the floats
+        raise ValueError(f"{field}: must be finite, got {shown(value)}") from None
     if refuse_nan and math.isnan(x):
         raise ValueError(f"{field}: must not be NaN")
     return x
+
+
+def integer(field: str, value: Any, *, minimum: int | None = None) -> int:
+    """An integer as an int: any :class:`numbers.Integral` (numpy's too) or a 0-d integer
+    array; a boolean, a float (``2.0``) and a string are refused, naming ``field``."""
+    value = _scalar(value)
+    if isinstance(value, bool | np.bool_) or not isinstance(value, Integral):
+        raise ValueError(f"{field}: expected an integer, got {shown(value)}")
+    i = int(value)
+    if minimum is not None and i < minimum:
+        raise ValueError(f"{field}: must be at least {minimum}, got {i}")
+    return i
 
 
 def finite(field: str, value: Any, *, refuse_nan: bool = False) -> float:
@@ -85,12 +116,13 @@ def numbers(field: str, value: Any, count: int) -> tuple[float, ...]:
 
 
 def index(field: str, value: Any) -> int:
-    """A non-negative integer (a boolean or a float such as 1.5 is refused), naming ``field``."""
-    if isinstance(value, bool | np.bool_) or not isinstance(value, int | np.integer):
-        if isinstance(value, float) and value.is_integer():
-            value = int(value)
-        else:
-            raise ValueError(f"{field}: expected a non-negative integer, got {shown(value)}")
+    """A non-negative integer, naming ``field``: an integer of any type (:func:`integer`), or
+    a float of whole value (``1.0``; ``1.5`` and booleans are refused)."""
+    value = _scalar(value)
+    if isinstance(value, float | np.floating) and value.is_integer():
+        value = int(value)
+    if isinstance(value, bool | np.bool_) or not isinstance(value, Integral):
+        raise ValueError(f"{field}: expected a non-negative integer, got {shown(value)}")
     if value < 0:
         raise ValueError(f"{field}: expected a non-negative integer, got {shown(value)}")
     return int(value)

@@ -20,7 +20,6 @@ from __future__ import annotations
 import abc
 import dataclasses
 import math
-import operator
 from collections.abc import Callable, Sequence
 from typing import Any, ClassVar, final
 
@@ -28,7 +27,17 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from spacerobot._errors import shown
-from spacerobot._validate import called, finite, number, plain, positive, result, set_field, times
+from spacerobot._validate import (
+    called,
+    finite,
+    integer,
+    number,
+    plain,
+    positive,
+    result,
+    set_field,
+    times,
+)
 
 __all__ = [
     "DISTURBANCES",
@@ -530,16 +539,8 @@ def _n_joints(n_joints: int) -> int:
 
 
 def _index(field: str, value: Any) -> int:
-    """A non-negative integer (booleans and floats are refused)."""
-    if isinstance(value, bool):
-        raise ValueError(f"{field}: expected an integer, got {shown(value)}")
-    try:
-        i = operator.index(value)
-    except TypeError:
-        raise ValueError(f"{field}: expected an integer, got {shown(value)}") from None
-    if i < 0:
-        raise ValueError(f"{field}: must be non-negative, got {i}")
-    return i
+    """A non-negative integer of any type (booleans and floats are refused)."""
+    return integer(field, value, minimum=0)
 
 
 def _components(value: Any) -> tuple[int, ...]:
@@ -550,7 +551,11 @@ def _components(value: Any) -> tuple[int, ...]:
             f"components: expected a sequence of integers, got {shown(value)}"
         ) from None
     for i, c in enumerate(comps):
-        if isinstance(c, bool) or not isinstance(c, int | np.integer) or not -1 <= c <= 2:
+        try:
+            ok = -1 <= integer(f"components[{i}]", c) <= 2
+        except ValueError:
+            ok = False
+        if not ok:
             raise ValueError(f"components[{i}]: expected -1, 0, 1 or 2, got {shown(c)}")
     return tuple(int(c) for c in comps)
 

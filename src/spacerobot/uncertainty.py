@@ -19,6 +19,7 @@ from typing import TypeVar
 import numpy as np
 
 from spacerobot._errors import shown
+from spacerobot._validate import index, number
 from spacerobot.planar.model import PlanarRobot
 
 __all__ = ["UNCERTAINTY_PRESETS", "true_robot"]
@@ -75,6 +76,7 @@ def true_robot(
         )
     if preset == "ideal":
         return robot
+    delta, seed = number("delta", delta, refuse_nan=True), index("seed", seed)
     if preset in ("random", "com_offset") and not 0.0 <= delta < 1.0:
         raise ValueError(f"delta: must lie in [0, 1), got {delta}")
     if isinstance(robot, PlanarRobot):

@@ -50,11 +50,13 @@ def _gains(owner: object, positive: tuple[str, ...], non_negative: tuple[str, ..
         v = getattr(owner, field)
         if v is None and field in _OPTIONAL:
             continue
-        ok = isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
-        if not ok or (v <= 0 if field in positive else v < 0):
-            kind = "positive" if field in positive else "non-negative"
+        kind = "positive" if field in positive else "non-negative"
+        if not check.is_real(v):
             raise ValueError(f"controller.{field}: must be a {kind} number, got {check.shown(v)}")
-        check.set_field(owner, field, float(v))
+        x = check.number(f"controller.{field}", v)
+        if not math.isfinite(x) or (x <= 0 if field in positive else x < 0):
+            raise ValueError(f"controller.{field}: must be a {kind} number, got {check.shown(v)}")
+        check.set_field(owner, field, x)
 
 
 _OPTIONAL = ("k_null", "fd_step", "null_damping", "null_stiffness")
@@ -132,10 +134,14 @@ class CNNL2Controller(Controller):
     def __post_init__(self) -> None:
         _gains(self, ("k1", "k2", "xi1", "xi2", "filter_time", "fd_step"),
                ("eta1", "eta2", "rho1", "k_null"))  # fmt: skip
-        if not isinstance(self.order, int) or isinstance(self.order, bool) or self.order < 1:
+        try:
+            order = check.integer("controller.order", self.order, minimum=1)
+        except ValueError:
             raise ValueError(
-                f"controller.order: the Chebyshev order must be an integer >= 1, got {check.shown(self.order)}"
-            )
+                "controller.order: the Chebyshev order must be an integer >= 1, got "
+                f"{check.shown(self.order)}"
+            ) from None
+        check.set_field(self, "order", order)
         if not isinstance(self.networks, bool):
             raise ValueError(
                 f"controller.networks: expected true or false, got {check.shown(self.networks)}"

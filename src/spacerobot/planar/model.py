@@ -26,6 +26,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from spacerobot._errors import shown
+from spacerobot._validate import number
+
 __all__ = ["PlanarRobot", "paper2015", "planar_robot"]
 
 
@@ -146,19 +149,14 @@ class PlanarRobot:
 
 def _as_tuple(field: str, value: Any) -> tuple[float, ...]:
     try:
-        values = tuple(float(v) for v in value)
+        items = list(value)
     except TypeError:
-        raise ValueError(f"{field}: expected a sequence of numbers, got {value!r}") from None
-    except ValueError:
-        raise ValueError(f"{field}: expected numbers, got {value!r}") from None
-    return values
+        raise ValueError(f"{field}: expected a sequence of numbers, got {shown(value)}") from None
+    return tuple(number(field, v) for v in items)
 
 
 def _as_float(field: str, value: Any) -> float:
-    try:
-        return float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{field}: expected a number, got {value!r}") from None
+    return number(field, value)
 
 
 def _validate(robot: PlanarRobot) -> None:

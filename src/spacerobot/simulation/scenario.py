@@ -211,6 +211,7 @@ def _validate_common(s: Scenario) -> None:
         x = check.finite(field, v, refuse_nan=True)
         if not x > 0:
             raise ValueError(f"{field}: must be a positive finite number, got {check.shown(v)}")
+        check.set_field(s, field, x)  # a plain float, whatever number was given
     if s.dt > s.t_final:
         raise ValueError(f"dt: the step {s.dt} s is longer than t_final = {s.t_final} s")
     ratio = s.t_final / s.dt
@@ -222,14 +223,15 @@ def _validate_common(s: Scenario) -> None:
     steps = round(ratio)
     if abs(ratio - steps) > 1e-9 * ratio:
         raise ValueError(f"dt: t_final = {s.t_final} s is not a whole number of {s.dt} s steps")
-    if isinstance(s.log_every, bool) or not isinstance(s.log_every, int):
-        raise ValueError(f"log_every: must be an integer, got {check.shown(s.log_every)}")
+    check.set_field(s, "log_every", check.integer("log_every", s.log_every))
     if not 1 <= s.log_every <= max(steps, 1):
         raise ValueError(
             f"log_every: must be an integer from 1 to the number of steps ({steps}), got {check.shown(s.log_every)}"
         )
-    if s.torque_limit is not None and not check.finite("torque_limit", s.torque_limit) > 0:
-        raise ValueError(f"torque_limit: must be positive (or none), got {s.torque_limit}")
+    if s.torque_limit is not None:
+        if not check.finite("torque_limit", s.torque_limit) > 0:
+            raise ValueError(f"torque_limit: must be positive (or none), got {s.torque_limit}")
+        check.set_field(s, "torque_limit", check.number("torque_limit", s.torque_limit))
     if s.torque_limit_mode not in ("saturate", "abort"):
         raise ValueError(
             f"torque_limit_mode: choose 'saturate' or 'abort', got {check.shown(s.torque_limit_mode)}"
