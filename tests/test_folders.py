@@ -17,6 +17,7 @@ import errno
 import json
 import os
 import subprocess
+import sys
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
@@ -610,3 +611,123 @@ def test_a_private_umask_gives_private_folders(tmp_path):
         ws = open_workspace(tmp_path / "ws", command="study", run="grid")
     assert out.stat().st_mode & 0o777 == 0o700 and ws.stat().st_mode & 0o777 == 0o700
     assert (out / "summary.json").stat().st_mode & 0o777 == 0o600
+
+
+# ------------------------------------------------------- temporaries of a killed run (issue 19)
+
+_KILLED_WRITE = """
+import os, signal, sys
+from spacerobot.folders import write_results
+
+def fill(folder):
+    (folder / "half.csv").write_text("t\\n0\\n")
+    os.kill(os.getpid(), signal.SIGKILL)  # kill -9 in the middle of the write
+
+write_results(sys.argv[1], fill, command="simulate", run="killed")
+"""
+
+
+def _killed_write(out: Path) -> None:
+    proc = subprocess.run([sys.executable, "-c", _KILLED_WRITE, str(out)], check=False)
+    assert proc.returncode == -9
+
+
+def _dead_pid() -> int:
+    """The pid of a process that has exited (and been reaped)."""
+    proc = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True,
+                          text=True, check=True)  # fmt: skip
+    return int(proc.stdout)
+
+
+def _temporary(parent: Path, kind: str, pid: int, token: str = "0badf00d") -> Path:
+    """A folder named as this machine's runs name their temporaries."""
+    from spacerobot._fsops import _host_tag
+
+    path = parent / f".spacerobot-{kind}-{pid}-{_host_tag()}-{token}"
+    path.mkdir()
+    (path / "summary.json").write_text("{}")
+    return path
+
+
+@pytest.mark.skipif(os.name != "posix", reason="liveness is checked on POSIX only")
+def test_the_next_run_clears_the_temporary_of_a_killed_run(tmp_path):
+    """kill -9 during the write leaves ``.spacerobot-new-PID-...`` beside the target (it
+    cannot be helped); the next write into that parent removes it, as its owner is dead."""
+    out = tmp_path / "out"
+    _killed_write(out)
+    left = [p.name for p in tmp_path.iterdir()]
+    assert len(left) == 1 and left[0].startswith(".spacerobot-new-"), left
+    write_results(tmp_path / "other", fill_with(FILES), command="simulate", run="next")
+    assert names(tmp_path) == ["other"]
+
+
+@pytest.mark.skipif(os.name != "posix", reason="liveness is checked on POSIX only")
+def test_the_check_before_a_run_clears_a_killed_run_inside_the_target(tmp_path):
+    """A temporary left inside earlier results (a folder replaced in place) would make them
+    look edited ("holds files spacerobot did not write"): the check clears it first."""
+    out = results(tmp_path / "out")
+    stale = _temporary(out, "new", _dead_pid())
+    check_target(out, command="simulate")
+    assert not stale.exists()
+    results(out)
+    assert (out / MARKER).is_file()
+
+
+@pytest.mark.skipif(os.name != "posix", reason="liveness is checked on POSIX only")
+def test_what_is_not_a_dead_run_s_temporary_is_left_alone(tmp_path):
+    """Left alone: a temporary of a live process (this one), one of another machine (another
+    host tag), one of the name format before the pid (no owner to ask), a file and a symlink
+    with a temporary's name (and the link's target), a user's folder; and a pair of a dead
+    run cut between its two renames (a full new folder beside the old results: both hold
+    results, the target is missing)."""
+    dead = _dead_pid()
+    keep = [
+        _temporary(tmp_path, "new", os.getpid()),
+        tmp_path / f".spacerobot-new-{dead}-00000000-0badf00d",
+        tmp_path / ".spacerobot-new-0badf00d",
+        _temporary(tmp_path, "new", dead, token="feedf00d"),
+        _temporary(tmp_path, "old", dead, token="feedf00d"),
+        user_folder(tmp_path / "mine"),
+    ]
+    keep[1].mkdir()
+    keep[2].mkdir()
+    from spacerobot._fsops import _host_tag
+
+    elsewhere = user_folder(tmp_path.parent / f"{tmp_path.name}-target")
+    link = tmp_path / f".spacerobot-new-{dead}-{_host_tag()}-11111111"
+    link.symlink_to(elsewhere, target_is_directory=True)
+    file = tmp_path / f".spacerobot-old-{dead}-{_host_tag()}-22222222"
+    file.write_text("a user's file")
+    before = snapshot(tmp_path) | {"elsewhere": snapshot(elsewhere)}  # type: ignore[dict-item]
+    write_results(tmp_path / "out", fill_with(FILES), command="simulate", run="next")
+    after = snapshot(tmp_path) | {"elsewhere": snapshot(elsewhere)}  # type: ignore[dict-item]
+    assert {k: v for k, v in after.items() if not k.startswith("out")} == before
+
+
+@pytest.mark.skipif(os.name != "posix", reason="liveness is checked on POSIX only")
+def test_a_dead_run_s_old_results_or_emptied_pair_are_cleared(tmp_path):
+    """A dead run's old results left after a finished swap (no new folder beside them), and a
+    pair whose new folder is empty (every entry swapped in), are cleared."""
+    dead = _dead_pid()
+    old = _temporary(tmp_path, "old", dead, token="aaaaaaaa")
+    emptied = _temporary(tmp_path, "new", dead, token="bbbbbbbb")
+    (emptied / "summary.json").unlink()
+    emptied_old = _temporary(tmp_path, "old", dead, token="bbbbbbbb")
+    write_results(tmp_path / "out", fill_with(FILES), command="simulate", run="next")
+    assert not old.exists() and not emptied.exists() and not emptied_old.exists()
+
+
+def test_temporaries_name_their_owner(tmp_path, monkeypatch):
+    """The work folder of a write is ``.spacerobot-new-PID-HOST-TOKEN`` (this process)."""
+    import re
+
+    from spacerobot._fsops import _host_tag
+
+    seen = []
+
+    def fill(folder: Path) -> None:
+        seen.append(folder.name)
+
+    write_results(tmp_path / "out", fill, command="simulate", run="r")
+    pattern = rf"\.spacerobot-new-{os.getpid()}-{_host_tag()}-[0-9a-f]{{8}}"
+    assert re.fullmatch(pattern, seen[0]), seen

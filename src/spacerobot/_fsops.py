@@ -18,8 +18,10 @@ import re
 import secrets
 import shutil
 import signal
+import stat
 import sys
 import threading
+import zlib
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -106,7 +108,7 @@ def _install(work: Path, target: Path) -> None:
     try:
         if _exchange(work, target):  # ``work`` now holds the old results
             return
-        old = _fresh(target.parent, _OLD)
+        old = _fresh(target.parent, _OLD, _token(work))  # the twin: a cut swap stays whole
         os.rename(target, old)
     except OSError as exc:
         if exc.errno not in _NO_RENAME:
@@ -142,7 +144,7 @@ def _swap_inside(work: Path, target: Path) -> None:
     short is never taken for complete results) and are removed once the new ones are in place;
     on an error every entry goes back where it was.
     """
-    old = _make_folder(target, _OLD)
+    old = _make_folder(target, _OLD, twin=work)
     moved_old: list[str] = []
     moved_new: list[str] = []
     try:
@@ -196,20 +198,106 @@ def _renameat2() -> Any:
     return _RENAMEAT2[0]
 
 
-def _fresh(parent: Path, prefix: str) -> Path:
-    return parent / f"{prefix}{secrets.token_hex(4)}"
+# --------------------------------------------------------------------------- temporaries
+# A temporary is named ``PREFIX PID-HOST-TOKEN``: the pid of the process that made it, a tag of
+# its machine, and a token shared by the new folder and the old one of one swap (its twin).
+_OWNED = re.compile(r"\.spacerobot-(new|old)-([0-9]+)-([0-9a-f]{8})-([0-9a-f]{8})\Z")
 
 
-def _make_folder(parent: Path, prefix: str) -> Path:
-    """A new folder with a unique name; its mode is what the umask allows (not 0700)."""
+def _host_tag() -> str:
+    """8 hex digits naming this machine (a shared file system may hold others' temporaries)."""
+    node = os.uname().nodename if hasattr(os, "uname") else ""
+    return f"{zlib.crc32(node.encode('utf-8', 'surrogateescape')):08x}"
+
+
+def _fresh(parent: Path, prefix: str, token: str | None = None) -> Path:
+    token = secrets.token_hex(4) if token is None else token
+    return parent / f"{prefix}{os.getpid()}-{_host_tag()}-{token}"
+
+
+def _token(work: Path) -> str:
+    return work.name.rsplit("-", 1)[1]
+
+
+def _make_folder(parent: Path, prefix: str, twin: Path | None = None) -> Path:
+    """A new folder with a unique name; its mode is what the umask allows (not 0700). With
+    ``twin`` (a new folder), the old folder of the same swap, named with its token."""
     for _ in range(100):
-        path = _fresh(parent, prefix)
+        path = _fresh(parent, prefix, None if twin is None else _token(twin))
         try:
             os.mkdir(path)
         except FileExistsError:
+            if twin is not None:
+                raise
             continue
         return path
     raise FileExistsError(errno.EEXIST, "no free temporary name", os.fspath(parent))
+
+
+def _alive(pid: int) -> bool:
+    """Whether process ``pid`` may be running (signal 0 asks without sending anything). Only
+    a pid that certainly does not exist is dead: no permission to ask means alive."""
+    if pid <= 0 or os.name != "posix":  # elsewhere os.kill would terminate it: never ask
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (OSError, OverflowError):  # EPERM: it exists, as another user's; no such pid
+        return True
+    return True
+
+
+def clear_stale(folder: Path) -> list[str]:
+    """Remove from ``folder`` the temporaries of runs that died (``kill -9`` while writing).
+
+    A temporary is removed only if all of this holds: its name is one this module gives
+    (``.spacerobot-new-`` or ``-old-``, then pid, machine and token), it was made on this
+    machine by a process that no longer exists, it is a real folder (not a link) owned by this
+    user, and it is not one half of a swap cut between its two renames (a new folder that
+    still holds entries, beside the old folder of the same token: together they hold the
+    results, and both are left). Nothing else is touched; errors are ignored.
+
+    Returns
+    -------
+    list of str
+        The names removed.
+    """
+    try:
+        with os.scandir(folder) as it:
+            found = {e.name: e for e in it if _OWNED.match(e.name)}
+    except OSError:
+        return []
+    owners = {name: _OWNED.match(name).groups()[1:] for name in found}  # type: ignore[union-attr]
+    held = {  # the (pid, host, token) of swaps cut between their renames: kept whole
+        owner for name, owner in owners.items()
+        if name.startswith(_NEW) and not _is_empty_folder(folder / name)
+        and _OLD + "-".join(owner) in found
+    }  # fmt: skip
+    removed = []
+    for name, entry in found.items():
+        pid, host, _ = owners[name]
+        if host != _host_tag() or owners[name] in held or _alive(int(pid)) or not _ours(entry):
+            continue
+        shutil.rmtree(entry.path, ignore_errors=True)
+        removed.append(name)
+    return removed
+
+
+def _ours(entry: os.DirEntry[str]) -> bool:
+    try:
+        info = entry.stat(follow_symlinks=False)
+    except OSError:
+        return False
+    return stat.S_ISDIR(info.st_mode) and info.st_uid == os.getuid()
+
+
+def _is_empty_folder(path: Path) -> bool:
+    try:
+        with os.scandir(path) as it:
+            return next(it, None) is None
+    except OSError:
+        return False
 
 
 def _remove(path: Path) -> None:

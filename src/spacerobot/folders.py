@@ -19,6 +19,10 @@ the link's target (the link stays); folders are created with the permissions the
 marker, and writes the marker when it creates the folder. A folder of an earlier version (a
 store, no marker) may be resumed: the store's own checks decide, and :func:`adopt` marks it.
 
+Each temporary folder is named after the process that made it (pid and machine): a run killed
+while it writes (``kill -9``) leaves its temporary behind, and the next run into that parent,
+or into that folder, removes it once that process is gone.
+
 Failures of the file system (a full disk, a name too long, an unwritable parent) are one line,
 :class:`~spacerobot.config.InputError`, with the old results intact.
 """
@@ -48,6 +52,7 @@ from spacerobot._fsops import (
     _unmake,
     _walk,
     _writable,
+    clear_stale,
 )
 
 __all__ = [
@@ -167,6 +172,7 @@ def check_target(out: str | Path, *, command: str, force: bool = False) -> Path:
         One line naming ``--out`` and the fix.
     """
     target = _target(out)
+    _clear_stale(target)
     if not force:
         reason = _reason(out, target, command)
         if reason is not None:
@@ -174,6 +180,14 @@ def check_target(out: str | Path, *, command: str, force: bool = False) -> Path:
                 f"--out: {out} {reason}; pass --force to replace it, or choose another folder"
             )
     return target
+
+
+def _clear_stale(target: Path) -> None:
+    """Remove the temporaries that runs killed while writing left beside ``target`` or inside
+    it (see :func:`spacerobot._fsops.clear_stale`: only dead runs' own folders)."""
+    for folder in (target.parent, target):
+        if folder.is_dir():
+            clear_stale(folder)
 
 
 def _target(out: str | Path) -> Path:
