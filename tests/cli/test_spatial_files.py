@@ -365,3 +365,14 @@ def test_a_desired_attitude_that_is_no_rotation_is_one_line(
         line = assert_bad_input(cli(command, path), file=path, field="desired_attitude",
                                 folder=tmp_path, keep=[path.name])  # fmt: skip
         assert "not a rotation" in line
+
+
+def test_a_urdf_declaring_xml_version_0_0_validates_with_a_note(tmp_path, cli) -> None:
+    """minitaur's ``<?xml version="0.0" ?>`` (issue 19): validate accepts the file and the
+    loader's report line says the version was read as 1.0."""
+    urdf = Path(__file__).parents[1] / "spatial" / "urdfs" / "quadruped_version_0_0.urdf"
+    path = tmp_path / "quadruped.toml"
+    path.write_text(f'kind = "spatial"\nt_final = 0.1\n[robot]\nurdf = "{urdf}"\n')
+    run = cli("validate", path)
+    assert run.rc == 0 and "valid (scenario: spatial quadruped_version_0_0" in run.out, run
+    assert "read the XML declaration's version '0.0' as 1.0" in run.out

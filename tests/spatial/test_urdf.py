@@ -516,3 +516,45 @@ def test_lock_joints_merge_the_subtree(tmp_path) -> None:
     c, s = np.cos(0.5), np.sin(0.5)
     assert np.allclose(T[:3, :3], [[c, -s, 0], [s, c, 0], [0, 0, 1]])
     assert np.allclose(T[:3, 3], [0, 0, 0.4])
+
+
+@pytest.mark.parametrize(
+    ("declaration", "note"),
+    [
+        ('<?xml version="0.0"?>', "version '0.0' as 1.0"),
+        ("<?xml version='2.0' encoding='UTF-8' ?>", "version '2.0' as 1.0"),
+        ('\ufeff<?xml version = "0.9"?>', "version '0.9' as 1.0"),
+        ('<?xml version="1.0"?>', None),
+        ('<?xml version="1.1"?>', None),
+        ("", None),
+    ],
+    ids=["0.0", "2.0", "bom-spaces", "1.0", "1.1", "none"],
+)
+def test_an_xml_version_libxml2_does_not_know_is_read_as_1_0(tmp_path, declaration, note) -> None:
+    """Any version of digits (minitaur's "0.0") is read as XML 1.0, with a note in the report;
+    1.0, 1.1 and no declaration are read as they are, with no note."""
+    path = tmp_path / "v.urdf"
+    path.write_text(f'{declaration}\n<robot name="v">{"".join(GOOD)}</robot>', encoding="utf-8")
+    robot = sp.load_urdf(path)
+    summary = robot.load_report.summary()  # type: ignore[union-attr]
+    if note is None:
+        assert "XML declaration" not in summary, summary
+    else:
+        assert f"read the XML declaration's {note}" in summary, summary
+    assert robot.n_joints == 2
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        '<?xml version="one"?><robot name="v"/>',
+        '<!-- a comment first --><?xml version="0.0"?><robot name="v"/>',
+        '<?xml version="0.0"?><robot name="v">',
+    ],
+    ids=["not-digits", "not-at-the-start", "truncated"],
+)
+def test_other_declarations_and_broken_files_stay_errors(tmp_path, text) -> None:
+    path = tmp_path / "bad.urdf"
+    path.write_text(text, encoding="utf-8")
+    with pytest.raises(ValueError, match=r"^urdf: .* is not well-formed XML: line 1"):
+        sp.load_urdf(path)

@@ -44,6 +44,7 @@ N_STATES = 3
 ARM = str(URDFS / "arm_on_world.urdf")
 MOBILE = str(URDFS / "mobile_manipulator.urdf")
 GRIPPER = str(URDFS / "gripper_mimic.urdf")
+QUADRUPED = str(URDFS / "quadruped_version_0_0.urdf")
 GRIPPER_MIMIC = {  # as written in gripper_mimic.urdf: follower -> (master, multiplier, offset)
     "left_inner_finger_joint": ("finger_joint", -1.0, 0.1),
     "right_outer_knuckle_joint": ("finger_joint", -1.0, 0.0),
@@ -225,6 +226,17 @@ def test_base_footprint_mobile_manipulator_matches_pinocchio() -> None:
     assert {"continuous", "prismatic", "revolute"} == set(robot.joint_types)
     assert robot.load_report is not None and "imu_link, laser" in robot.load_report.summary()
     compare_with_pinocchio(robot, pin_model(MOBILE), seed=3)
+
+
+def test_an_xml_declaration_of_version_0_0_loads_as_pinocchio_reads_it() -> None:
+    """minitaur's ``<?xml version="0.0" ?>`` (issue 19): libxml2 refuses the version, Pinocchio
+    reads the file; the loader reads it as XML 1.0 and says so in its report."""
+    robot = sp.load_urdf(QUADRUPED)
+    assert robot.n_joints == 8 and robot.body_names[0] == "base_chassis_link"
+    report = robot.load_report
+    assert report is not None
+    assert "read the XML declaration's version '0.0' as 1.0" in report.summary()
+    compare_with_pinocchio(robot, pin_model(QUADRUPED), seed=4)
 
 
 def test_base_link_option_moves_the_base_frame() -> None:

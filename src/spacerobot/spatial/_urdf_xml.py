@@ -1,7 +1,8 @@
 """Strict, safe reading of the URDF elements the dynamics needs (links, joints, inertials).
 
 The XML is parsed by lxml without recovery (a malformed or truncated file is an error naming
-its line, never a smaller robot), without entity expansion, DTD loading or network access
+its line, never a smaller robot; an XML declaration of a version libxml2 does not know, such as
+minitaur's ``"0.0"``, is read as 1.0 with a note, as Pinocchio's parser reads it), without entity expansion, DTD loading or network access
 (XXE and billion laughs cannot happen: a document with a DOCTYPE is refused), and with
 libxml2's nesting-depth limit. Numbers must be plain decimal literals and finite. Everything
 else in the file (visuals, collisions, limits, dynamics, transmissions, materials, gazebo
@@ -16,6 +17,7 @@ from __future__ import annotations
 
 import collections
 import dataclasses
+import io
 import os
 import re
 from typing import Any
@@ -83,18 +85,38 @@ class Joint:
 
 @dataclasses.dataclass(frozen=True)
 class Document:
-    """The parsed file: robot name, links (file order), joints (file order), ignored counts."""
+    """The parsed file: robot name, links (file order), joints (file order), ignored counts,
+    and notes on what was read otherwise than written (the loader's report shows them)."""
 
     name: str
     links: dict[str, Link]
     joints: list[Joint]
     ignored: dict[str, int]
+    notes: tuple[str, ...] = ()
 
 
 # --------------------------------------------------------------------------- XML
 
 
-def _xml_root(path: str) -> Any:
+#: An XML declaration at the very start (after a UTF-8 byte order mark), and its version.
+_DECLARATION = re.compile(rb"\A(?:\xef\xbb\xbf)?<\?xml\s+version\s*=\s*(['\"])([0-9]+\.[0-9]+)\1")
+
+
+def _declared_version(data: bytes) -> tuple[bytes, str | None]:
+    """The file with a version libxml2 does not know (XML has ``1.x`` only; minitaur's URDF
+    declares ``"0.0"``) read as ``1.0``, as TinyXML (Pinocchio's parser) reads any; and the
+    note saying so (None where the file is read as it is)."""
+    found = _DECLARATION.match(data)
+    if found is None or re.fullmatch(rb"1\.[0-9]+", found.group(2)):
+        return data, None
+    version = found.group(2).decode("ascii")
+    start, end = found.span(2)
+    note = f"read the XML declaration's version {version!a} as 1.0"
+    return data[:start] + b"1.0" + data[end:], note
+
+
+def _xml_root(path: str) -> tuple[Any, str | None]:
+    """The root element of the file, and a note on its XML declaration (or None)."""
     from lxml import etree
 
     size = os.path.getsize(path)
@@ -113,7 +135,9 @@ def _xml_root(path: str) -> Any:
         remove_pis=True,
     )
     try:
-        tree = etree.parse(path, parser)
+        with open(path, "rb") as stream:
+            data, note = _declared_version(stream.read(MAX_BYTES + 1))
+        tree = etree.parse(io.BytesIO(data), parser)
     except etree.XMLSyntaxError as exc:
         line, column = exc.position if exc.position else ("?", "?")
         msg = re.sub(r", line \d+, column \d+$", "", str(exc.msg))
@@ -126,7 +150,7 @@ def _xml_root(path: str) -> Any:
         raise fail(
             f"{shown(path)} has a DOCTYPE (DTD, entities), which a URDF does not use; remove it"
         )
-    return tree.getroot()
+    return tree.getroot(), note
 
 
 def _where(elem: Any) -> str:
@@ -268,7 +292,7 @@ def _count_ignored(elem: Any, counts: collections.Counter[str]) -> None:
 
 def read(path: str) -> Document:
     """Parse a URDF file strictly; raises ``ValueError("urdf: ...")`` naming the line."""
-    root = _xml_root(path)
+    root, note = _xml_root(path)
     if root.tag != "robot":
         raise fail(
             f"{shown(path)} line {root.sourceline}: the root element is <{root.tag}>, not <robot>"
@@ -304,4 +328,5 @@ def read(path: str) -> Document:
                     ignored[f"<{child.tag}>"] += 1
         else:
             ignored[f"<{tag}>"] += 1
-    return Document(str(root.get("name", "")), links, joints, dict(ignored))
+    notes = () if note is None else (note,)
+    return Document(str(root.get("name", "")), links, joints, dict(ignored), notes)

@@ -104,6 +104,9 @@ class LoadReport:
     ignored : tuple of str
         What was read but has no effect (zero-mass ``<inertial>`` blocks, visuals, collisions,
         limits, ...), one phrase each.
+    notes : tuple of str
+        What was read otherwise than written, one phrase each (an XML version read as 1.0,
+        inertias projected by ``inertia_fix``).
     """
 
     source: str
@@ -111,6 +114,7 @@ class LoadReport:
     locked: tuple[tuple[str, float], ...] = ()
     mimic: tuple[tuple[str, str, float, float, str], ...] = ()
     ignored: tuple[str, ...] = ()
+    notes: tuple[str, ...] = ()
 
     def summary(self) -> str:
         """One line for a log or the CLI (counts, and the first few locked joints)."""
@@ -124,6 +128,7 @@ class LoadReport:
                 parts.append(f"{count} mimic joint(s) {phrase}")
         if self.ignored:
             parts.append("ignored " + "; ".join(self.ignored))
+        parts.extend(self.notes)
         return f"{self.source}: " + "; ".join(parts)
 
 

@@ -84,6 +84,7 @@ class _Notes:
     locked: list[tuple[str, float]] = dataclasses.field(default_factory=list)
     mimic: list[tuple[str, str, float, float, str]] = dataclasses.field(default_factory=list)
     zero_inertials: list[str] = dataclasses.field(default_factory=list)
+    fixed: list[str] = dataclasses.field(default_factory=list)  # inertias projected (inertia_fix)
 
 
 # --------------------------------------------------------------------------- structure
@@ -476,6 +477,7 @@ def _report(
         locked=tuple(notes.locked),
         mimic=tuple(notes.mimic),
         ignored=tuple(ignored),
+        notes=(*doc.notes, *notes.fixed),
     )
 
 
