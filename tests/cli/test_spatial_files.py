@@ -376,3 +376,26 @@ def test_a_urdf_declaring_xml_version_0_0_validates_with_a_note(tmp_path, cli) -
     run = cli("validate", path)
     assert run.rc == 0 and "valid (scenario: spatial quadruped_version_0_0" in run.out, run
     assert "read the XML declaration's version '0.0' as 1.0" in run.out
+
+
+def test_inertia_fix_in_a_scenario_file(tmp_path, cli, assert_bad_input) -> None:
+    """A URDF with an inertia that is not positive semi-definite is refused with the option
+    named; ``inertia_fix = "nearest_psd"`` in ``[robot]`` loads it and the report says so."""
+    text = Path(sr.model_path("satellite_7dof")).read_text()
+    start = text.index("<inertia ", text.index('<link name="link3"'))
+    end = text.index("/>", start) + 2
+    bad = '<inertia ixx="0.1" ixy="0.3" ixz="0" iyy="0.1" iyz="0" izz="0.05"/>'
+    (tmp_path / "bad.urdf").write_text(text[:start] + bad + text[end:])
+    path = tmp_path / "bad.toml"
+    path.write_text('kind = "spatial"\nt_final = 0.1\n[robot]\nurdf = "bad.urdf"\n')
+    line = assert_bad_input(cli("validate", path), file=path, field="robot.urdf",
+                            folder=tmp_path, keep=["bad.urdf", "bad.toml"])  # fmt: skip
+    assert 'inertia_fix="nearest_psd"' in line
+    path.write_text(path.read_text() + 'inertia_fix = "nearest_psd"\n')
+    run = cli("validate", path)
+    assert run.rc == 0, run
+    assert "projected the inertia of link 'link3' to the nearest positive semi-definite" in run.out
+    planar = tmp_path / "planar.toml"
+    planar.write_text('[robot]\ninertia_fix = "nearest_psd"\n')
+    assert_bad_input(cli("validate", planar), file=planar, field="robot.inertia_fix",
+                     folder=tmp_path, keep=["bad.urdf", "bad.toml", "planar.toml"])  # fmt: skip

@@ -558,3 +558,61 @@ def test_other_declarations_and_broken_files_stay_errors(tmp_path, text) -> None
     path.write_text(text, encoding="utf-8")
     with pytest.raises(ValueError, match=r"^urdf: .* is not well-formed XML: line 1"):
         sp.load_urdf(path)
+
+
+# ------------------------------------------------------- inertia_fix = "nearest_psd" (issue 19)
+
+INDEFINITE = 'ixx="1" iyy="0.45" izz="0.45" ixy="0" ixz="0" iyz="0.55"'  # eigenvalues -0.1, 1, 1
+LOPSIDED = 'ixx="0.3" iyy="0.1" izz="-0.02" ixy="0" ixz="0.01" iyz="0"'  # clipped: 0.3 > 0.1 + 0
+
+
+def _nearest_psd_by_polar(B: np.ndarray) -> np.ndarray:
+    """Higham (1988): the nearest PSD matrix to a symmetric B in the Frobenius norm is
+    (B + H) / 2, H = (B^T B)^(1/2) the symmetric polar factor (no eigenvalues clipped)."""
+    from scipy.linalg import sqrtm
+
+    return np.real((B + sqrtm(B.T @ B)) / 2)
+
+
+def _inertia_matrix(attrs: str) -> np.ndarray:
+    v = dict(re.findall(r'(\w+)="([^"]+)"', attrs))
+    f = {k: float(x) for k, x in v.items()}
+    return np.array([[f["ixx"], f["ixy"], f["ixz"]], [f["ixy"], f["iyy"], f["iyz"]],
+                     [f["ixz"], f["iyz"], f["izz"]]])  # fmt: skip
+
+
+@pytest.mark.parametrize("attrs", [INDEFINITE, LOPSIDED], ids=["indefinite", "lopsided"])
+def test_nearest_psd_projects_a_non_psd_inertia(tmp_path, attrs) -> None:
+    """The inertia refused by default is, with inertia_fix="nearest_psd", the nearest positive
+    semi-definite matrix (Frobenius), checked against Higham's polar formula to 1e-12, and the
+    report says which link was projected and by how much."""
+    parts = (link("base", inertial(100.0)), link("a", inertial(1.0, "0 0 0", attrs)),
+             link("b"), joint("j1", "base", "a"), joint("j2", "a", "b"))  # fmt: skip
+    path = write(tmp_path, *parts)
+    with pytest.raises(ValueError, match=r'not positive semi-definite .*inertia_fix="nearest_psd"'):
+        sp.load_urdf(path)
+    robot = sp.load_urdf(path, inertia_fix="nearest_psd")
+    expected = _nearest_psd_by_polar(_inertia_matrix(attrs))
+    got = robot.inertias[robot.body_names.index("a")]
+    assert np.abs(got - expected).max() <= 1e-12
+    assert np.linalg.eigvalsh(got).min() >= -1e-15
+    summary = robot.load_report.summary()  # type: ignore[union-attr]
+    least = np.linalg.eigvalsh(_inertia_matrix(attrs)).min()
+    assert (
+        f"projected the inertia of link 'a' to the nearest positive semi-definite one (eigenvalue {least:.3g} kg m^2 clipped to 0"
+        in summary
+    )
+    triangle = "its principal moments break the triangle inequality"
+    assert (triangle in summary) == (attrs == LOPSIDED), summary
+
+
+def test_nearest_psd_leaves_psd_inertias_and_says_nothing(tmp_path) -> None:
+    path = write(tmp_path, *GOOD)
+    plain, fixed = sp.load_urdf(path), sp.load_urdf(path, inertia_fix="nearest_psd")
+    assert np.array_equal(plain.inertias, fixed.inertias)
+    assert fixed.load_report.summary() == plain.load_report.summary()  # type: ignore[union-attr]
+
+
+def test_inertia_fix_takes_nearest_psd_only(tmp_path) -> None:
+    with pytest.raises(ValueError, match="inertia_fix: expected None or 'nearest_psd', got 'clip'"):
+        sp.load_urdf(write(tmp_path, *GOOD), inertia_fix="clip")  # type: ignore[arg-type]

@@ -239,6 +239,38 @@ def test_an_xml_declaration_of_version_0_0_loads_as_pinocchio_reads_it() -> None
     compare_with_pinocchio(robot, pin_model(QUADRUPED), seed=4)
 
 
+def test_an_inertia_projected_by_inertia_fix_is_the_one_pinocchio_reads_written_in(
+    tmp_path: Path,
+) -> None:
+    """The mobile manipulator with one link's inertia made indefinite, loaded with
+    inertia_fix="nearest_psd", is Pinocchio's model of the file with the projected inertia
+    written in its place (so the projection acts in the link's <inertial> frame)."""
+    text = Path(MOBILE).read_text()
+    start = text.index("<inertia ", text.index('<link name="upperarm_link"'))
+    end = text.index("/>", start) + 2
+    bad = '<inertia ixx="0.02" ixy="0.05" ixz="0.0" iyy="0.03" iyz="0.0" izz="0.01"/>'
+    B = np.array([[0.02, 0.05, 0.0], [0.05, 0.03, 0.0], [0.0, 0.0, 0.01]])
+    w, V = np.linalg.eigh(B)
+    assert w.min() < 0
+    P = V @ np.diag(np.maximum(w, 0.0)) @ V.T
+    names = {
+        "ixx": (0, 0),
+        "ixy": (0, 1),
+        "ixz": (0, 2),
+        "iyy": (1, 1),
+        "iyz": (1, 2),
+        "izz": (2, 2),
+    }
+    fixed = (
+        "<inertia " + " ".join(f'{k}="{float(P[i, j])!r}"' for k, (i, j) in names.items()) + "/>"
+    )
+    (tmp_path / "bad.urdf").write_text(text[:start] + bad + text[end:])
+    (tmp_path / "fixed.urdf").write_text(text[:start] + fixed + text[end:])
+    robot = sp.load_urdf(tmp_path / "bad.urdf", inertia_fix="nearest_psd")
+    assert "projected the inertia of link 'upperarm_link'" in robot.load_report.summary()  # type: ignore[union-attr]
+    compare_with_pinocchio(robot, pin_model(str(tmp_path / "fixed.urdf")), seed=5)
+
+
 def test_base_link_option_moves_the_base_frame() -> None:
     """base_link="base_link" makes that link the base frame: q[0:7] is its pose. With P the
     root-to-base_link placement (R, p), Pinocchio's velocity is v_pin = A v (A = [[R, [p] R],

@@ -287,7 +287,7 @@ def _planar(spec: S.ScenarioFile) -> Scenario:
             f'robot.preset: {shown(r.preset)} is a spatial robot; set kind = "spatial"'
         )
     _refuse("planar", {f"robot.{k}": getattr(r, k) for k in ("urdf", *S.URDF_OPTIONS)},
-            {f"robot.{k}": None for k in ("urdf", "base_link", "tool", "lock_joints")}
+            {f"robot.{k}": None for k in ("urdf", "base_link", "tool", "lock_joints", "inertia_fix")}
             | {"robot.mimic": "independent"})  # fmt: skip
     _refuse("planar", {f"true_robot.{k}": getattr(tr, k)
                        for k in ("mass_factors", "inertia_factors", "masses", "inertias")}, {})  # fmt: skip
@@ -456,6 +456,8 @@ def _urdf_options(r: Any) -> dict[str, Any]:
         options["lock_joints"] = dict(r.lock_joints)
     if r.mimic != "independent":
         options["mimic"] = r.mimic
+    if r.inertia_fix is not None:
+        options["inertia_fix"] = r.inertia_fix
     return options
 
 

@@ -91,6 +91,12 @@ class RobotSpec(_Model):
         "Pinocchio does), "
         "follow their master, or are locked.",
     )
+    inertia_fix: Literal["nearest_psd"] | None = Field(
+        None,
+        description="Spatial (a URDF or a preset): an inertia that is not positive "
+        "semi-definite is refused (default); 'nearest_psd' projects it to the nearest one "
+        "(negative eigenvalues clipped to 0), with a line in the loader's report.",
+    )
     base_mass: Mass | None = Field(None, description="Planar: m0, base mass, kg (Table 1: 40).")
     base_inertia: Mass | None = Field(
         None, description="Planar: I0, base inertia about its CoM, kg m^2 (Table 1: 6.667)."
@@ -116,7 +122,7 @@ class RobotSpec(_Model):
 
 
 PLANAR_NUMBERS = ("base_mass", "base_inertia", "b0", "link_masses", "link_inertias", "a", "b")
-URDF_OPTIONS = ("base_link", "tool", "lock_joints", "mimic")
+URDF_OPTIONS = ("base_link", "tool", "lock_joints", "mimic", "inertia_fix")
 
 
 class TrueRobotSpec(_Model):

@@ -4,7 +4,8 @@ The XML is parsed by lxml without recovery (a malformed or truncated file is an 
 its line, never a smaller robot; an XML declaration of a version libxml2 does not know, such as
 minitaur's ``"0.0"``, is read as 1.0 with a note, as Pinocchio's parser reads it), without entity expansion, DTD loading or network access
 (XXE and billion laughs cannot happen: a document with a DOCTYPE is refused), and with
-libxml2's nesting-depth limit. Numbers must be plain decimal literals and finite. Everything
+libxml2's nesting-depth limit. Numbers must be plain decimal literals and finite; an inertia must
+be positive semi-definite, unless ``inertia_fix="nearest_psd"`` projects it. Everything
 else in the file (visuals, collisions, limits, dynamics, transmissions, materials, gazebo
 tags) is counted, not interpreted.
 
@@ -207,7 +208,34 @@ def _origin(elem: Any) -> Array:
 # --------------------------------------------------------------------------- elements
 
 
-def _inertial(elem: Any, link: str) -> Inertial | None:
+#: The ways :func:`read` treats an inertia that is not positive semi-definite.
+INERTIA_FIXES = ("nearest_psd",)
+
+
+def nearest_psd(inertia: Array) -> tuple[Array, str]:
+    """The positive semi-definite matrix nearest to a symmetric one in the Frobenius norm,
+    by clipping its negative eigenvalues to zero (Higham 1988), and a phrase for the report.
+
+    The triangle inequality of the principal moments (each at most the sum of the other two,
+    as for every real mass distribution) is not enforced: no inertia the loader reads is held
+    to it (nor does Pinocchio check it), and clipping can break it (moments 0.3, 0.1, -0.02
+    become 0.3, 0.1, 0); the phrase says so where the result breaks it.
+    """
+    w, V = np.linalg.eigh(inertia)
+    clipped = np.maximum(w, 0.0)
+    fixed = (V * clipped) @ V.T
+    fixed = 0.5 * (fixed + fixed.T)
+    a, b, c = np.sort(clipped)
+    scale = max(float(c), 1e-300)
+    phrase = f"eigenvalue {float(w.min()):.3g} kg m^2 clipped to 0"
+    if c > a + b + 1e-12 * scale:
+        phrase += "; its principal moments break the triangle inequality, as no real body's do"
+    return fixed, phrase
+
+
+def _inertial(
+    elem: Any, link: str, fix: str | None = None, notes: list[str] | None = None
+) -> Inertial | None:
     inertial = _one(elem, "inertial", f"link {shown(link)}")
     if inertial is None:
         return None
@@ -232,10 +260,18 @@ def _inertial(elem: Any, link: str) -> Inertial | None:
     scale = max(1.0, float(np.abs(inertia).max()))
     least = float(np.linalg.eigvalsh(inertia).min())
     if least < -1e-12 * scale:
-        raise fail(
-            f"{_where(inertia_el)}: link {shown(link)} has an inertia that is not positive "
-            f"semi-definite (an eigenvalue of {least:.3g} kg m^2)"
-        )
+        if fix is None:
+            raise fail(
+                f"{_where(inertia_el)}: link {shown(link)} has an inertia that is not positive "
+                f"semi-definite (an eigenvalue of {least:.3g} kg m^2); correct it, or load with "
+                'inertia_fix="nearest_psd" to project it'
+            )
+        inertia, phrase = nearest_psd(inertia)
+        if notes is not None:
+            notes.append(
+                f"projected the inertia of link {shown(link)} to the nearest positive "
+                f"semi-definite one ({phrase})"
+            )
     return Inertial(mass, _origin(_one(inertial, "origin", owner)), inertia)
 
 
@@ -290,9 +326,15 @@ def _count_ignored(elem: Any, counts: collections.Counter[str]) -> None:
             counts[f"<{child.tag}>"] += 1
 
 
-def read(path: str) -> Document:
-    """Parse a URDF file strictly; raises ``ValueError("urdf: ...")`` naming the line."""
+def read(path: str, inertia_fix: str | None = None) -> Document:
+    """Parse a URDF file strictly; raises ``ValueError("urdf: ...")`` naming the line.
+
+    ``inertia_fix="nearest_psd"`` projects an inertia that is not positive semi-definite
+    (:func:`nearest_psd`) instead of refusing it, with a note per link."""
+    if inertia_fix is not None and inertia_fix not in INERTIA_FIXES:
+        raise ValueError(f"inertia_fix: expected None or 'nearest_psd', got {shown(inertia_fix)}")
     root, note = _xml_root(path)
+    fixed: list[str] = []
     if root.tag != "robot":
         raise fail(
             f"{shown(path)} line {root.sourceline}: the root element is <{root.tag}>, not <robot>"
@@ -314,7 +356,8 @@ def read(path: str) -> Document:
                 raise fail(f"{_where(elem)}: two links are named {shown(name)}")
             if len(links) >= MAX_LINKS:
                 raise fail(f"more than {MAX_LINKS:,} links; not supported")
-            links[name] = Link(name, int(elem.sourceline or 0), _inertial(elem, name))
+            inertial = _inertial(elem, name, inertia_fix, fixed)
+            links[name] = Link(name, int(elem.sourceline or 0), inertial)
             _count_ignored(elem, ignored)
         elif tag == "joint":
             joints.append(_joint(elem))
@@ -328,5 +371,5 @@ def read(path: str) -> Document:
                     ignored[f"<{child.tag}>"] += 1
         else:
             ignored[f"<{tag}>"] += 1
-    notes = () if note is None else (note,)
+    notes = (*(() if note is None else (note,)), *fixed)
     return Document(str(root.get("name", "")), links, joints, dict(ignored), notes)

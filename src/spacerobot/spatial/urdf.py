@@ -26,7 +26,7 @@ materials and gazebo tags are ignored (and counted in the report). Every robot f
 :func:`load_urdf` carries a :class:`~spacerobot.spatial.LoadReport` (``robot.load_report``).
 
 Refused, with one line naming the link or joint: malformed XML, a DOCTYPE, a negative mass or
-an inertia that is not positive semi-definite, a mass matrix that is singular (checked at the
+an inertia that is not positive semi-definite (unless ``inertia_fix="nearest_psd"`` projects it), a mass matrix that is singular (checked at the
 neutral and at a random configuration: a moving body that carries no mass or inertia), nothing
 that moves, cycles, several roots, unknown joint types.
 
@@ -58,6 +58,7 @@ __all__ = ["MIMIC_MODES", "load_urdf", "model_path", "satellite_7dof", "satellit
 
 Array = NDArray[np.float64]
 MimicMode = Literal["independent", "follow", "lock"]
+InertiaFix = Literal["nearest_psd"]
 MIMIC_MODES = ("independent", "follow", "lock")
 """The ways :func:`load_urdf` treats URDF mimic joints."""
 _MOVING = ("revolute", "continuous", "prismatic")
@@ -84,7 +85,6 @@ class _Notes:
     locked: list[tuple[str, float]] = dataclasses.field(default_factory=list)
     mimic: list[tuple[str, str, float, float, str]] = dataclasses.field(default_factory=list)
     zero_inertials: list[str] = dataclasses.field(default_factory=list)
-    fixed: list[str] = dataclasses.field(default_factory=list)  # inertias projected (inertia_fix)
 
 
 # --------------------------------------------------------------------------- structure
@@ -477,7 +477,7 @@ def _report(
         locked=tuple(notes.locked),
         mimic=tuple(notes.mimic),
         ignored=tuple(ignored),
-        notes=(*doc.notes, *notes.fixed),
+        notes=doc.notes,
     )
 
 
@@ -504,6 +504,7 @@ def load_urdf(
     end_effectors: Sequence[str] | None = None,
     lock_joints: Mapping[str, float] | None = None,
     mimic: MimicMode = "independent",
+    inertia_fix: InertiaFix | None = None,
 ) -> SpatialRobot:
     """Load a URDF kinematic tree, as shipped, as a free-floating spatial robot.
 
@@ -527,6 +528,13 @@ def load_urdf(
         How mimic joints load: as ordinary joints (default, as Pinocchio's default parser),
         following their master (``q = multiplier * q_master + offset``, one coordinate fewer
         each), or locked at their position for the master's zero (or locked) position.
+    inertia_fix : {"nearest_psd"}, optional
+        An inertia that is not positive semi-definite is refused (default); ``"nearest_psd"``
+        projects it to the nearest positive semi-definite matrix instead (its negative
+        eigenvalues clipped to zero, in the link's ``<inertial>`` frame), with a line in the
+        report per link, so a robot shipped so (some Tiago and Romeo files) runs knowingly.
+        The triangle inequality of the principal moments is not enforced (nor is it for any
+        inertia, as in Pinocchio); the report says where a projected inertia breaks it.
 
     Returns
     -------
@@ -544,14 +552,14 @@ def load_urdf(
         several roots, a joint naming a missing link, an unknown or unsupported joint type
         (``planar``, ``floating`` inside the tree), a zero axis or no moving joint;
         ``path: ...``, ``base_link: ...``, ``tool: ...``, ``end_effectors: ...``,
-        ``lock_joints: ...`` and ``mimic: ...`` for bad options.
+        ``lock_joints: ...``, ``mimic: ...`` and ``inertia_fix: ...`` for bad options.
     """
     if mimic not in MIMIC_MODES:
         raise ValueError(f"mimic: expected one of {', '.join(MIMIC_MODES)}, got {shown(mimic)}")
     path = os.fspath(path)
     if not os.path.isfile(path):
         raise ValueError(f"path: no URDF file at {shown(path)}")
-    doc = _x.read(path)
+    doc = _x.read(path, inertia_fix)
     root, base, children = _tree(doc)
     _check_base_link(base_link, doc)
     notes = _Notes()
