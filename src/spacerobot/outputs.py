@@ -17,11 +17,12 @@ import numpy as np
 
 if TYPE_CHECKING:
     import pandas as pd
+    from matplotlib.figure import Figure
 
     from spacerobot.config.schema import ScenarioFile
     from spacerobot.simulation.result import SimulationResult
 
-__all__ = ["schema_text", "timeseries_frame", "write_run"]
+__all__ = ["overview_figure", "schema_text", "timeseries_frame", "write_run"]
 
 _SKIP = ("theta", "W1", "W2")
 
@@ -90,13 +91,26 @@ def _plots(folder: Path, result: SimulationResult) -> None:
 
     from spacerobot.animation import write_animation
 
-    spatial = result.scenario.kind == "spatial"
-    fig = plt.figure(figsize=(8, 6), constrained_layout=True)
-    (_overview_spatial if spatial else _overview_planar)(fig, result)
+    fig = overview_figure(result)
     fig.savefig(folder / "overview.png", dpi=120)
     plt.close(fig)
     if result.data["t"].size >= 2:
         write_animation(folder / "animation.gif", result)
+
+
+def overview_figure(result: SimulationResult) -> Figure:
+    """The overview of a run in four panels, as ``overview.png`` shows it: the trajectory
+    (desired and actual), |z1| on a log axis, the joint torques (a legend names the joints)
+    and, planar, the network weights' norms or, spatial, the base's attitude change.
+
+    Made with pyplot in its current backend (so a notebook shows it); close it when done.
+    """
+    import matplotlib.pyplot as plt
+
+    spatial = result.scenario.kind == "spatial"
+    fig = plt.figure(figsize=(8, 6), constrained_layout=True)
+    (_overview_spatial if spatial else _overview_planar)(fig, result)
+    return fig
 
 
 def _error_and_torques(fig: Any, result: SimulationResult, pos: int) -> None:
@@ -106,8 +120,22 @@ def _error_and_torques(fig: Any, result: SimulationResult, pos: int) -> None:
     ax.semilogy(t, np.linalg.norm(d["z1"][:, :pos], axis=1) + 1e-16)
     ax.set(xlabel="t (s)", ylabel="|z1| (m)", title="position error")
     ax = fig.add_subplot(2, 2, 3)
-    ax.plot(t, d["tau"])
+    n = d["tau"].shape[1]
+    if n > 10:  # past the 10 colours of the default cycle, each joint its own of 20
+        import matplotlib as mpl
+
+        ax.set_prop_cycle(color=mpl.colormaps["tab20"].colors[:n])
+    ax.plot(t, d["tau"], label=_joint_labels(result))
     ax.set(xlabel="t (s)", ylabel="tau (N m)", title="joint torques")
+    ax.legend(fontsize="x-small" if n > 4 else "small", ncols=1 + (n - 1) // 5)
+
+
+def _joint_labels(result: SimulationResult) -> list[str]:
+    """The joints' names: a spatial robot's from its URDF, a planar robot's by number."""
+    robot = result.scenario.robot
+    if result.scenario.kind == "spatial":
+        return list(robot.coordinate_names)
+    return [f"joint {j + 1}" for j in range(robot.n_joints)]
 
 
 def _overview_planar(fig: Any, result: SimulationResult) -> None:

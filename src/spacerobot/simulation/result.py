@@ -14,13 +14,17 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Mapping
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from spacerobot.analysis.metrics import METRIC_KEYS, tracking_metrics
 from spacerobot.simulation.scenario import Scenario
+
+if TYPE_CHECKING:
+    import pandas as pd
+    from matplotlib.figure import Figure
 
 __all__ = ["GAMMA_KEYS", "SPATIAL_KEYS", "SimulationResult", "metric_names", "run_metrics"]
 
@@ -125,6 +129,33 @@ class SimulationResult:
     def ok(self) -> bool:
         """Whether the run finished with status "success"."""
         return self.status == "success"
+
+    def to_dataframe(self) -> pd.DataFrame:
+        """The logged series as a table, the columns of ``timeseries.parquet``.
+
+        Returns
+        -------
+        pandas.DataFrame
+            One row per logged time, one column per signal component (``t``, ``q_0``,
+            ``z1_0``, ``tau_1``, ...); the basis Theta and the weight matrices are left out.
+        """
+        from spacerobot.outputs import timeseries_frame  # pandas, on first use
+
+        return timeseries_frame(self)
+
+    def plot(self) -> Figure:
+        """The overview figure of the run, as ``overview.png`` (``simulate --plot``) shows it.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            Four panels: the trajectory, |z1|, the joint torques (named in a legend) and the
+            weights' norms (planar) or the base's attitude change (spatial). Made with pyplot;
+            close it (``matplotlib.pyplot.close(fig)``) when done.
+        """
+        from spacerobot.outputs import overview_figure  # matplotlib, on first use
+
+        return overview_figure(self)
 
 
 def run_metrics(scenario: Scenario, data: Mapping[str, Array], status: str) -> dict[str, Any]:
