@@ -358,6 +358,7 @@ def _simulate(args: argparse.Namespace) -> int:
 
     result = simulate(scenario)
     plot = args.plot or spec.outputs.plot
+    replaced = folders.replaced_by_writing(out)
     folders.write_results(
         out,
         lambda folder: write_run(folder, result, spec, plot=plot),
@@ -365,6 +366,7 @@ def _simulate(args: argparse.Namespace) -> int:
         run=scenario.name,
         force=args.force,
     )
+    _say_replaced("simulate", replaced, out)
     m = result.metrics
     rms, tau = m.get("rms_z1_5_10"), m.get("max_abs_tau")
     rms_text = "n/a" if rms is None else f"{1e3 * rms:.3f} mm"
@@ -374,13 +376,30 @@ def _simulate(args: argparse.Namespace) -> int:
     return EXIT_OK if result.ok else EXIT_RUN_FAILED
 
 
+def _say_replaced(command: str, replaced: str | None, out: str) -> None:
+    """One line on stderr naming what a run replaced in its --out (nothing: no line)."""
+    if replaced is not None:
+        echo(f"spacerobot {command}: replaced {replaced} in {out}", err=True)
+
+
+def _replaced_afresh(args: argparse.Namespace, out: str) -> str | None:
+    """What ``study``/``tune --force`` (without --resume) replaces in --out."""
+    if not args.force or args.resume:
+        return None
+    from spacerobot import folders
+
+    return folders.replaced_by_writing(out)
+
+
 def _reproduce(args: argparse.Namespace) -> int:
     from spacerobot import folders
 
     folders.check_target(args.out, command="reproduce", force=args.force)  # before the runs
+    replaced = folders.replaced_by_writing(args.out)
     from spacerobot.reproduce import run
 
     run(args.out, quick=args.quick, progress=not args.no_progress, force=args.force)
+    _say_replaced("reproduce", replaced, args.out)
     echo(f"spacerobot reproduce: wrote {args.out}/report.html and {args.out}/summary.json")
     return EXIT_OK
 
@@ -427,8 +446,10 @@ def _study(args: argparse.Namespace) -> int:
     _check_workers(args.workers)
     spec, _ = load_study(args.study)
     out = args.out if args.out else os.path.join("results", _safe_name(spec.name))
+    replaced = _replaced_afresh(args, out)
     frame = run_study(args.study, out, workers=args.workers, scheduler=args.scheduler,
                       resume=args.resume, progress=not args.no_progress, force=args.force)  # fmt: skip
+    _say_replaced("study", replaced, out)
     failed = int((frame["status"] != "success").sum()) if len(frame) else 0
     echo(f"{spec.name}: {len(frame)} runs, {failed} not successful -> {out}/results.parquet")
     return EXIT_OK
@@ -440,8 +461,10 @@ def _tune(args: argparse.Namespace) -> int:
     _check_workers(args.workers)
     spec, _ = load_tune(args.tune)
     out = args.out if args.out else os.path.join("results", _safe_name(spec.name))
+    replaced = _replaced_afresh(args, out)
     best = run_tune(args.tune, out, workers=args.workers, scheduler=args.scheduler,
                     resume=args.resume, progress=not args.no_progress, force=args.force)  # fmt: skip
+    _say_replaced("tune", replaced, out)
     if not best["feasible"]:
         echo(f"{spec.name}: no feasible gains found -> {out}/best.json")
         return EXIT_RUN_FAILED

@@ -62,6 +62,7 @@ __all__ = [
     "check_target",
     "open_workspace",
     "read_marker",
+    "replaced_by_writing",
     "write_results",
 ]
 
@@ -282,6 +283,30 @@ def _not_ours(target: Path, command: str, ignore: str = "") -> str | None:
     if extra is not None:
         return f"holds files spacerobot did not write there ({shown(extra)})"
     return None
+
+
+def replaced_by_writing(out: str | Path) -> str | None:
+    """What a write into ``out`` replaces, as a phrase for one line (None: nothing there).
+
+    Call it after :func:`check_target` (which clears the temporaries of dead runs) and before
+    the write: ``"the results of 'spacerobot simulate' ('C1', written 2025-01-01T00:00:00+00:00)"``
+    for a marked folder, ``"3 entries spacerobot did not write"`` for another (``--force``).
+    """
+    target = Path(os.path.realpath(os.path.abspath(os.fspath(out))))
+    try:
+        if not target.is_dir() or _is_empty(target):
+            return None
+        marker = read_marker(target)
+        if marker is None:
+            with os.scandir(target) as it:
+                count = sum(1 for _ in it)
+            return f"{count} entr{'y' if count == 1 else 'ies'} spacerobot did not write"
+    except OSError:
+        return None
+    return (
+        f"the results of 'spacerobot {marker.command}' ({shown(marker.run)}, written "
+        f"{marker.created})"
+    )
 
 
 def _is_empty(folder: Path, ignore: str = "") -> bool:

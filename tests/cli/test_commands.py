@@ -219,6 +219,33 @@ def test_simulate_replaces_its_own_earlier_results(tmp_path, scenario_file, cli)
     assert _names(tmp_path) == ["out", path.name]
 
 
+def test_a_rerun_into_the_same_folder_says_what_it_replaced(tmp_path, scenario_file, cli):
+    """Issue 19: the first run into --out says nothing on stderr; a rerun says, in one line,
+    which earlier results it replaced (command, run and time from the folder's marker); a
+    --force over a user's files says how many entries it replaced."""
+    path = scenario_file("name = 'c1'\nt_final = 0.1\n")
+    out = tmp_path / "out"
+    first = cli("simulate", path, "--out", out)
+    assert first.rc == 0 and first.err == "", first
+    created = json.loads((out / ".spacerobot").read_text())["created"]
+    again = cli("simulate", path, "--out", out)
+    assert again.rc == 0 and len(again.out.splitlines()) == 1, again
+    assert again.err == (
+        f"spacerobot simulate: replaced the results of 'spacerobot simulate' ('c1', written "
+        f"{created}) in {out}\n"
+    )
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "notes.txt").write_text("x")
+    (mine / "data").mkdir()
+    forced = cli("simulate", path, "--out", mine, "--force")
+    assert forced.rc == 0, forced
+    assert (
+        forced.err
+        == f"spacerobot simulate: replaced 2 entries spacerobot did not write in {mine}\n"
+    )
+
+
 def test_failed_write_leaves_nothing_behind(tmp_path, scenario_file, cli, monkeypatch):
     """Outputs go to a temporary folder and are moved into place only when complete."""
     import spacerobot.outputs
@@ -316,3 +343,17 @@ def test_summary_metrics_are_json(tmp_path, scenario_file, cli):
     assert not any(
         isinstance(v, float) and not math.isfinite(v) for v in json.loads(text)["metrics"].values()
     )
+
+
+def test_schema_says_dt_is_the_integrator_s_step(cli):
+    """Issue 19: a user set dt = 0.01 to emulate a 100 Hz controller. The schema says that dt
+    is the integrator's step and that the controller runs continuously (at every stage),
+    naming the [sampling] table where the schema has one."""
+    run = cli("schema")
+    assert run.rc == 0
+    (line,) = [ln.lower() for ln in run.out.splitlines() if ln.startswith("dt = ")]
+    assert "the integrator's step" in line and "continuously" in line, line
+    if "[sampling]" in run.out:
+        assert "a sampled controller is set by [sampling]" in line, line
+    else:
+        assert "continuously, at every integrator stage" in line, line

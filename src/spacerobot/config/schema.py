@@ -498,7 +498,11 @@ class ScenarioFile(_Model):
     t_final: PositiveFloat | None = Field(
         None, description="Duration, s (default: planar 20, the spec's; spatial 10)."
     )
-    dt: PositiveFloat = Field(1e-3, description="RK4 step, s (spec: 1e-3).")
+    dt: PositiveFloat = Field(
+        1e-3,
+        description="The integrator's step (RK4), s (spec: 1e-3). It is no controller rate: "
+        "the controller runs continuously, at every integrator stage, whatever dt is.",
+    )
     integrator: Literal["rk4"] = Field(
         "rk4",
         description="Fixed-step classic Runge-Kutta, the controller evaluated at every stage.",

@@ -107,7 +107,8 @@ class Scenario:
     t_final : float
         Duration, s (spec: 20).
     dt : float
-        RK4 step, s (spec: 1e-3).
+        The integrator's (RK4) step, s (spec: 1e-3); the controller runs continuously, at
+        every integrator stage, whatever dt is.
     log_every : int
         Log every this many steps (spec: 10).
     torque_limit : float or None
