@@ -124,7 +124,7 @@ def _error_and_torques(fig: Any, result: SimulationResult, pos: int) -> None:
     if n > 10:  # past the 10 colours of the default cycle, each joint its own of 20
         import matplotlib as mpl
 
-        ax.set_prop_cycle(color=mpl.colormaps["tab20"].colors[:n])
+        ax.set_prop_cycle(color=mpl.colormaps["tab20"](np.arange(n)))
     ax.plot(t, d["tau"], label=_joint_labels(result))
     ax.set(xlabel="t (s)", ylabel="tau (N m)", title="joint torques")
     ax.legend(fontsize="x-small" if n > 4 else "small", ncols=1 + (n - 1) // 5)

@@ -329,7 +329,7 @@ def _planar_reference(ref: Any, robot: PlanarRobot, q0: tuple[float, ...] | None
         centre = paper.centre if ref.centre in (None, "paper") else ref.centre
         phase = paper.phase if ref.phase is None or ref.phase == "paper" else float(ref.phase)
         return Circle(
-            centre=centre,  # type: ignore[arg-type]
+            centre=centre,
             radius=1.0 if ref.radius is None else ref.radius,
             omega=2 * math.pi / 10 if ref.omega is None else ref.omega,
             phase=phase,
