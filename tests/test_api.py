@@ -204,7 +204,6 @@ def test_the_two_arm_preset_runs_the_pose_task_from_its_pose_home():
     assert sr.simulate(pose).status == "success"
 
 
-@pytest.mark.xfail(strict=True, reason="simulation/runner.py: owned by the engine-contract change")
 def test_a_tuple_passed_to_simulate_is_named_in_a_short_message():
     pair = (sr.paper_scenario("C1", t_final=0.1), "x" * 10_000)
     with pytest.raises(ValueError) as info:

@@ -105,6 +105,9 @@ def test_readme_quickstart_runs(tmp_path, monkeypatch):
     readme = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
     blocks = re.findall(r"```python\n(.*?)```", readme, flags=re.S)
     assert blocks, "the README has no Python quickstart"
+    import shutil
+
+    shutil.copytree(EXAMPLES, tmp_path / "examples")  # it runs in a clone, beside examples/
     monkeypatch.chdir(tmp_path)
     for code in blocks:
         exec(compile(code, "README.md", "exec"), {})

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from spacerobot._errors import shown
+from spacerobot._errors import shown  # the one helper that shows a value (also as check.shown)
 
 Array = NDArray[np.float64]
 
