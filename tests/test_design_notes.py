@@ -4,7 +4,8 @@
 
 Citations are read from the comments and string literals of every module (:mod:`tokenize`),
 so code such as ``_common(spec, 20.0, 10.0)`` is no citation. The pattern also reads the
-wording the citations may be rewritten to ("design notes section X", "design.md section X").
+wording the citations may be rewritten to ("design notes section X", "design.md section X",
+"Design notes (``docs/design.md``), section X").
 """
 
 from __future__ import annotations
@@ -22,8 +23,8 @@ NOTES = ROOT / "docs" / "design.md"
 
 _NUMBER = r"\d+(?:\.\d+)?"
 CITATION = re.compile(
-    r"\b(?:design\s+)?(?:spec(?:ification)?|design(?:\.md)?(?:\s+notes)?)(?:'s)?,?\s*"
-    r"(?:sections?\s*|§\s*)?"
+    r"\b(?:design\s+)?(?:spec(?:ification)?|design(?:\.md)?(?:\s+notes)?)(?:'s)?"
+    r"(?:\s*\([^()]{0,40}\))?,?\s*(?:sections?\s*|§\s*)?"
     rf"(?P<numbers>{_NUMBER}(?:\s*(?:,|and|to|-|–)\s*{_NUMBER})*)"
     rf"(?:,?\s*\(?\s*items?\s+(?P<items>\d+(?:\s*(?:,|and)\s*\d+)*))?",
     re.IGNORECASE,
@@ -106,6 +107,7 @@ def test_the_pattern_reads_the_forms_the_code_uses() -> None:
         "Spec 2.7: 'paper'": {"2.7"},
         "design notes section 5.3": {"5.3"},
         "docs/design.md section 6.4": {"6.4"},
+        "Design notes (``docs/design.md``), section 2.9 (sampled-data control)": {"2.9"},
         "spec decision, section 3": set(),
         "_common(spec, 20.0, 10.0)": {"20.0", "10.0"},  # why only literals and comments count
     }  # fmt: skip
