@@ -12,6 +12,8 @@ import sys
 from collections.abc import Callable, Mapping
 from typing import Any
 
+from spacerobot._errors import shown
+
 __all__ = ["lazy"]
 
 
@@ -21,7 +23,7 @@ def lazy(package: str, exports: Mapping[str, str]) -> Callable[[str], Any]:
     def __getattr__(name: str) -> Any:
         module = exports.get(name)
         if module is None:
-            raise AttributeError(f"module {package!r} has no attribute {name!r}")
+            raise AttributeError(f"module {shown(package)} has no attribute {shown(name)}")
         path, _, attribute = module.partition(":")
         found = importlib.import_module(path)
         # a submodule exported under its own name is the module itself

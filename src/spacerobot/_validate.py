@@ -1,8 +1,10 @@
-"""Private helpers that the time-function modules share: argument checks and time vectors.
+"""Private helpers of the public dataclasses: argument checks and time vectors.
 
 :mod:`spacerobot.references` and :mod:`spacerobot.disturbances` are frozen dataclasses of
 numbers, evaluated on a vector of times; these functions check their fields (each message
-names the field) and their times, and hand results back in the caller's shape.
+names the field) and their times, and hand results back in the caller's shape. The
+controllers, the scenario and the robots check their numbers here too: :func:`number` (and
+:func:`integer`) is the one place that decides what a number is, any real number but a boolean.
 """
 
 from __future__ import annotations
@@ -10,10 +12,13 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Callable
+from numbers import Integral, Real
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+from spacerobot._errors import shown  # the one helper that shows a value (also as check.shown)
 
 Array = NDArray[np.float64]
 
@@ -33,35 +38,53 @@ def result(out: Array, scalar: bool) -> Array:
     return out[0] if scalar else out
 
 
-#: The most characters of a value that an error message shows.
-SHOWN_CHARACTERS = 200
-
-
-def shown(value: Any, limit: int = SHOWN_CHARACTERS) -> str:
-    """``repr(value)`` for an error message, cut to ``limit`` characters (with "...")."""
-    text = repr(value)
-    return text if len(text) <= limit else text[: limit - 3] + "..."
-
-
 def set_field(obj: object, field: str, value: Any) -> None:
     """Set a field of a frozen dataclass (from ``__post_init__`` or ``__init__``)."""
     object.__setattr__(obj, field, value)
 
 
-def number(field: str, value: Any, *, refuse_nan: bool = False) -> float:
-    """``float(value)``; with ``refuse_nan``, a NaN is refused as 'must not be NaN'.
+def _scalar(value: Any) -> Any:
+    """A 0-d numpy array as its scalar (``np.array(3.0)`` is the number 3.0); else ``value``."""
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        return value[()]
+    return value
 
-    A boolean is not a number (``True`` is refused, not read as 1.0), nor is None.
+
+def is_real(value: Any) -> bool:
+    """Whether ``value`` is a real number: any :class:`numbers.Real` (Python's int and float,
+    numpy's integers and floats, fractions) or a 0-d array of one, but not a boolean."""
+    value = _scalar(value)
+    return isinstance(value, Real) and not isinstance(value, bool | np.bool_)
+
+
+def number(field: str, value: Any, *, refuse_nan: bool = False) -> float:
+    """A real number as a float; with ``refuse_nan``, a NaN is refused as 'must not be NaN'.
+
+    Any real number is taken (:func:`is_real`: ``np.int64(3)``, ``np.float32(0.5)``,
+    ``Fraction(1, 3)``); a boolean is not a number (``True`` is refused, not read as 1.0), nor
+    is None or a string of digits. This is the one place that decides what a number is.
     """
-    if isinstance(value, bool | np.bool_) or value is None:
-        raise ValueError(f"{field}: expected a number, got {value!r}")
+    if not is_real(value):
+        raise ValueError(f"{field}: expected a number, got {shown(value)}")
     try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{field}: expected a number, got {value!r}") from None
+        x = float(_scalar(value))
+    except OverflowError:  # an int or fraction beyond the floats
+        raise ValueError(f"{field}: must be finite, got {shown(value)}") from None
     if refuse_nan and math.isnan(x):
         raise ValueError(f"{field}: must not be NaN")
     return x
+
+
+def integer(field: str, value: Any, *, minimum: int | None = None) -> int:
+    """An integer as an int: any :class:`numbers.Integral` (numpy's too) or a 0-d integer
+    array; a boolean, a float (``2.0``) and a string are refused, naming ``field``."""
+    value = _scalar(value)
+    if isinstance(value, bool | np.bool_) or not isinstance(value, Integral):
+        raise ValueError(f"{field}: expected an integer, got {shown(value)}")
+    i = int(value)
+    if minimum is not None and i < minimum:
+        raise ValueError(f"{field}: must be at least {minimum}, got {i}")
+    return i
 
 
 def finite(field: str, value: Any, *, refuse_nan: bool = False) -> float:
@@ -86,22 +109,47 @@ def numbers(field: str, value: Any, count: int) -> tuple[float, ...]:
     try:
         items = list(value)
     except TypeError:
-        raise ValueError(f"{field}: expected {words} numbers, got {value!r}") from None
+        raise ValueError(f"{field}: expected {words} numbers, got {shown(value)}") from None
     if len(items) != count:
         raise ValueError(f"{field}: expected {words} numbers, got {len(items)}")
     return tuple(finite(field, v) for v in items)
 
 
 def index(field: str, value: Any) -> int:
-    """A non-negative integer (a boolean or a float such as 1.5 is refused), naming ``field``."""
-    if isinstance(value, bool | np.bool_) or not isinstance(value, int | np.integer):
-        if isinstance(value, float) and value.is_integer():
-            value = int(value)
-        else:
-            raise ValueError(f"{field}: expected a non-negative integer, got {value!r}")
+    """A non-negative integer, naming ``field``: an integer of any type (:func:`integer`), or
+    a float of whole value (``1.0``; ``1.5`` and booleans are refused)."""
+    value = _scalar(value)
+    if isinstance(value, float | np.floating) and value.is_integer():
+        value = int(value)
+    if isinstance(value, bool | np.bool_) or not isinstance(value, Integral):
+        raise ValueError(f"{field}: expected a non-negative integer, got {shown(value)}")
     if value < 0:
-        raise ValueError(f"{field}: expected a non-negative integer, got {value!r}")
+        raise ValueError(f"{field}: expected a non-negative integer, got {shown(value)}")
     return int(value)
+
+
+#: How far R R^T of a rotation may be from the identity (entry by entry): 7 digits written.
+ROTATION_TOLERANCE = 1e-6
+
+
+def rotation(field: str, R: tuple[float, ...]) -> None:
+    """Refuse 9 numbers (row-major) that are no rotation: rows not orthonormal to
+    :data:`ROTATION_TOLERANCE`, or a reflection (det -1); messages name ``field``."""
+    rows = (R[0:3], R[3:6], R[6:9])
+    worst = max(
+        abs(sum(a * b for a, b in zip(rows[i], rows[j], strict=True)) - (i == j))
+        for i in range(3)
+        for j in range(3)
+    )
+    if not worst <= ROTATION_TOLERANCE:
+        raise ValueError(
+            f"{field}: not a rotation: its rows are not orthonormal (R R^T differs from I by "
+            f"{worst:.3g} > {ROTATION_TOLERANCE:g}); give a rotation matrix, row-major, to 7 "
+            "digits or more"
+        )
+    (a, b, c), (d, e, f), (g, h, i) = rows
+    if a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g) < 0:
+        raise ValueError(f"{field}: a reflection (det -1), not a rotation; flip one row's sign")
 
 
 def called(kind: str, fn: Callable[[float], ArrayLike], t: float, shape: tuple[int, ...]) -> Array:

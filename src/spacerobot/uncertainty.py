@@ -18,6 +18,7 @@ from typing import Any, TypeVar
 
 import numpy as np
 
+from spacerobot._validate import index, number, shown
 from spacerobot.engines import engine_for
 
 __all__ = ["UNCERTAINTY_PRESETS", "true_robot"]
@@ -70,10 +71,11 @@ def true_robot(
     """
     if preset not in UNCERTAINTY_PRESETS:
         raise ValueError(
-            f"uncertainty: unknown preset {preset!r}; choose one of {', '.join(UNCERTAINTY_PRESETS)}"
+            f"uncertainty: unknown preset {shown(preset)}; choose one of {', '.join(UNCERTAINTY_PRESETS)}"
         )
     if preset == "ideal":
         return robot
+    delta, seed = number("delta", delta, refuse_nan=True), index("seed", seed)
     if preset in ("random", "com_offset") and not 0.0 <= delta < 1.0:
         raise ValueError(f"delta: must lie in [0, 1), got {delta}")
     kind = engine_for(robot).KIND

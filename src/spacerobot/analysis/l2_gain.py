@@ -36,6 +36,8 @@ from typing import Any, TypeVar
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from spacerobot._errors import shown
+
 __all__ = ["EmpiricalGain", "GainSample", "Response", "empirical_l2_gain", "l2_norm"]
 
 Array = NDArray[np.float64]
@@ -141,7 +143,7 @@ def _sample(label: str, r: Response, z0: Array | None) -> GainSample:
     if z0 is not None:
         if z0.shape != z.shape:
             raise ValueError(
-                f"z: the response to {label!r} has shape {z.shape}, the zero disturbance's "
+                f"z: the response to {shown(label)} has shape {z.shape}, the zero disturbance's "
                 f"{z0.shape}; incremental gains need the same time grid"
             )
         z = z - z0

@@ -71,18 +71,31 @@ class RobotSpec(_Model):
         None, description="Spatial: a URDF file (path relative to this file); not with preset."
     )
     base_link: str | None = Field(
-        None, description="Spatial URDF: the free-floating base link (default: the root)."
+        None,
+        description="Spatial (a URDF or a preset): the free-floating base link (default: the "
+        "root).",
     )
     tool: str | None = Field(
-        None, description="Spatial URDF: the tool frame (default: the first leaf link)."
+        None,
+        description="Spatial (a URDF or a preset): the tool frame, tracked (default: the "
+        "preset's tool, or the leaf behind the most joints).",
     )
     lock_joints: dict[str, FiniteFloat] | None = Field(
-        None, description="Spatial URDF: joints fixed at a value, {name = value} (rad or m)."
+        None,
+        description="Spatial (a URDF or a preset): joints fixed at a value, {name = value} "
+        "(rad or m); a preset's home and task joints keep the others.",
     )
     mimic: Literal["independent", "follow", "lock"] = Field(
         "independent",
-        description="Spatial URDF: mimic joints load as independent joints (as Pinocchio does), "
+        description="Spatial (a URDF or a preset): mimic joints load as independent joints (as "
+        "Pinocchio does), "
         "follow their master, or are locked.",
+    )
+    inertia_fix: Literal["nearest_psd"] | None = Field(
+        None,
+        description="Spatial (a URDF or a preset): an inertia that is not positive "
+        "semi-definite is refused (default); 'nearest_psd' projects it to the nearest one "
+        "(negative eigenvalues clipped to 0), with a line in the loader's report.",
     )
     base_mass: Mass | None = Field(None, description="Planar: m0, base mass, kg (Table 1: 40).")
     base_inertia: Mass | None = Field(
@@ -109,7 +122,7 @@ class RobotSpec(_Model):
 
 
 PLANAR_NUMBERS = ("base_mass", "base_inertia", "b0", "link_masses", "link_inertias", "a", "b")
-URDF_OPTIONS = ("base_link", "tool", "lock_joints", "mimic")
+URDF_OPTIONS = ("base_link", "tool", "lock_joints", "mimic", "inertia_fix")
 
 
 class TrueRobotSpec(_Model):
@@ -551,8 +564,9 @@ class ScenarioFile(_Model):
     )
     dt: PositiveFloat = Field(
         1e-3,
-        description="The integrator's RK4 step, s (spec: 1e-3); not the control rate: the "
-        "controller runs continuously (at every RK4 stage) unless [sampling] sets its period.",
+        description="The integrator's step (RK4), s (spec: 1e-3); not a controller rate: the "
+        "controller runs continuously (at every integrator stage); a sampled controller is set "
+        "by [sampling].",
     )
     integrator: Literal["rk4"] = Field(
         "rk4",

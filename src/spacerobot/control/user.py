@@ -311,7 +311,7 @@ def load_python_controller(
     if obj is None:
         found = [k for k, v in vars(module).items() if not k.startswith("_") and callable(v)]
         raise ValueError(
-            f"controller.object: {path.name} has no {name!r} (it defines "
+            f"controller.object: {path.name} has no {_validate.shown(name)} (it defines "
             f"{', '.join(found[:8]) or 'nothing callable'})"
         )
     kwargs = dict(params or {})
@@ -325,7 +325,9 @@ def load_python_controller(
     elif callable(obj):
         law = functools.partial(obj, **kwargs) if kwargs else obj
     else:
-        raise ValueError(f"controller.object: {name!r} in {path.name} is not a class or a function")
+        raise ValueError(
+            f"controller.object: {_validate.shown(name)} in {path.name} is not a class or a function"
+        )
     return PythonController(law, name=name, source=str(path.resolve()))
 
 

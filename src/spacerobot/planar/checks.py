@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from spacerobot._errors import shown
 from spacerobot.planar import layout
 from spacerobot.planar.model import PAPER_Q0
 
@@ -36,7 +37,7 @@ def check(scenario: Any) -> None:
     layout.check_controller(s.controller)
     if s.reference.dim != 2:
         raise ValueError(
-            f"reference: a planar robot needs a planar reference, got {s.reference.name!r}"
+            f"reference: a planar robot needs a planar reference, got {shown(s.reference.name)}"
         )
     for field in _SPATIAL_ONLY:
         if getattr(s, field) is not None:

@@ -1,9 +1,11 @@
 """Strict, safe reading of the URDF elements the dynamics needs (links, joints, inertials).
 
 The XML is parsed by lxml without recovery (a malformed or truncated file is an error naming
-its line, never a smaller robot), without entity expansion, DTD loading or network access
+its line, never a smaller robot; an XML declaration of a version libxml2 does not know, such as
+minitaur's ``"0.0"``, is read as 1.0 with a note, as Pinocchio's parser reads it), without entity expansion, DTD loading or network access
 (XXE and billion laughs cannot happen: a document with a DOCTYPE is refused), and with
-libxml2's nesting-depth limit. Numbers must be plain decimal literals and finite. Everything
+libxml2's nesting-depth limit. Numbers must be plain decimal literals and finite; an inertia must
+be positive semi-definite, unless ``inertia_fix="nearest_psd"`` projects it. Everything
 else in the file (visuals, collisions, limits, dynamics, transmissions, materials, gazebo
 tags) is counted, not interpreted.
 
@@ -16,12 +18,15 @@ from __future__ import annotations
 
 import collections
 import dataclasses
+import io
 import os
 import re
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+
+from spacerobot._errors import shown
 
 Array = NDArray[np.float64]
 
@@ -81,23 +86,45 @@ class Joint:
 
 @dataclasses.dataclass(frozen=True)
 class Document:
-    """The parsed file: robot name, links (file order), joints (file order), ignored counts."""
+    """The parsed file: robot name, links (file order), joints (file order), ignored counts,
+    and notes on what was read otherwise than written (the loader's report shows them)."""
 
     name: str
     links: dict[str, Link]
     joints: list[Joint]
     ignored: dict[str, int]
+    notes: tuple[str, ...] = ()
 
 
 # --------------------------------------------------------------------------- XML
 
 
-def _xml_root(path: str) -> Any:
+#: An XML declaration at the very start (after a UTF-8 byte order mark), and its version.
+_DECLARATION = re.compile(rb"\A(?:\xef\xbb\xbf)?<\?xml\s+version\s*=\s*(['\"])([0-9]+\.[0-9]+)\1")
+
+
+def _declared_version(data: bytes) -> tuple[bytes, str | None]:
+    """The file with a version libxml2 does not know (XML has ``1.x`` only; minitaur's URDF
+    declares ``"0.0"``) read as ``1.0``, as TinyXML (Pinocchio's parser) reads any; and the
+    note saying so (None where the file is read as it is)."""
+    found = _DECLARATION.match(data)
+    if found is None or re.fullmatch(rb"1\.[0-9]+", found.group(2)):
+        return data, None
+    version = found.group(2).decode("ascii")
+    start, end = found.span(2)
+    note = f"read the XML declaration's version {version!a} as 1.0"
+    return data[:start] + b"1.0" + data[end:], note
+
+
+def _xml_root(path: str) -> tuple[Any, str | None]:
+    """The root element of the file, and a note on its XML declaration (or None)."""
     from lxml import etree
 
     size = os.path.getsize(path)
     if size > MAX_BYTES:
-        raise fail(f"{path!r} is {size / 2**20:.0f} MB; at most {MAX_BYTES // 2**20} MB is read")
+        raise fail(
+            f"{shown(path)} is {size / 2**20:.0f} MB; at most {MAX_BYTES // 2**20} MB is read"
+        )
     parser = etree.XMLParser(
         recover=False,
         resolve_entities=False,
@@ -109,18 +136,22 @@ def _xml_root(path: str) -> Any:
         remove_pis=True,
     )
     try:
-        tree = etree.parse(path, parser)
+        with open(path, "rb") as stream:
+            data, note = _declared_version(stream.read(MAX_BYTES + 1))
+        tree = etree.parse(io.BytesIO(data), parser)
     except etree.XMLSyntaxError as exc:
         line, column = exc.position if exc.position else ("?", "?")
         msg = re.sub(r", line \d+, column \d+$", "", str(exc.msg))
         raise fail(
-            f"{path!r} is not well-formed XML: line {line}, column {column}: {msg}"
+            f"{shown(path)} is not well-formed XML: line {line}, column {column}: {msg}"
         ) from None
     except OSError as exc:
-        raise ValueError(f"path: cannot read {path!r} ({exc})") from None
+        raise ValueError(f"path: cannot read {shown(path)} ({exc})") from None
     if tree.docinfo.doctype:
-        raise fail(f"{path!r} has a DOCTYPE (DTD, entities), which a URDF does not use; remove it")
-    return tree.getroot()
+        raise fail(
+            f"{shown(path)} has a DOCTYPE (DTD, entities), which a URDF does not use; remove it"
+        )
+    return tree.getroot(), note
 
 
 def _where(elem: Any) -> str:
@@ -132,7 +163,7 @@ def _numbers(elem: Any, attr: str, count: int, default: str | None = None) -> tu
     raw = elem.get(attr, default)
     tag = elem.tag
     if raw is None:
-        raise fail(f"{_where(elem)}: <{tag}> needs the attribute {attr!r}")
+        raise fail(f"{_where(elem)}: <{tag}> needs the attribute {shown(attr)}")
     parts = raw.split()
     if len(parts) != count or not all(_NUMBER.fullmatch(p) for p in parts):
         raise fail(f'{_where(elem)}: <{tag} {attr}="{raw}"> needs {count} plain number(s)')
@@ -177,24 +208,51 @@ def _origin(elem: Any) -> Array:
 # --------------------------------------------------------------------------- elements
 
 
-def _inertial(elem: Any, link: str) -> Inertial | None:
-    inertial = _one(elem, "inertial", f"link {link!r}")
+#: The ways :func:`read` treats an inertia that is not positive semi-definite.
+INERTIA_FIXES = ("nearest_psd",)
+
+
+def nearest_psd(inertia: Array) -> tuple[Array, str]:
+    """The positive semi-definite matrix nearest to a symmetric one in the Frobenius norm,
+    by clipping its negative eigenvalues to zero (Higham 1988), and a phrase for the report.
+
+    The triangle inequality of the principal moments (each at most the sum of the other two,
+    as for every real mass distribution) is not enforced: no inertia the loader reads is held
+    to it (nor does Pinocchio check it), and clipping can break it (moments 0.3, 0.1, -0.02
+    become 0.3, 0.1, 0); the phrase says so where the result breaks it.
+    """
+    w, V = np.linalg.eigh(inertia)
+    clipped = np.maximum(w, 0.0)
+    fixed = (V * clipped) @ V.T
+    fixed = 0.5 * (fixed + fixed.T)
+    a, b, c = np.sort(clipped)
+    scale = max(float(c), 1e-300)
+    phrase = f"eigenvalue {float(w.min()):.3g} kg m^2 clipped to 0"
+    if c > a + b + 1e-12 * scale:
+        phrase += "; its principal moments break the triangle inequality, as no real body's do"
+    return fixed, phrase
+
+
+def _inertial(
+    elem: Any, link: str, fix: str | None = None, notes: list[str] | None = None
+) -> Inertial | None:
+    inertial = _one(elem, "inertial", f"link {shown(link)}")
     if inertial is None:
         return None
-    owner = f"link {link!r}"
+    owner = f"link {shown(link)}"
     mass_el = _one(inertial, "mass", owner)
     if mass_el is None:
-        raise fail(f"{_where(inertial)}: link {link!r} has an <inertial> without <mass>")
+        raise fail(f"{_where(inertial)}: link {shown(link)} has an <inertial> without <mass>")
     (mass,) = _numbers(mass_el, "value", 1)
     if mass < 0:
-        raise fail(f"{_where(mass_el)}: link {link!r} has mass {mass}; masses must be >= 0")
+        raise fail(f"{_where(mass_el)}: link {shown(link)} has mass {mass}; masses must be >= 0")
     inertia_el = _one(inertial, "inertia", owner)
     if inertia_el is None:
-        raise fail(f"{_where(inertial)}: link {link!r} has an <inertial> without <inertia>")
+        raise fail(f"{_where(inertial)}: link {shown(link)} has an <inertial> without <inertia>")
     missing = [a for a in _INERTIA if inertia_el.get(a) is None]
     if missing:
         raise fail(
-            f"{_where(inertia_el)}: link {link!r} <inertia> lacks {', '.join(missing)} "
+            f"{_where(inertia_el)}: link {shown(link)} <inertia> lacks {', '.join(missing)} "
             "(give all of ixx, ixy, ixz, iyy, iyz, izz)"
         )
     ixx, ixy, ixz, iyy, iyz, izz = (_numbers(inertia_el, a, 1)[0] for a in _INERTIA)
@@ -202,10 +260,18 @@ def _inertial(elem: Any, link: str) -> Inertial | None:
     scale = max(1.0, float(np.abs(inertia).max()))
     least = float(np.linalg.eigvalsh(inertia).min())
     if least < -1e-12 * scale:
-        raise fail(
-            f"{_where(inertia_el)}: link {link!r} has an inertia that is not positive "
-            f"semi-definite (an eigenvalue of {least:.3g} kg m^2)"
-        )
+        if fix is None:
+            raise fail(
+                f"{_where(inertia_el)}: link {shown(link)} has an inertia that is not positive "
+                f"semi-definite (an eigenvalue of {least:.3g} kg m^2); correct it, or load with "
+                'inertia_fix="nearest_psd" to project it'
+            )
+        inertia, phrase = nearest_psd(inertia)
+        if notes is not None:
+            notes.append(
+                f"projected the inertia of link {shown(link)} to the nearest positive "
+                f"semi-definite one ({phrase})"
+            )
     return Inertial(mass, _origin(_one(inertial, "origin", owner)), inertia)
 
 
@@ -217,19 +283,19 @@ def _name(elem: Any, what: str) -> str:
 
 
 def _link_ref(elem: Any, tag: str, joint: str) -> str:
-    ref = _one(elem, tag, f"joint {joint!r}")
+    ref = _one(elem, tag, f"joint {shown(joint)}")
     if ref is None or not ref.get("link"):
-        raise fail(f'{_where(elem)}: joint {joint!r} needs <{tag} link="..."/>')
+        raise fail(f'{_where(elem)}: joint {shown(joint)} needs <{tag} link="..."/>')
     return str(ref.get("link"))
 
 
 def _mimic(elem: Any, joint: str) -> Mimic | None:
-    mimic = _one(elem, "mimic", f"joint {joint!r}")
+    mimic = _one(elem, "mimic", f"joint {shown(joint)}")
     if mimic is None:
         return None
     master = mimic.get("joint")
     if not master:
-        raise fail(f'{_where(mimic)}: joint {joint!r} has a <mimic> without joint="..."')
+        raise fail(f'{_where(mimic)}: joint {shown(joint)} has a <mimic> without joint="..."')
     (mul,) = _numbers(mimic, "multiplier", 1, "1")
     (off,) = _numbers(mimic, "offset", 1, "0")
     return Mimic(str(master), mul, off)
@@ -239,8 +305,8 @@ def _joint(elem: Any) -> Joint:
     name = _name(elem, "joint")
     kind = elem.get("type")
     if not kind:
-        raise fail(f"{_where(elem)}: joint {name!r} has no type")
-    axis_el = _one(elem, "axis", f"joint {name!r}")
+        raise fail(f"{_where(elem)}: joint {shown(name)} has no type")
+    axis_el = _one(elem, "axis", f"joint {shown(name)}")
     axis = np.array(_numbers(axis_el, "xyz", 3, "1 0 0") if axis_el is not None else (1.0, 0, 0))
     return Joint(
         name=name,
@@ -248,7 +314,7 @@ def _joint(elem: Any) -> Joint:
         type=str(kind),
         parent=_link_ref(elem, "parent", name),
         child=_link_ref(elem, "child", name),
-        origin=_origin(_one(elem, "origin", f"joint {name!r}")),
+        origin=_origin(_one(elem, "origin", f"joint {shown(name)}")),
         axis=axis,
         mimic=_mimic(elem, name),
     )
@@ -260,12 +326,18 @@ def _count_ignored(elem: Any, counts: collections.Counter[str]) -> None:
             counts[f"<{child.tag}>"] += 1
 
 
-def read(path: str) -> Document:
-    """Parse a URDF file strictly; raises ``ValueError("urdf: ...")`` naming the line."""
-    root = _xml_root(path)
+def read(path: str, inertia_fix: str | None = None) -> Document:
+    """Parse a URDF file strictly; raises ``ValueError("urdf: ...")`` naming the line.
+
+    ``inertia_fix="nearest_psd"`` projects an inertia that is not positive semi-definite
+    (:func:`nearest_psd`) instead of refusing it, with a note per link."""
+    if inertia_fix is not None and inertia_fix not in INERTIA_FIXES:
+        raise ValueError(f"inertia_fix: expected None or 'nearest_psd', got {shown(inertia_fix)}")
+    root, note = _xml_root(path)
+    fixed: list[str] = []
     if root.tag != "robot":
         raise fail(
-            f"{path!r} line {root.sourceline}: the root element is <{root.tag}>, not <robot>"
+            f"{shown(path)} line {root.sourceline}: the root element is <{root.tag}>, not <robot>"
         )
     links: dict[str, Link] = {}
     joints: list[Joint] = []
@@ -281,10 +353,11 @@ def read(path: str) -> Document:
         if tag == "link":
             name = _name(elem, "link")
             if name in links:
-                raise fail(f"{_where(elem)}: two links are named {name!r}")
+                raise fail(f"{_where(elem)}: two links are named {shown(name)}")
             if len(links) >= MAX_LINKS:
                 raise fail(f"more than {MAX_LINKS:,} links; not supported")
-            links[name] = Link(name, int(elem.sourceline or 0), _inertial(elem, name))
+            inertial = _inertial(elem, name, inertia_fix, fixed)
+            links[name] = Link(name, int(elem.sourceline or 0), inertial)
             _count_ignored(elem, ignored)
         elif tag == "joint":
             joints.append(_joint(elem))
@@ -298,4 +371,5 @@ def read(path: str) -> Document:
                     ignored[f"<{child.tag}>"] += 1
         else:
             ignored[f"<{tag}>"] += 1
-    return Document(str(root.get("name", "")), links, joints, dict(ignored))
+    notes = (*(() if note is None else (note,)), *fixed)
+    return Document(str(root.get("name", "")), links, joints, dict(ignored), notes)
