@@ -28,14 +28,6 @@ NOT_ERRORS = {
     ("references.py", 'getattr(self.fn, "__qualname__", repr(self.fn))'),
 }
 
-#: Files of the engine contract that another change owns (issue 19's first part); each is
-#: expected to fail here until that change routes its messages through ``shown``.
-ELSEWHERE = {
-    "engines.py", "plant.py", "simulation/background.py", "simulation/runner.py",
-    "planar/plant.py", "spatial/build.py", "spatial/dynamics.py", "spatial/model.py",
-    "spatial/regularity.py",
-}  # fmt: skip
-
 
 def _reprs(path: Path) -> list[str]:
     """``line: text`` of each ``!r`` conversion and ``repr(...)`` call in a file."""
@@ -63,8 +55,7 @@ def _files() -> list[object]:
         rel = path.relative_to(SRC).as_posix()
         if rel == "_errors.py":
             continue
-        marks = [pytest.mark.xfail(strict=True, reason="owned by the engine-contract change")]
-        out.append(pytest.param(path, id=rel, marks=marks if rel in ELSEWHERE else ()))
+        out.append(pytest.param(path, id=rel))
     return out
 
 

@@ -57,6 +57,9 @@ def test_example_validates_and_runs(path, tmp_path, capsys):
         robot = raw.get("robot", {})
         if "urdf" in robot:  # the copy lives elsewhere: name the URDF by its absolute path
             robot["urdf"] = str((path.parent / robot["urdf"]).resolve())
+        controller = raw.get("controller", {})
+        if "file" in controller:  # and the controller's file too
+            controller["file"] = str((path.parent / controller["file"]).resolve())
         run = tmp_path / path.name
         run.write_text(tomli_w.dumps({**raw, "t_final": SHORT_T}), encoding="utf-8")
     argv = ["simulate", str(run), "--out", str(out)]

@@ -214,7 +214,7 @@ def engine(kind: str) -> Engine:
     """The engine of a kind (``"planar"`` or ``"spatial"``), imported on first use."""
     path = ENGINES.get(kind) if isinstance(kind, str) else None
     if path is None:
-        raise ValueError(f"kind: unknown {kind!r}; choose one of {', '.join(ENGINES)}")
+        raise ValueError(f"kind: unknown {shown(kind)}; choose one of {', '.join(ENGINES)}")
     out: Engine = importlib.import_module(path)
     return out
 

@@ -28,6 +28,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from spacerobot._errors import shown
 from spacerobot.engines import engine_for
 
 if TYPE_CHECKING:
@@ -58,15 +59,15 @@ def sample_steps(t_final: float, dt: float, log_every: int) -> NDArray[np.int64]
             and math.isfinite(value)
             and value > 0
         ):
-            raise ValueError(f"{name}: must be positive and finite, got {value!r}")
+            raise ValueError(f"{name}: must be positive and finite, got {shown(value)}")
     n_steps = round(t_final / dt)
     if n_steps < 1 or abs(n_steps * dt - t_final) > STEP_TOL * t_final:
         raise ValueError(
-            f"dt: t_final = {t_final!r} is not a whole number of steps of dt = {dt!r} "
+            f"dt: t_final = {shown(t_final)} is not a whole number of steps of dt = {shown(dt)} "
             f"(within {STEP_TOL:g} relative)"
         )
     if isinstance(log_every, bool) or not isinstance(log_every, int | np.integer) or log_every < 1:
-        raise ValueError(f"log_every: expected a positive integer, got {log_every!r}")
+        raise ValueError(f"log_every: expected a positive integer, got {shown(log_every)}")
     steps = np.arange(0, n_steps + 1, int(log_every), dtype=np.int64)
     return steps if steps[-1] == n_steps else np.append(steps, np.int64(n_steps))
 

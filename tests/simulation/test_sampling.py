@@ -353,3 +353,10 @@ def test_a_python_controller_on_a_spatial_robot(sat7) -> None:
 
     sr.simulate(replace(sat7, t_final=0.02, controller=sr.PythonController(law)))
     assert m_shapes[0] == ((14,), (13,), (3,), (3,))
+
+
+def test_a_sampling_is_varied_with_replace() -> None:
+    s = sr.Sampling(period=0.01, noise={"q": 1e-3}, quantization={"q": 1e-4}, seed=2)
+    t = dataclasses.replace(s, period=0.02)
+    assert t.period == 0.02 and t.noise == s.noise and t.quantization == s.quantization
+    assert dict(t.noise) == {"q": (1e-3,)} and hash(t) != hash(s)

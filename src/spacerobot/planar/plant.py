@@ -32,6 +32,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
+from spacerobot._errors import shown
 from spacerobot.planar import _kernels as _k
 from spacerobot.planar.dynamics import (
     center_of_mass,
@@ -279,7 +280,7 @@ def _options(options: dict[str, Any]) -> tuple[str, float, float]:
         )
     method = options.get("method", "rk4")
     if method not in _METHODS:
-        raise ValueError(f"method: expected one of {_METHODS}, got {method!r}")
+        raise ValueError(f"method: expected one of {_METHODS}, got {shown(method)}")
     return method, options.get("rtol", 1e-10), options.get("atol", 1e-12)
 
 

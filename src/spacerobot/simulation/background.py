@@ -27,6 +27,7 @@ import sys
 import time
 from collections.abc import Iterator, Sequence
 
+from spacerobot._errors import shown
 from spacerobot.engines import ENGINES
 
 __all__ = ["Background", "compile_kernels", "in_background"]
@@ -37,7 +38,7 @@ _PR_SET_PDEATHSIG = 1  # <linux/prctl.h>
 def compile_kernels(kind: str, families: Sequence[str]) -> None:
     """Compile (or load) the kernel families named of the engine of ``kind``."""
     if kind not in ENGINES:
-        raise ValueError(f"kind: unknown {kind!r}; choose one of {', '.join(ENGINES)}")
+        raise ValueError(f"kind: unknown {shown(kind)}; choose one of {', '.join(ENGINES)}")
     module = importlib.import_module(f"{ENGINES[kind]}.precompile")
     module.compile_kernels(families)
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
+from spacerobot import _validate
 from spacerobot._validate import shown
 from spacerobot.control.user import PythonController, describe
 from spacerobot.engines import Engine, engine_for
@@ -106,11 +107,8 @@ def simulate_batch(
     -------
     list of SimulationResult
     """
-    for name, value in (("chunk", chunk), ("threads", threads)):
-        if value is not None and (
-            isinstance(value, bool) or not isinstance(value, int) or value < 1
-        ):
-            raise ValueError(f"{name}: expected a positive integer, got {value!r}")
+    chunk = None if chunk is None else _validate.integer("chunk", chunk, minimum=1)
+    threads = None if threads is None else _validate.integer("threads", threads, minimum=1)
     items = list(scenarios)
     results: list[SimulationResult | None] = [None] * len(items)
     groups: dict[tuple[Any, ...], list[int]] = {}

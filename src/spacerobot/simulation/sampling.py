@@ -63,6 +63,8 @@ def _channel_values(field: str, given: Any) -> tuple[tuple[str, tuple[float, ...
     value finite and non-negative (a scalar is a 1-tuple, broadcast later)."""
     if given is None:
         return ()
+    if isinstance(given, tuple) and all(isinstance(p, tuple) and len(p) == 2 for p in given):
+        given = dict(given)  # the stored form (dataclasses.replace passes it back)
     if not isinstance(given, Mapping):
         raise ValueError(
             f"sampling.{field}: expected a table of channels ({', '.join(CHANNELS)}) to values, "

@@ -11,6 +11,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from spacerobot._errors import shown
 from spacerobot.planar.model import PlanarRobot
 from spacerobot.spatial.model import SpatialRobot
 
@@ -162,7 +163,7 @@ def random_spatial_robot(
     """
     n = int(n_joints)
     if n < 1:
-        raise ValueError(f"n_joints: expected a positive integer, got {n_joints!r}")
+        raise ValueError(f"n_joints: expected a positive integer, got {shown(n_joints)}")
     par = _random_preorder_parents(rng, n) if parents is None else list(parents)
     types = [
         "prismatic" if rng.uniform() < prismatic else str(rng.choice(["revolute", "continuous"]))

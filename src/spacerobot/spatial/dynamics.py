@@ -40,6 +40,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from spacerobot._arrays import as_states
 from spacerobot._arrays import out as _out
+from spacerobot._errors import shown
 from spacerobot.spatial import _kernels as _k
 from spacerobot.spatial.model import SpatialRobot, full_coupling, tree_states
 
@@ -311,7 +312,7 @@ def end_effector_jacobian(
         Rows ``[linear (3); angular (3)]``.
     """
     if reference not in _REFERENCES:
-        raise ValueError(f"reference: expected one of {tuple(_REFERENCES)}, got {reference!r}")
+        raise ValueError(f"reference: expected one of {tuple(_REFERENCES)}, got {shown(reference)}")
     Q, single = _states(robot, q)
     tree, geom, frames = robot.packed
     QT = _tree_q(robot, Q)

@@ -49,6 +49,7 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import NDArray
 
+from spacerobot._errors import shown
 from spacerobot.spatial import _packing as _k
 from spacerobot.spatial.coupling import coupling as coupling_of
 from spacerobot.spatial.coupling import full_coupling, tree_states
@@ -331,7 +332,7 @@ class SpatialRobot:
         name = self.end_effectors[0] if frame is None else frame
         index: dict[str, int] = self._frame_index  # type: ignore[attr-defined]
         if not isinstance(name, str) or name not in index:
-            raise ValueError(f"frame: no frame named {name!r}; frames: {', '.join(index)}")
+            raise ValueError(f"frame: no frame named {shown(name)}; frames: {', '.join(index)}")
         return index[name]
 
     def neutral_configuration(self) -> Array:
@@ -348,7 +349,9 @@ def _float_array(field: str, value: Any, shape: tuple[int, ...]) -> Array:
     try:
         arr = np.array(value, dtype=np.float64)
     except (TypeError, ValueError):
-        raise ValueError(f"{field}: expected numbers of shape {shape}, got {value!r}") from None
+        raise ValueError(
+            f"{field}: expected numbers of shape {shape}, got {shown(value)}"
+        ) from None
     if arr.shape != shape:
         raise ValueError(f"{field}: expected shape {shape}, got {arr.shape}")
     if not np.isfinite(arr).all():
@@ -367,7 +370,7 @@ def _normalise_fields(robot: SpatialRobot) -> None:
     for field in ("parents", "frame_bodies"):
         values = getattr(robot, field)
         if not all(isinstance(p, int | np.integer) and not isinstance(p, bool) for p in values):
-            raise ValueError(f"{field}: expected integers, got {values!r}")
+            raise ValueError(f"{field}: expected integers, got {shown(values)}")
         set_(field, tuple(int(p) for p in values))
     shapes = {
         "joint_axes": (n, 3),
@@ -383,7 +386,9 @@ def _normalise_fields(robot: SpatialRobot) -> None:
     norms = np.linalg.norm(axes, axis=1) if n else np.zeros(0)
     for j, nrm in enumerate(norms):
         if nrm < 1e-12:
-            raise ValueError(f"joint_axes[{j}]: the axis of joint {robot.joint_names[j]!r} is zero")
+            raise ValueError(
+                f"joint_axes[{j}]: the axis of joint {shown(robot.joint_names[j])} is zero"
+            )
     if n:
         set_("joint_axes", _float_array("joint_axes", axes / norms[:, None], (n, 3)))
     if not robot.end_effectors:
@@ -401,7 +406,7 @@ def _normalise_mimic(mimic: Any) -> tuple[tuple[str, str, float, float], ...]:
             values = (float(multiplier), float(offset))
         except (TypeError, ValueError):
             raise ValueError(
-                f"mimic[{k}]: expected (joint, master, multiplier, offset), got {entry!r}"
+                f"mimic[{k}]: expected (joint, master, multiplier, offset), got {shown(entry)}"
             ) from None
         if isinstance(multiplier, bool) or isinstance(offset, bool):
             raise ValueError(f"mimic[{k}]: multiplier and offset must be numbers, not booleans")
@@ -446,7 +451,7 @@ def _validate(robot: SpatialRobot) -> None:
             raise ValueError(f"parents[{i - 1}]: body {i} needs a parent in 0..{i - 1}, got {p}")
     for j, t in enumerate(robot.joint_types):
         if t not in JOINT_TYPES:
-            raise ValueError(f"joint_types[{j}]: unknown joint type {t!r}; use {JOINT_TYPES}")
+            raise ValueError(f"joint_types[{j}]: unknown joint type {shown(t)}; use {JOINT_TYPES}")
     for j in range(n):
         _check_placement(f"joint_origins[{j}]", robot.joint_origins[j])
     for f, b in enumerate(robot.frame_bodies):
@@ -464,7 +469,7 @@ def _validate(robot: SpatialRobot) -> None:
         raise ValueError("joint_names: joint names must be unique")
     for e in robot.end_effectors:
         if e not in names:
-            raise ValueError(f"end_effectors: no body or frame named {e!r}")
+            raise ValueError(f"end_effectors: no body or frame named {shown(e)}")
     _validate_mimic(robot)
 
 
@@ -475,10 +480,10 @@ def _validate_mimic(robot: SpatialRobot) -> None:
     for k, (joint, master, _, _) in enumerate(robot.mimic):
         for role, name in (("joint", joint), ("master", master)):
             if name not in robot.joint_names:
-                raise ValueError(f"mimic[{k}]: no tree joint named {name!r} ({role})")
+                raise ValueError(f"mimic[{k}]: no tree joint named {shown(name)} ({role})")
         if master in followers:
             raise ValueError(
-                f"mimic[{k}]: master {master!r} of {joint!r} is itself a follower; "
+                f"mimic[{k}]: master {shown(master)} of {shown(joint)} is itself a follower; "
                 "give the first master of the chain with the multipliers and offsets composed"
             )
 

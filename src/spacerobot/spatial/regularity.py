@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from spacerobot._errors import shown
 from spacerobot.spatial.coupling import full_coupling, tree_states
 from spacerobot.spatial.tolerances import PSD_TOL, SINGULAR_TOL
 
@@ -58,7 +59,7 @@ def _coordinate_label(robot: SpatialRobot, k: int) -> str:
         return "the base (with the links fixed to it)"
     name = robot.coordinate_names[k - 6]
     body = robot.body_names[robot.joint_names.index(name) + 1]
-    return f"joint {name!r} (moving body {body!r})"
+    return f"joint {shown(name)} (moving body {shown(body)})"
 
 
 def _listed(labels: list[str], most: int = 4) -> str:
