@@ -13,6 +13,14 @@ either loader refused the file; exits 1 if any comparison exceeds 1e-9.
 
 Files that Pinocchio refuses are listed and skipped (urdfdom's own rules, e.g. revolute joints
 without limits).
+
+With ``--speed``, each compared robot's single-state forward dynamics is also timed: the call
+a user makes, ``spacerobot.forward_dynamics(robot, q, v, tau)``, against ``pinocchio.aba``
+(no gravity), interleaved, the median of ``--repeats`` repeats of 2,000 calls each; one line
+per robot gives both times and their ratio (Pinocchio's time over ours), and the last line the
+machine and the median ratio over the robots.
+
+    python benchmarks/urdf_sweep.py --speed $(python -c "import cmeel; print(cmeel.__path__[0])")/../cmeel.prefix/share/example-robot-data/robots
 """
 
 from __future__ import annotations
@@ -153,19 +161,76 @@ def sweep_one(path: Path) -> tuple[str, bool]:
     return line, bad
 
 
+def speed_one(path: Path, repeats: int) -> tuple[float, float] | None:
+    """(our, Pinocchio's) median microseconds of a single-state forward dynamics of the robot
+    at a seeded random state, interleaved; None where either loader refuses it."""
+    import statistics
+    import timeit
+
+    import pinocchio as pin
+
+    try:
+        with _quiet():
+            model = pin.buildModelFromUrdf(str(path), pin.JointModelFreeFlyer())
+        robot = sp.load_urdf(path)
+    except (ValueError, RuntimeError):
+        return None
+    model.gravity = pin.Motion.Zero()
+    data = model.createData()
+    perm, ids = _layout(robot, model)
+    rng = np.random.default_rng(0)
+    q = robot.neutral_configuration().copy()
+    q[7:] = rng.uniform(-1.0, 1.0, robot.n_joints)
+    v = rng.normal(size=robot.nv)
+    tau = rng.normal(size=robot.n_joints)
+    qp = _pin_q(pin, model, ids, q)
+    vp = np.zeros(model.nv)
+    vp[perm] = v
+    taup = np.zeros(model.nv)
+    taup[perm[6:]] = tau
+    ours, theirs = [], []
+    calls = 2000
+    sp.forward_dynamics(robot, q, v, tau)  # compile and warm
+    pin.aba(model, data, qp, vp, taup)
+    for _ in range(repeats):
+        ours.append(timeit.timeit(lambda: sp.forward_dynamics(robot, q, v, tau), number=calls))
+        theirs.append(timeit.timeit(lambda: pin.aba(model, data, qp, vp, taup), number=calls))
+    return 1e6 * statistics.median(ours) / calls, 1e6 * statistics.median(theirs) / calls
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("paths", nargs="+", help="URDF files or folders searched for *.urdf")
+    parser.add_argument(
+        "--speed", action="store_true", help="time single-state forward dynamics against pin.aba"
+    )
+    parser.add_argument("--repeats", type=int, default=9, help="timed repeats (median)")
     args = parser.parse_args()
     files = sorted(
         f for p in map(Path, args.paths) for f in ([p] if p.is_file() else p.rglob("*.urdf"))
     )
     failed = 0
+    ratios = []
     for f in files:
         line, bad = sweep_one(f)
         failed += bad
+        if args.speed and not bad and ": n = " in line:
+            timed = speed_one(f, args.repeats)
+            if timed is not None:
+                ratios.append(timed[1] / timed[0])
+                line += f"; forward dynamics {timed[0]:.2f} us, pin.aba {timed[1]:.2f} us"
+                line += f" ({ratios[-1]:.2f}x)"
         print(line, flush=True)
     print(f"{len(files)} files, {failed} comparisons above {TOL:g}")
+    if ratios:
+        from _common import machine
+
+        print(f"machine: {machine(load=True)}")
+        print(
+            f"single-state forward dynamics through spacerobot.forward_dynamics: median "
+            f"{float(np.median(ratios)):.2f}x pin.aba over {len(ratios)} robots "
+            f"(range {min(ratios):.2f}-{max(ratios):.2f}x)"
+        )
     return 1 if failed else 0
 
 

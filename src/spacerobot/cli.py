@@ -353,9 +353,14 @@ def _simulate(args: argparse.Namespace) -> int:
     scenario = resolve(spec, source=args.scenario)
     out = args.out if args.out else os.path.join("results", _safe_name(scenario.name))
     folders.check_target(out, command="simulate", force=args.force)  # before the run
+    from spacerobot.engines import engine_for
     from spacerobot.outputs import write_run
     from spacerobot.simulation.runner import simulate
 
+    if sys.stderr.isatty():  # a first run on this machine: say why it takes a while
+        notice = engine_for(scenario).compile_notice(scenario)
+        if notice is not None:
+            echo(f"spacerobot simulate: {notice}", err=True)
     result = simulate(scenario)
     plot = args.plot or spec.outputs.plot
     replaced = folders.replaced_by_writing(out)

@@ -151,6 +151,10 @@ class Engine(Protocol):
     def structure(self, scenario: Scenario) -> tuple[Any, ...]:
         """What the runs of one compiled batch share."""
 
+    def compile_notice(self, scenario: Scenario) -> str | None:
+        """One line saying what a run of the scenario compiles first and about how long it
+        takes, where numba's cache does not hold it yet; else None."""
+
     def network_size(self, scenario: Scenario) -> tuple[int, int]:
         """``(p, L)``: the network input's channels and the basis length of the scenario's
         controller ((0, 0) without networks)."""
@@ -197,6 +201,7 @@ FACE: tuple[str, ...] = (
     "simulate_many",
     "structure",
     "network_size",
+    "compile_notice",
     "lanes",
     "stepping",
 )

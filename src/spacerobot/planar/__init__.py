@@ -39,6 +39,7 @@ _FACE: dict[str, str] = {
     "simulate_many": "spacerobot.planar.engine",
     "structure": "spacerobot.planar.engine",
     "network_size": "spacerobot.planar.engine",
+    "compile_notice": "spacerobot.planar.engine",
     "lanes": "spacerobot.planar.engine",
     "stepping": "spacerobot.planar.stepping:Plant",
 }  # fmt: skip

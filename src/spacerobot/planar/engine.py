@@ -27,6 +27,7 @@ from spacerobot.planar import _loop as _cl
 from spacerobot.planar import dynamics, layout
 from spacerobot.simulation._shared import (
     STATUS,
+    cached,
     quiet_first_class_functions,
     sampled_layout,
     stage_tables,
@@ -35,6 +36,7 @@ from spacerobot.simulation._shared import (
     stop_options,
     unpack_log,
 )
+from spacerobot.simulation._shared import compile_notice as compile_notice_line
 from spacerobot.simulation.result import SimulationResult, run_metrics
 from spacerobot.simulation.sampling import Sampling, coordinate_tables, noise_table, samples
 from spacerobot.simulation.scenario import Scenario
@@ -43,6 +45,7 @@ __all__ = [
     "GAMMA_KEYS",
     "METRIC_KEYS",
     "MIN_LANES",
+    "compile_notice",
     "initial_state",
     "lanes",
     "metrics",
@@ -288,6 +291,34 @@ def network_size(scenario: Scenario) -> tuple[int, int]:
     if not isinstance(c, CNNL2Controller):
         return 0, 0
     return layout.n_inputs(c.input_map, n), layout.network_size(c, n)
+
+
+#: About how long the first run of each kernel takes to compile on a 2-core machine, s
+#: (measured by ``benchmarks/bench_startup.py``; see ``benchmarks/RESULTS.md``).
+COMPILE_SECONDS = {"continuous": 30, "sampled": 45, "python": 25}
+
+
+def compile_notice(scenario: Scenario) -> str | None:
+    """One line saying which planar kernel a run of the scenario compiles first and about how
+    long it takes, where numba's cache does not hold it yet; else None."""
+    from spacerobot.control.user import CompiledController, PythonController
+    from spacerobot.planar import _sampled
+
+    c = scenario.controller
+    if isinstance(c, PythonController):
+        kernel, what = _sampled.advance, "python"
+    elif scenario.sampling is not None or isinstance(c, CompiledController):
+        kernel, what = _sampled.run, "sampled"
+    else:
+        kernel, what = _cl.run, "continuous"
+    if cached(kernel):
+        return None
+    words = {
+        "continuous": "the planar engine's closed loop",
+        "sampled": "the planar engine's sampled-data loop",
+        "python": "the planar engine's plant for Python controllers",
+    }
+    return compile_notice_line(words[what], COMPILE_SECONDS[what])
 
 
 def lanes() -> int:

@@ -39,6 +39,23 @@ def quiet_first_class_functions() -> Iterator[None]:
         yield
 
 
+def cached(dispatcher: Any) -> bool:
+    """Whether numba's disk cache holds a compiled version of ``dispatcher`` (a kernel
+    compiled with ``cache=True``) for its current source; True where that cannot be told."""
+    try:
+        return bool(dispatcher._cache._cache_file._load_index())
+    except Exception:  # numba's private layout changed: assume it is there (no notice)
+        return True
+
+
+def compile_notice(what: str, seconds: float) -> str:
+    """The line said before a kernel is compiled (once per machine)."""
+    return (
+        f"compiling {what} (once for this machine and version of spacerobot: about "
+        f"{seconds:.0f} s on a 2-core machine; later runs load it from numba's cache)"
+    )
+
+
 def vector(name: str, value: ArrayLike, size: int) -> Array:
     """value as a finite float64 (size,) array, else ValueError naming the argument."""
     from spacerobot._arrays import as_real

@@ -40,6 +40,7 @@ _FACE: dict[str, str] = {
     "simulate_many": "spacerobot.spatial.engine",
     "structure": "spacerobot.spatial.engine",
     "network_size": "spacerobot.spatial.engine",
+    "compile_notice": "spacerobot.spatial.engine",
     "lanes": "spacerobot.spatial.engine",
     "stepping": "spacerobot.spatial.stepping:Plant",
 }  # fmt: skip

@@ -637,6 +637,8 @@ def run(pt, pn, tk, cp, ip, so, REF, TAUD, EFF, BIAS, x0, n_steps, log_every, L,
     xs = np.empty(N)
     ks = np.empty((4, N))
     dummy = np.empty(LOG.shape[1])
+    # False, typed as a plain bool: a literal False would compile a second version of rhs
+    no_log = n_steps < 0
     n_log = 0
     status = ST_OK
     k = 0
@@ -682,7 +684,7 @@ def run(pt, pn, tk, cp, ip, so, REF, TAUD, EFF, BIAS, x0, n_steps, log_every, L,
                 L,
                 lo,
                 dummy,
-                False,
+                no_log,
             )
             if not sig >= so[SO_SING]:
                 status = ST_SING if sig == sig else ST_NAN

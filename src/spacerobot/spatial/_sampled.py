@@ -357,7 +357,8 @@ def builtin_update(pt, pn, tk, cp, ip, so, ref, xm, KC, xs, rec, Jr, L, T):  # t
     ok, sig, tau, z2, qbar, qbd, s_hat, f1h, f2h, J, _, _, _, _ = law_at(
         pt, pn, tk, cp, ip, so, ref, xm, KC[0], L
     )
-    stop = _recorded(so, ok, sig, True, (tau, z2, qbar, qbd, f2h, s_hat, f1h), J, rec, Jr)
+    finite = xm.shape[0] >= 0  # True, typed as a plain bool (one version of _recorded)
+    stop = _recorded(so, ok, sig, finite, (tau, z2, qbar, qbd, f2h, s_hat, f1h), J, rec, Jr)
     if xm.shape[0] > 13 + 2 * n:
         _controller_step(pt, pn, tk, cp, ip, so, ref, xm, KC, xs, L, T, n)
     return tau, stop
