@@ -22,15 +22,22 @@ if TYPE_CHECKING:
     from spacerobot.config.schema import ScenarioFile
     from spacerobot.simulation.result import SimulationResult
 
-__all__ = ["overview_figure", "schema_text", "timeseries_frame", "write_run"]
+__all__ = [
+    "overview_figure",
+    "schema_text",
+    "timeseries_columns",
+    "timeseries_frame",
+    "write_csv",
+    "write_parquet",
+    "write_run",
+]
 
 _SKIP = ("theta", "W1", "W2")
 
 
-def timeseries_frame(result: SimulationResult) -> pd.DataFrame:
-    """The logged signals as a table, one column per component (``z1_0``, ``q_3``, ...)."""
-    import pandas as pd
-
+def timeseries_columns(result: SimulationResult) -> dict[str, np.ndarray]:
+    """The logged signals as named columns, one per component (``z1_0``, ``q_3``, ...): the
+    columns of ``timeseries.parquet`` and ``timeseries.csv``, in order."""
     cols: dict[str, np.ndarray] = {}
     for name, arr in result.data.items():
         if name in _SKIP:
@@ -40,7 +47,32 @@ def timeseries_frame(result: SimulationResult) -> pd.DataFrame:
         else:
             for j in range(arr.shape[1]):
                 cols[f"{name}_{j}"] = arr[:, j]
-    return pd.DataFrame(cols)
+    return cols
+
+
+def timeseries_frame(result: SimulationResult) -> pd.DataFrame:
+    """The logged signals as a table, one column per component (``z1_0``, ``q_3``, ...)."""
+    import pandas as pd
+
+    return pd.DataFrame(timeseries_columns(result))
+
+
+def write_csv(path: Path, cols: dict[str, np.ndarray]) -> None:
+    """The columns as CSV, as pandas writes them (a header row; each float in its shortest
+    round-trip form, NaN as an empty field), without importing pandas."""
+    names = list(cols)
+    table = np.column_stack([np.asarray(cols[n], dtype=np.float64) for n in names]).tolist()
+    lines = [",".join(names)]
+    lines += [",".join("" if v != v else repr(v) for v in row) for row in table]
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+
+
+def write_parquet(path: Path, cols: dict[str, np.ndarray]) -> None:
+    """The columns as a Parquet file (pyarrow; read back by pandas as the same table)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    pq.write_table(pa.table({n: np.asarray(v) for n, v in cols.items()}), path)
 
 
 def _jsonable(v: Any) -> Any:
@@ -63,12 +95,12 @@ def write_run(
 
     from spacerobot.config.load import scenario_to_dict
 
-    frame = timeseries_frame(result)
+    cols = timeseries_columns(result)
     formats = spec.outputs.formats
     if "csv" in formats:
-        frame.to_csv(folder / "timeseries.csv", index=False)
+        write_csv(folder / "timeseries.csv", cols)
     if "parquet" in formats:
-        frame.to_parquet(folder / "timeseries.parquet", index=False)
+        write_parquet(folder / "timeseries.parquet", cols)
     summary = {
         "name": result.scenario.name,
         "status": result.status,
