@@ -68,11 +68,18 @@ def write_csv(path: Path, cols: dict[str, np.ndarray]) -> None:
 
 
 def write_parquet(path: Path, cols: dict[str, np.ndarray]) -> None:
-    """The columns as a Parquet file (pyarrow; read back by pandas as the same table)."""
+    """The float columns as a Parquet file (pyarrow; read back by pandas as the same table).
+
+    The arrays enter pyarrow by their buffers: ``pyarrow.array`` of a numpy array would
+    import pandas (0.4 s) to ask whether it is a pandas object."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    pq.write_table(pa.table({n: np.asarray(v) for n, v in cols.items()}), path)
+    arrays = []
+    for v in cols.values():
+        data = np.ascontiguousarray(v, dtype=np.float64)
+        arrays.append(pa.Array.from_buffers(pa.float64(), len(data), [None, pa.py_buffer(data)]))
+    pq.write_table(pa.Table.from_arrays(arrays, names=list(cols)), path)
 
 
 def _jsonable(v: Any) -> Any:
