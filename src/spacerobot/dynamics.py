@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from spacerobot.engines import engine_for
+from spacerobot.engines import BY_TYPE, engine_for
 
 __all__ = [
     "center_of_mass",
@@ -51,13 +51,13 @@ Array = NDArray[np.float64]
 
 def end_effector(robot: Any, q: ArrayLike, *, frame: str | None = None) -> Array:
     """End-effector (or ``frame``) position in the world frame, (2,) or (3,) per state."""
-    return engine_for(robot).end_effector(robot, q, frame=frame)
+    return (BY_TYPE.get(type(robot)) or engine_for(robot)).end_effector(robot, q, frame=frame)
 
 
 def end_effector_pose(robot: Any, q: ArrayLike, *, frame: str | None = None) -> Array:
     """Homogeneous pose (4, 4) of the end-effector (or ``frame``) per state; planar robots
     turn about the world z axis in the z = 0 plane."""
-    return engine_for(robot).end_effector_pose(robot, q, frame=frame)
+    return (BY_TYPE.get(type(robot)) or engine_for(robot)).end_effector_pose(robot, q, frame=frame)
 
 
 def end_effector_jacobian(
@@ -66,22 +66,24 @@ def end_effector_jacobian(
     """Jacobian ``[J_b | J_m]`` of the end-effector: planar (2, 3+n) of its position with
     respect to q; spatial (6, 6+n) of its twist with respect to v (see
     :func:`spacerobot.spatial.dynamics.end_effector_jacobian`)."""
-    return engine_for(robot).end_effector_jacobian(robot, q, frame=frame, reference=reference)
+    return (BY_TYPE.get(type(robot)) or engine_for(robot)).end_effector_jacobian(
+        robot, q, frame=frame, reference=reference
+    )
 
 
 def mass_matrix(robot: Any, q: ArrayLike) -> Array:
     """Generalized inertia H(q), symmetric positive definite, (nv, nv) per state."""
-    return engine_for(robot).mass_matrix(robot, q)
+    return (BY_TYPE.get(type(robot)) or engine_for(robot)).mass_matrix(robot, q)
 
 
 def nonlinear_terms(robot: Any, q: ArrayLike, qd: ArrayLike) -> Array:
     """Coriolis, centrifugal (and gyroscopic) terms c(q, qd), (nv,) per state; no gravity."""
-    return engine_for(robot).nonlinear_terms(robot, q, qd)
+    return (BY_TYPE.get(type(robot)) or engine_for(robot)).nonlinear_terms(robot, q, qd)
 
 
 def forward_dynamics(robot: Any, q: ArrayLike, qd: ArrayLike, tau: ArrayLike) -> Array:
     """Accelerations under joint torques tau (n,), base unactuated: ``H qdd + c = [0, tau]``."""
-    return engine_for(robot).forward_dynamics(robot, q, qd, tau)
+    return (BY_TYPE.get(type(robot)) or engine_for(robot)).forward_dynamics(robot, q, qd, tau)
 
 
 def generalized_jacobian(
@@ -89,44 +91,46 @@ def generalized_jacobian(
 ) -> Array:
     """Generalized Jacobian ``J* = J_m - J_b H_b^-1 H_bm``: at zero momentum the end-effector
     moves with ``J* qd_m``. Planar (2, n); spatial (6, n), or (3, n) with ``position_only``."""
-    return engine_for(robot).generalized_jacobian(
+    return (BY_TYPE.get(type(robot)) or engine_for(robot)).generalized_jacobian(
         robot, q, frame=frame, position_only=position_only
     )
 
 
 def reduced_inertia(robot: Any, q: ArrayLike) -> Array:
     """Reduced (zero-momentum) inertia ``H* = H_m - H_bm^T H_b^-1 H_bm``, (n, n) per state."""
-    return engine_for(robot).reduced_inertia(robot, q)
+    return (BY_TYPE.get(type(robot)) or engine_for(robot)).reduced_inertia(robot, q)
 
 
 def reduced_nonlinear_terms(robot: Any, q: ArrayLike, qd_m: ArrayLike) -> Array:
     """Reduced bias ``c* = c_m - H_bm^T H_b^-1 c_b`` at the zero-momentum base rates, (n,)."""
-    return engine_for(robot).reduced_nonlinear_terms(robot, q, qd_m)
+    return (BY_TYPE.get(type(robot)) or engine_for(robot)).reduced_nonlinear_terms(robot, q, qd_m)
 
 
 def zero_momentum_base_velocity(robot: Any, q: ArrayLike, qd_m: ArrayLike) -> Array:
     """Base velocity that makes the total momentum zero for joint rates qd_m: planar (3,)
     ``[x0', y0', theta0']``, spatial (6,) base twist in the base frame."""
-    return engine_for(robot).zero_momentum_base_velocity(robot, q, qd_m)
+    return (BY_TYPE.get(type(robot)) or engine_for(robot)).zero_momentum_base_velocity(
+        robot, q, qd_m
+    )
 
 
 def momentum(robot: Any, q: ArrayLike, qd: ArrayLike) -> tuple[Array, Array]:
     """Linear momentum P and angular momentum L about the world origin: planar (2,) and ();
     spatial (3,) and (3,), per state."""
-    return engine_for(robot).momentum(robot, q, qd)
+    return (BY_TYPE.get(type(robot)) or engine_for(robot)).momentum(robot, q, qd)
 
 
 def center_of_mass(robot: Any, q: ArrayLike) -> Array:
     """System centre of mass r_G, (2,) or (3,) per state."""
-    return engine_for(robot).center_of_mass(robot, q)
+    return (BY_TYPE.get(type(robot)) or engine_for(robot)).center_of_mass(robot, q)
 
 
 def kinetic_energy(robot: Any, q: ArrayLike, qd: ArrayLike) -> Array:
     """Kinetic energy ``T = 1/2 qd^T H qd`` in J, () per state."""
-    return engine_for(robot).kinetic_energy(robot, q, qd)
+    return (BY_TYPE.get(type(robot)) or engine_for(robot)).kinetic_energy(robot, q, qd)
 
 
 def configuration_derivative(robot: Any, q: ArrayLike, qd: ArrayLike) -> Array:
     """dq/dt for the velocity qd: planar robots qd itself; spatial ones map the base twist and
     the quaternion rate (see :func:`spacerobot.spatial.dynamics.configuration_derivative`)."""
-    return engine_for(robot).configuration_derivative(robot, q, qd)
+    return (BY_TYPE.get(type(robot)) or engine_for(robot)).configuration_derivative(robot, q, qd)

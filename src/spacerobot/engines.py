@@ -30,7 +30,7 @@ if TYPE_CHECKING:  # the front's own types, for the signatures only
     from spacerobot.simulation.result import PlantResult, SimulationResult
     from spacerobot.simulation.scenario import Scenario
 
-__all__ = ["CLOSED_FORM", "ENGINES", "FACE", "Engine", "engine", "engine_for", "kinds"]
+__all__ = ["BY_TYPE", "CLOSED_FORM", "ENGINES", "FACE", "Engine", "engine", "engine_for", "kinds"]
 
 Array = NDArray[np.float64]
 
@@ -206,8 +206,9 @@ FACE: tuple[str, ...] = (
     "stepping",
 )
 
-#: The engine of each robot class seen so far (one dict lookup a call).
-_BY_TYPE: dict[type, Any] = {}
+#: The engine of each robot class seen so far (one dict lookup a call): the front's hot paths
+#: read it inline, ``(BY_TYPE.get(type(robot)) or engine_for(robot))``, then ask the engine.
+BY_TYPE: dict[type, Any] = {}
 
 
 def kinds() -> tuple[str, ...]:
@@ -244,12 +245,12 @@ def engine_for(obj: Any) -> Engine:
     ValueError
         If ``obj`` is neither a robot nor holds one.
     """
-    found: Engine | None = _BY_TYPE.get(type(obj))
+    found: Engine | None = BY_TYPE.get(type(obj))
     if found is not None:
         return found
     path = getattr(type(obj), "ENGINE", None)
     if isinstance(path, str) and path in ENGINES.values():
-        found = _BY_TYPE[type(obj)] = importlib.import_module(path)
+        found = BY_TYPE[type(obj)] = importlib.import_module(path)
         return found
     robot = getattr(obj, "robot", None)
     if robot is not None and getattr(type(robot), "ENGINE", None) in ENGINES.values():
