@@ -301,6 +301,38 @@ def test_the_stepper_runs_a_loop_and_ends(c1) -> None:
     assert again is not None and again.t == 0.0 and not stepper.done
 
 
+def _truth_and_measurement(scenario: sr.Scenario, tau: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Step a scenario under a constant command: the true and the measured [q, qd] at each
+    update, the state where it ended, and the result."""
+    stepper = sr.Stepper(scenario)
+    m = stepper.reset()
+    truth, measured = [], []
+    while m is not None:
+        q, qd = stepper.true_state()
+        truth.append(np.concatenate([q, qd]))
+        measured.append(np.concatenate([m.q, m.qd]))
+        m = stepper.step(tau)
+    end = np.concatenate(stepper.true_state())
+    return np.array(truth), np.array(measured), end, stepper.result()
+
+
+@pytest.mark.parametrize("kind", ["planar", "spatial"])
+def test_the_stepper_gives_the_true_state_beside_the_measurement(c1, sat7, kind) -> None:
+    """Stepper.true_state: the plant's (q, qd) at each update, as the log records the truth
+    (one row per update); the measurement differs from it by the seeded noise."""
+    base, n = (c1, 2) if kind == "planar" else (sat7, 7)
+    noise = {"q": 1e-3, "qd": 1e-2}
+    s = replace(base, t_final=0.1, sampling=sr.Sampling(period=0.01, noise=noise, seed=4))
+    truth, measured, end, r = _truth_and_measurement(s, np.full(n, 0.3))
+    assert r.status == "success" and truth.shape[0] == r.t.size == 11
+    np.testing.assert_array_equal(truth, np.hstack([r.q, r.qd]))
+    np.testing.assert_array_equal(
+        measured, np.hstack([r.data["q_measured"], r.data["qd_measured"]])
+    )
+    assert np.abs(measured - truth)[:, -n:].max() > 1e-3  # the joint rates' noise is seen
+    np.testing.assert_array_equal(end, r.final_state[: end.size])
+
+
 # --------------------------------------------------------------------------- spatial
 
 

@@ -80,6 +80,11 @@ class Plant:
         self._law = False
         return self.xm[:d].copy(), self.xm[d : 2 * d].copy(), x, xd, float(manip)
 
+    def true_state(self) -> tuple[Array, Array]:
+        """The true ``(q, qd)`` of the plant now, copies of the state's plant part."""
+        d = 3 + self.n_joints
+        return self.x[:d].copy(), self.x[d : 2 * d].copy()
+
     def builtin(self, k: int) -> tuple[Array, int]:
         """The scenario's built-in controller at the update of step k (after
         :meth:`observe`): its command (saturated) and status code (-1: go on), its states

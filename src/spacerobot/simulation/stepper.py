@@ -156,6 +156,14 @@ class Stepper:
         self.k = end
         return self._observe()
 
+    def true_state(self) -> tuple[Array, Array]:
+        """The plant's true ``(q, qd)`` now (copies, in the convention of
+        :class:`~spacerobot.simulation.sampling.Measurement`): at the current update while
+        the run goes on, where it stopped once it has ended. What the measurement is of,
+        before noise and quantisation (e.g. for a reward computed on the truth)."""
+        q, qd = self._plant.true_state()
+        return q, qd
+
     def builtin_command(self) -> Array | None:
         """The command of the scenario's own built-in controller at the current update, as
         the compiled sampled loop computes it (its network weights and filter advanced over

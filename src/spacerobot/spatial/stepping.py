@@ -78,6 +78,11 @@ class Plant:
         nq = self._nq
         return self.xm[:nq].copy(), self.xm[nq : nq + self.n_joints + 6].copy(), x, xd, float(sig)
 
+    def true_state(self) -> tuple[Array, Array]:
+        """The true ``(q, v)`` of the plant now, copies of the state's plant part."""
+        nq = self._nq
+        return self.x[:nq].copy(), self.x[nq : nq + self.n_joints + 6].copy()
+
     def builtin(self, k: int) -> tuple[Array, int]:
         """The scenario's built-in controller at the update of step k (after
         :meth:`observe`): its command (saturated) and status code (-1: go on), its states
