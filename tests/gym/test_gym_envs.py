@@ -284,6 +284,24 @@ def test_the_spatial_observation_layout() -> None:
     assert np.all(np.isfinite(env.observation_space.high))
 
 
+@pytest.mark.slow
+def test_prismatic_and_mimic_joints_keep_their_positions() -> None:
+    """A hand with a prismatic finger and its mimic follower: one entry per coordinate
+    (the follower has none), the finger's position neither wrapped nor bounded by pi."""
+    urdf = Path(__file__).resolve().parents[1] / "spatial" / "urdfs" / "arm_with_hand.urdf"
+    robot = sr.load_urdf(urdf, mimic="follow")
+    assert robot.coordinate_names == ("j1", "j2", "j3", "j4", "f_l")
+    scenario = sr.circle_scenario(robot, frame="tcp", home=(0.0, 0.7, 1.2, 0.6, 0.01))
+    env = SpatialTrackingEnv(scenario)
+    high = env.observation_space.high
+    np.testing.assert_array_equal(high[:4], np.pi)
+    assert high[4] == scenario.divergence_limit + max(map(abs, scenario.reference.centre)) + 0.15
+    env.reset(seed=0)
+    obs, *_ = _run(env, np.zeros((5, 5)))
+    m = env.stepper._measurement
+    assert m is not None and obs[-1][4] == m.q[7 + 4] and obs[-1] in env.observation_space
+
+
 def test_the_bounds_are_finite_and_clip() -> None:
     """Angles within pi, rates within RATE_BOUND, positions within the divergence limit
     plus the circle's reach; a random policy's observations stay inside the Box."""

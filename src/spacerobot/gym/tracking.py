@@ -30,7 +30,7 @@ Action, shape (n,)
     the scenario simulated with that controller under the same sampling. An action of
     another shape raises ValueError; one that holds a NaN ends the episode.
 
-Observation, float64, shape (4 + 4 m + 2 n) planar / (12 + 4 m + 2 n) spatial
+Observation, float64, shape (2 n + 2 + 4 m) planar (14), (2 n + 6 + 4 m) spatial (32)
     What the controllers see at the update (the measurement, noisy when the sampling is),
     in this order (see :attr:`TrackingEnv.observation_labels`):
 
@@ -75,7 +75,8 @@ Reward
 
 Info, each step
     ``t`` (s), ``tracking_error`` (|z1|, m), ``z1`` (m), ``torque`` (tau, N m),
-    ``momentum_drift`` (the true plant's max(|P - P(0)|, |L - L(0)|)), and the reward's terms
+    ``momentum_drift`` (the true plant's max(|P - P(0)|, |L - L(0)|), the invariant the
+    plant conserves), ``base_rotation`` (theta0 of the reward, rad), and the reward's terms
     ``reward_tracking``, ``reward_torque``, ``reward_base``, ``reward_termination`` (they sum
     to the reward). At the end of an episode (terminated or truncated) also ``status``,
     ``message`` and ``metrics`` (the run's :attr:`SimulationResult.metrics`; the whole
@@ -189,6 +190,20 @@ class TrackingEnv(gym.Env[Array, Array]):
         ``(divergence_limit / R)^2``).
     render_mode : None
         No rendering.
+
+    Attributes
+    ----------
+    scenario : Scenario
+        The environment's scenario (with its sampling, horizon and residual controller).
+    episode : Scenario
+        The current episode's: ``scenario`` with the drawn plant, phase and noise seed.
+    result : SimulationResult or None
+        The last episode's run, once it has ended.
+    observation_labels : tuple of str
+        The observation's entries, in order.
+    torque_limit, horizon, period, error_scale, termination_cost, w_tau, w_base
+        tau_max (N m), the steps of an episode, the control period (s), R (m), the cost of a
+        step left when a run stops early, the reward's weights.
     """
 
     metadata = {"render_modes": []}  # noqa: RUF012 (Env declares it an instance variable)
@@ -515,7 +530,7 @@ class _Layout:
         self.n, self.m = n, m
         self.nq = (3 if self.planar else 7) + n
         nb = 1 if self.planar else 3
-        types = ("revolute",) * n if self.planar else tuple(s.robot.joint_types)
+        types = ("revolute",) * n if self.planar else _coordinate_types(s.robot)
         self.revolute = tuple(t != "prismatic" for t in types)
         P = s.divergence_limit + _reach(s)
         axes = "xy" if m == 2 else "xyz"
@@ -562,6 +577,13 @@ class _Layout:
         if self.planar:
             return float(q[2]) - start[0]
         return _angle_between(start, q[3:7].tolist())
+
+
+def _coordinate_types(robot: Any) -> tuple[str, ...]:
+    """The joint types of a spatial robot's coordinates (its tree joints but the mimic
+    followers, in the order of ``q[7:]``)."""
+    types = dict(zip(robot.joint_names, robot.joint_types, strict=True))
+    return tuple(types[name] for name in robot.coordinate_names)
 
 
 def _wrap(a: float) -> float:
