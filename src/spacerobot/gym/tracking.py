@@ -86,8 +86,8 @@ Info, each step
 
 References
 ----------
-Zhang et al. (2015), eq. (8) (z1); design notes (``docs/design.md``), section 2.9 (sampled-data
-control).
+Zhang et al. (2015), eq. (8) (z1).
+Design notes (``docs/design.md``), section 2.9 (sampled-data control).
 """
 
 from __future__ import annotations
@@ -676,14 +676,9 @@ def _base_scenario(
 
 
 def _reseeded(sampling: Sampling | None, seed: int) -> Sampling:
-    """``sampling`` with another noise seed (its tables given back as mappings:
-    ``dataclasses.replace`` would hand the stored pairs to a constructor that takes
-    mappings)."""
+    """``sampling`` with another noise seed."""
     assert sampling is not None
-    return Sampling(
-        period=sampling.period, delay=sampling.delay, noise=dict(sampling.noise),
-        quantization=dict(sampling.quantization), seed=seed,
-    )  # fmt: skip
+    return dataclasses.replace(sampling, seed=seed)
 
 
 def _horizon(s: Scenario) -> int:
