@@ -41,7 +41,7 @@ _FACE: dict[str, str] = {
     "network_size": "spacerobot.planar.engine",
     "compile_notice": "spacerobot.planar.engine",
     "lanes": "spacerobot.planar.engine",
-    "stepping": "spacerobot.planar.stepping:Plant",
+    "stepping": "spacerobot.planar.stepwise:Plant",
 }  # fmt: skip
 
 __all__ = ["KIND", *_FACE]

@@ -42,7 +42,7 @@ _FACE: dict[str, str] = {
     "network_size": "spacerobot.spatial.engine",
     "compile_notice": "spacerobot.spatial.engine",
     "lanes": "spacerobot.spatial.engine",
-    "stepping": "spacerobot.spatial.stepping:Plant",
+    "stepping": "spacerobot.spatial.stepwise:Plant",
 }  # fmt: skip
 
 __all__ = ["KIND", *_FACE]

@@ -1,6 +1,6 @@
 """The spatial plant one control period at a time, for the loops driven from Python.
 
-The spatial twin of :mod:`spacerobot.planar.stepping`: :class:`Plant` packs a scenario as
+The spatial twin of :mod:`spacerobot.planar.stepwise`: :class:`Plant` packs a scenario as
 :func:`spacerobot.spatial.engine.prepare` does and keeps the true state and the log between
 calls; :meth:`Plant.observe` measures at an update (:func:`spacerobot.spatial._sampled.observe`)
 and :meth:`Plant.advance` integrates the plant under a held torque
