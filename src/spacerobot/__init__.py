@@ -48,6 +48,16 @@ _EXPORTS: dict[str, str] = {
     "model_path": "spacerobot.spatial.urdf",
     "satellite_7dof": "spacerobot.spatial.urdf",
     "satellite_two_arms": "spacerobot.spatial.urdf",
+    "Spacecraft": "spacerobot.spatial.mount",
+    "Mount": "spacerobot.spatial.mount",
+    "mount": "spacerobot.spatial.mount",
+    # base actuation and base control (data; the engines act on them where wired)
+    "FreeFloating": "spacerobot.actuation",
+    "BaseWrench": "spacerobot.actuation",
+    "ReactionWheels": "spacerobot.actuation",
+    "Thrusters": "spacerobot.actuation",
+    "AttitudeHold": "spacerobot.actuation",
+    "PoseHold": "spacerobot.actuation",
     # controllers
     "CNNL2Controller": "spacerobot.control.controllers",
     "Backstepping": "spacerobot.control.controllers",
@@ -97,6 +107,14 @@ def __dir__() -> list[str]:
 
 
 if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerly
+    from spacerobot.actuation import (
+        AttitudeHold,
+        BaseWrench,
+        FreeFloating,
+        PoseHold,
+        ReactionWheels,
+        Thrusters,
+    )
     from spacerobot.config import load_scenario
     from spacerobot.config.errors import InputError
     from spacerobot.control.controllers import (
@@ -148,5 +166,6 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
     from spacerobot.simulation.scenario import InitialCondition, Scenario
     from spacerobot.spatial.build import from_planar, random_spatial_robot, spatial_robot
     from spacerobot.spatial.model import SpatialRobot
+    from spacerobot.spatial.mount import Mount, Spacecraft, mount
     from spacerobot.spatial.urdf import load_urdf, model_path, satellite_7dof, satellite_two_arms
     from spacerobot.uncertainty import true_robot

@@ -36,7 +36,14 @@ from spacerobot.references import Circle, Circle3D
 from spacerobot.simulation.scenario import InitialCondition, Scenario
 from spacerobot.uncertainty import true_robot
 
-__all__ = ["PAPER_CASES", "ROBOT_PRESETS", "RobotPreset", "circle_scenario", "paper_scenario"]
+__all__ = [
+    "PAPER_CASES",
+    "ROBOT_PRESETS",
+    "RobotPreset",
+    "circle_axis",
+    "circle_scenario",
+    "paper_scenario",
+]
 
 PAPER_CASES: dict[str, dict[str, float | bool]] = {
     "C1": {"k1": 10.0, "k2": 5.0, "disturbance": True},
@@ -170,12 +177,16 @@ def circle_scenario(
 ) -> Scenario:
     """A 3-D circle in the comfortable workspace of a spatial robot, started near the tool.
 
-    The arm starts at its home configuration (base at the origin, identity attitude; bent
-    where the tool is singular at zero and no home is given: :func:`spacerobot.spatial.
-    closed_form.start_configuration`); the
-    circle has the given radius and normal, and its first point lies ``initial_error`` from
-    the tool along the in-plane axis u (a radial start error, as in spec 5.3):
-    ``c = x(q_home) - (R - initial_error) u``, phi0 = 0.
+    The arm starts at its home configuration (base at the origin, identity attitude); where no
+    home is given, at the most dexterous posture a deterministic search finds
+    (:func:`spacerobot.spatial.closed_form.start_configuration`). The circle has the given
+    radius and normal, and its first point lies ``initial_error`` from the tool along the
+    in-plane axis u (a radial start error, as in spec 5.3): ``c = x(q_home) - (R -
+    initial_error) u``, phi0 = 0. u is the projection on the plane of world x (or y) where a
+    home (or ``initial_condition``) is given; after a searched start, of the direction from
+    the arm's first joint to the tool (:func:`circle_axis`), so that the circle lies between
+    the tool and the arm and never asks the arm to stretch out by more than
+    ``initial_error``.
 
     Parameters
     ----------
@@ -214,7 +225,9 @@ def circle_scenario(
         task_joints=options.get("task_joints"),
         threshold=options.get("singularity_threshold", 1e-3),
     )  # fmt: skip
-    probe = Circle3D(centre=(0.0, 0.0, 0.0), radius=radius, normal=normal, omega=omega)
+    searched = options.get("home") is None and "initial_condition" not in options
+    axis = circle_axis(nominal, q0, options.get("frame"), normal) if searched else None
+    probe = Circle3D(centre=(0.0, 0.0, 0.0), radius=radius, normal=normal, omega=omega, axis=axis)
     u = probe.in_plane_axes[0]
     x0 = frame_pose(nominal, q0, options.get("frame"))[:3, 3]
     centre = x0 - (radius - initial_error) * u
@@ -232,6 +245,32 @@ def circle_scenario(
         reference=reference,
         **options,
     )
+
+
+def circle_axis(
+    robot: Any, q0: Any, frame: str | None, normal: Any
+) -> tuple[float, float, float] | None:
+    """The default circle's phase axis u after a searched start (no ``home``): from the arm's
+    first joint towards the tool (:func:`~spacerobot.spatial.closed_form.outward_axis`), so
+    that the circle, whose centre lies ``R - initial_error`` behind the tool along u, stays
+    between the tool and the arm; None (world x or y) where that direction is along the
+    normal.
+    """
+    from spacerobot.spatial.closed_form import outward_axis
+
+    a = outward_axis(robot, q0, frame)
+    n = [float(v) for v in normal]
+    nn = math.sqrt(sum(v * v for v in n))
+    size = math.sqrt(sum(v * v for v in a))
+    if not nn > 0 or not size > 0:
+        return None
+    along = sum(x * y for x, y in zip(a, n, strict=True)) / nn
+    if math.sqrt(max(size * size - along * along, 0.0)) < _AXIS_TOL * size:
+        return None
+    return (a[0], a[1], a[2])
+
+
+_AXIS_TOL = 1e-3  # an outward direction within 0.06 degrees of the normal gives no axis
 
 
 def _spatial_robot(robot: Any) -> tuple[Any, dict[str, Any]]:

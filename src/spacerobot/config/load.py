@@ -94,7 +94,27 @@ def scenario_from_dict(
         raise InputError(one_line(exc, S.ScenarioFile)) from None
     except RecursionError:
         raise InputError("the scenario is nested too deeply; flatten it") from None
+    spec = _absolute_urdfs(spec, Path(base_dir) if base_dir is not None else Path.cwd())
     return resolve(spec, base_dir=base_dir), spec
+
+
+def _absolute_urdfs(spec: S.ScenarioFile, base_dir: Path) -> S.ScenarioFile:
+    """The spec with its URDF paths made absolute from the file's folder, so that the resolved
+    scenario written next to a run names the same files from anywhere."""
+    r = spec.robot
+
+    def absolute(path: str) -> str:
+        p = Path(path)
+        return str(p if p.is_absolute() else (base_dir / p).resolve())
+
+    update: dict[str, Any] = {}
+    if r.urdf is not None:
+        update["urdf"] = absolute(r.urdf)
+    if r.arms is not None:
+        update["arms"] = [a.model_copy(update={"urdf": absolute(a.urdf)}) for a in r.arms]
+    if not update:
+        return spec
+    return spec.model_copy(update={"robot": r.model_copy(update=update)})
 
 
 def resolve(spec: S.ScenarioFile, *, base_dir: str | Path | None = None) -> Scenario:
@@ -215,6 +235,12 @@ def _planar(spec: S.ScenarioFile) -> Scenario:
     r, tr = spec.robot, spec.true_robot
     if r.preset not in (None, *S.PLANAR_PRESETS):
         raise InputError(f'robot.preset: {r.preset!r} is a spatial robot; set kind = "spatial"')
+    for key in ("spacecraft", "arms"):
+        if getattr(r, key) is not None:
+            raise InputError(
+                f"robot.{key}: applies to spatial robots only; a planar robot keeps its base "
+                'numbers (base_mass, base_inertia, b0); set kind = "spatial" to mount a URDF arm'
+            )
     _refuse("planar", {f"robot.{k}": getattr(r, k) for k in ("urdf", *S.URDF_OPTIONS)},
             {f"robot.{k}": None for k in ("urdf", "base_link", "tool", "lock_joints")}
             | {"robot.mimic": "independent"})  # fmt: skip
@@ -342,6 +368,8 @@ def _spatial_robot(r: Any, base_dir: Path) -> tuple[Any, dict[str, Any]]:
             dict.fromkeys(f"robot.{k}" for k in S.PLANAR_NUMBERS))  # fmt: skip
     if r.mount_angle != 0.0:
         raise InputError("robot.mount_angle: applies to planar robots only; leave it out")
+    if r.spacecraft is not None or r.arms is not None:
+        return _mounted_robot(r, base_dir), {}
     if r.urdf is not None:
         if r.preset is not None:
             raise InputError("robot.preset: give a preset or a urdf, not both")
@@ -355,7 +383,8 @@ def _spatial_robot(r: Any, base_dir: Path) -> tuple[Any, dict[str, Any]]:
     return preset.build(), defaults
 
 
-def _urdf_robot(r: Any, base_dir: Path) -> Any:
+def _urdf_robot(r: Any, base_dir: Path, field: str = "robot") -> Any:
+    """``load_urdf`` of a [robot] table or a [[robot.arms]] entry, errors naming ``field``."""
     from spacerobot.spatial.urdf import load_urdf
 
     path = Path(r.urdf)
@@ -363,10 +392,10 @@ def _urdf_robot(r: Any, base_dir: Path) -> Any:
         path = base_dir / path
     if not path.is_file():
         raise InputError(
-            f"robot.urdf: no URDF file at {path} (a relative path is taken from the scenario "
+            f"{field}.urdf: no URDF file at {path} (a relative path is taken from the scenario "
             "file's folder); check the path"
         )
-    options: dict[str, Any] = {"base_link": r.base_link}
+    options: dict[str, Any] = {"base_link": getattr(r, "base_link", None)}
     if r.tool is not None:
         options["tool"] = r.tool
     if r.lock_joints:
@@ -376,9 +405,64 @@ def _urdf_robot(r: Any, base_dir: Path) -> Any:
     try:
         return load_urdf(path, **options)
     except TypeError as exc:  # a loader option this version does not know
-        raise InputError(f"robot: {first_line(str(exc))}") from None
+        raise InputError(f"{field}: {first_line(str(exc))}") from None
     except ValueError as exc:
-        raise InputError(f"robot.urdf: {path}: {first_line(str(exc))}") from None
+        raise InputError(f"{field}.urdf: {path}: {first_line(str(exc))}") from None
+
+
+def _mounted_robot(r: Any, base_dir: Path) -> Any:
+    """One arm (robot.urdf) or several ([[robot.arms]]) on [robot.spacecraft]."""
+    from spacerobot.spatial.mount import Spacecraft, mount_arms
+
+    sc = r.spacecraft
+    if sc is None:
+        raise InputError("robot.arms: needs [robot.spacecraft], the body the arms are mounted on")
+    if r.preset is not None:
+        raise InputError("robot.preset: a preset brings its own spacecraft; give the arm as "
+                         "robot.urdf (or [[robot.arms]]) to mount it on [robot.spacecraft]")  # fmt: skip
+    if r.base_link is not None:
+        raise InputError("robot.base_link: with [robot.spacecraft] the spacecraft is the base; "
+                         "name the arm's bolted link with robot.spacecraft.mount_link")  # fmt: skip
+    craft = _built("robot.spacecraft", lambda: Spacecraft(
+        sc.mass, tuple(sc.inertia), size=sc.size, mount_xyz=sc.mount_xyz,
+        mount_rpy=sc.mount_rpy, mount_link=sc.mount_link, name=sc.name,
+    ))  # fmt: skip
+    if r.arms is None:
+        if r.urdf is None:
+            raise InputError("robot.spacecraft: needs the arm to mount: robot.urdf = PATH (or "
+                             "[[robot.arms]] tables)")  # fmt: skip
+        arms = [(_urdf_robot(r, base_dir), craft.mount, "robot.spacecraft.mount_link",
+                 "robot.spacecraft.name")]  # fmt: skip
+    else:
+        arms = _arm_list(r, sc, base_dir)
+    try:
+        return mount_arms(arms, craft, "robot.spacecraft.name")
+    except ValueError as exc:
+        raise InputError(first_line(str(exc))) from None
+
+
+def _arm_list(r: Any, sc: Any, base_dir: Path) -> list[tuple[Any, Any, str, str]]:
+    """The [[robot.arms]] entries as (robot, Mount, link field, prefix field)."""
+    from spacerobot.spatial.mount import Mount
+
+    if r.urdf is not None:
+        raise InputError("robot.urdf: give one arm as robot.urdf or several as [[robot.arms]], "
+                         "not both")  # fmt: skip
+    for key, default in (("tool", None), ("lock_joints", None), ("mimic", "independent")):
+        if getattr(r, key) != default:
+            raise InputError(f"robot.{key}: with [[robot.arms]] give it in each arm's table")
+    for key, default in (("mount_xyz", None), ("mount_rpy", (0.0, 0.0, 0.0)), ("mount_link", None)):
+        if getattr(sc, key) != default:
+            raise InputError(f"robot.spacecraft.{key}: with [[robot.arms]] give each arm's "
+                             f"{key} in its table")  # fmt: skip
+    out = []
+    for k, arm in enumerate(r.arms):
+        where = f"robot.arms[{k}]"
+        robot = _urdf_robot(arm, base_dir, where)
+        m = _built(where, lambda arm=arm: Mount(arm.mount_xyz, arm.mount_rpy, arm.mount_link,
+                                                arm.prefix))  # fmt: skip
+        out.append((robot, m, f"{where}.mount_link", f"{where}.prefix"))
+    return out
 
 
 def _spatial_plant(nominal: Any, tr: Any) -> Any:
@@ -430,6 +514,7 @@ def _spatial(spec: S.ScenarioFile, base_dir: Path) -> Scenario:
         if task[key] is not None:
             task[key] = tuple(task[key])
     ic = common["initial_condition"]
+    searched = ic.q0 is None and task["home"] is None  # the start comes from the search
     if ic.q0 is not None:
         q0 = ic.q0
     else:
@@ -441,7 +526,8 @@ def _spatial(spec: S.ScenarioFile, base_dir: Path) -> Scenario:
     common["initial_condition"] = dataclasses.replace(ic, q0=tuple(q0))
     n = nominal.n_joints
     reference = _built(
-        "reference", lambda: _spatial_reference(spec.reference, nominal, q0, task["frame"])
+        "reference",
+        lambda: _spatial_reference(spec.reference, nominal, q0, task["frame"], searched),
     )
     return Scenario(
         robot=nominal, true_robot=plant, controller=_controller(spec), reference=reference,
@@ -463,7 +549,11 @@ def _home_configuration(
         raise InputError(first_line(str(exc))) from None
 
 
-def _spatial_reference(ref: Any, robot: Any, q0: tuple[float, ...], frame: str | None) -> Reference:
+def _spatial_reference(
+    ref: Any, robot: Any, q0: tuple[float, ...], frame: str | None, searched: bool
+) -> Reference:
+    """The file's 3-D reference; the default circle beside the tool, its phase axis from the
+    arm towards the tool after a searched start (as :func:`spacerobot.circle_scenario`)."""
     if isinstance(ref, S.PointSpec):
         return Point3D(position=ref.position, size=ref.size)
     if not isinstance(ref, S.CircleSpec):
@@ -472,11 +562,16 @@ def _spatial_reference(ref: Any, robot: Any, q0: tuple[float, ...], frame: str |
         raise ValueError("centre: 'paper' is the planar paper circle; use 'auto' or 3 numbers")
     if isinstance(ref.centre, tuple) and len(ref.centre) != 3:
         raise ValueError("centre: a spatial circle needs 3 numbers [cx, cy, cz] or 'auto'")
+    normal = (1.0, 0.5, 0.5) if ref.normal is None else ref.normal
+    axis = ref.axis
+    if axis is None and searched and not isinstance(ref.centre, tuple):
+        from spacerobot.scenarios import circle_axis
+
+        axis = circle_axis(robot, q0, frame, normal)
     probe = Circle3D(
         centre=(0.0, 0.0, 0.0), radius=0.15 if ref.radius is None else ref.radius,
-        normal=(1.0, 0.5, 0.5) if ref.normal is None else ref.normal,
-        omega=2 * math.pi / 5 if ref.omega is None else ref.omega,
-        phase=0.0 if ref.phase is None else float(ref.phase), axis=ref.axis,
+        normal=normal, omega=2 * math.pi / 5 if ref.omega is None else ref.omega,
+        phase=0.0 if ref.phase is None else float(ref.phase), axis=axis,
     )  # fmt: skip
     if isinstance(ref.centre, tuple):
         if ref.initial_error is not None:
@@ -522,9 +617,7 @@ def scenario_to_dict(spec: S.ScenarioFile, scenario: Scenario) -> dict[str, Any]
         ref["type"] = {v: k for k, v in S.SPATIAL_REFERENCE_TYPES.items()}[ref["type"]]
         d["reference"] = ref
         robot = d.setdefault("robot", {})
-        if "urdf" in robot:
-            robot["urdf"] = str(Path(robot["urdf"]).resolve())
-        else:
+        if "urdf" not in robot and "arms" not in robot:
             robot.setdefault("preset", "satellite_7dof")
         for key in S.SPATIAL_FIELDS:
             value = getattr(s, key)

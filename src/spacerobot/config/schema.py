@@ -58,6 +58,62 @@ SPATIAL_PRESETS = ("satellite_7dof", "satellite_two_arms")
 # --------------------------------------------------------------------------- robots
 
 
+Triple = tuple[FiniteFloat, FiniteFloat, FiniteFloat]
+# an inertia entry, kg m^2: bounded where the arithmetic, not the physics, would overflow
+InertiaEntry = Annotated[float, Field(ge=-1e12, le=1e12, allow_inf_nan=False)]
+
+
+class SpacecraftSpec(_Model):
+    """Spatial: the spacecraft body an arm URDF is mounted on (it becomes the free-floating
+    base; the arm's root link and the links fixed to it merge into it)."""
+
+    mass: Mass = Field(description="m_s, the spacecraft's own mass, kg (the arms' roots add to it).")
+    inertia: Annotated[list[InertiaEntry], Field(min_length=3, max_length=9)] = Field(
+        description="I_s about the spacecraft's CoM, kg m^2: 3 principal values, or 9 numbers "
+        "(row-major) in the spacecraft axes."
+    )
+    size: tuple[Size, Size, Size] | None = Field(
+        None,
+        description="A box centred on the CoM, m, for pictures (default: the uniform box with "
+        "this mass and inertia).",
+    )
+    mount_xyz: Point3 | None = Field(
+        None,
+        description="Where the arm's mounted link is bolted, in the spacecraft frame, m "
+        "(default: the centre of the box's +z face).",
+    )
+    mount_rpy: Triple = Field(
+        (0.0, 0.0, 0.0), description="Its attitude, URDF roll-pitch-yaw, rad (default none)."
+    )
+    mount_link: str | None = Field(
+        None, description="The arm's mounted link: its root link (default) or a link fixed to it."
+    )
+    name: str = Field(
+        "spacecraft", min_length=1, max_length=200, description="The base body's name."
+    )
+
+
+class ArmSpec(_Model):
+    """Spatial: one of several arms mounted on [robot.spacecraft] (a [[robot.arms]] entry)."""
+
+    urdf: str = Field(description="The arm's URDF file (path relative to this file).")
+    mount_xyz: Point3 = Field(description="Where its mounted link is bolted, spacecraft frame, m.")
+    mount_rpy: Triple = Field((0.0, 0.0, 0.0), description="Its attitude, URDF rpy, rad.")
+    mount_link: str | None = Field(
+        None, description="The mounted link: the root (default) or a link fixed to it."
+    )
+    prefix: str = Field(
+        "", max_length=200, description="Prefixed to the arm's link and joint names ('left_')."
+    )
+    tool: str | None = Field(None, description="The arm's tool frame (default: its first leaf).")
+    lock_joints: dict[str, FiniteFloat] | None = Field(
+        None, description="Joints fixed at a value, {name = value} (rad or m)."
+    )
+    mimic: Literal["independent", "follow", "lock"] = Field(
+        "independent", description="Mimic joints: independent, follow their master, or locked."
+    )
+
+
 class RobotSpec(_Model):
     """The nominal robot the controller uses: a preset, numbers (planar) or a URDF (spatial)."""
 
@@ -105,6 +161,16 @@ class RobotSpec(_Model):
     )
     mount_angle: FiniteFloat = Field(
         0.0, description="Planar: joint-1 zero direction from the base x-axis, rad (default 0)."
+    )
+    spacecraft: SpacecraftSpec | None = Field(
+        None,
+        description="Spatial URDF: mount the arm on this spacecraft body, which becomes the "
+        "free-floating base (planar robots keep base_mass, base_inertia and b0).",
+    )
+    arms: Annotated[list[ArmSpec], Field(min_length=1, max_length=64)] | None = Field(
+        None,
+        description="Spatial: several arms on [robot.spacecraft], each with its urdf and mount "
+        "([[robot.arms]] tables; instead of robot.urdf).",
     )
 
 

@@ -44,12 +44,15 @@ Featherstone (2008), *Rigid Body Dynamics Algorithms*, ch. 4 (kinematic trees); 
 from __future__ import annotations
 
 import dataclasses
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from spacerobot.spatial import _packing as _k
+
+if TYPE_CHECKING:
+    from spacerobot.spatial.mount import Spacecraft
 
 __all__ = [
     "JOINT_TYPES",
@@ -173,6 +176,10 @@ class SpatialRobot:
         Default none.
     load_report : LoadReport, optional
         What the URDF loader did (None for robots built otherwise).
+    spacecraft : Spacecraft, optional
+        The spacecraft body that :func:`~spacerobot.mount` made the base of (its mass,
+        inertia, picture box and mount), as data; None for other robots. The dynamics read
+        the arrays above only.
 
     Raises
     ------
@@ -201,6 +208,7 @@ class SpatialRobot:
     name: str = "spatial"
     mimic: tuple[tuple[str, str, float, float], ...] = ()
     load_report: LoadReport | None = None
+    spacecraft: Spacecraft | None = None
 
     def __post_init__(self) -> None:
         _normalise_fields(self)
