@@ -196,20 +196,26 @@ def test_example_spatial_files_exist():
     assert (folder / "spatial_sat7.toml").exists()
 
 
-def test_a_scenario_file_on_the_bare_urdf_runs_from_the_bent_start(tmp_path, cli) -> None:
+def test_a_scenario_file_on_the_bare_urdf_runs_from_the_searched_start(tmp_path, cli) -> None:
     """Issue 11's file with ``urdf =`` the 7-joint URDF (no preset home): validate says where
-    it starts, simulate finishes (exit 0) from there, and the written scenario records it."""
+    it starts, simulate finishes (exit 0) from there, and the file's start and circle are the
+    API's (:func:`circle_scenario` on the same robot)."""
+    from spacerobot.spatial.closed_form import start_configuration
+
     path = tmp_path / "sat7.toml"
     path.write_text(
         f'kind = "spatial"\nname = "sat7"\nt_final = 0.2\n[robot]\nurdf = "{sr.model_path("satellite_7dof")}"\n'
         '[controller]\ntype = "cnn_l2"\nk1 = 10.0\nk2 = 5.0\n[reference]\ntype = "circle"\n'
     )
     run = cli("validate", path)
-    assert run.rc == 0 and "start: the tool is singular at the neutral configuration" in run.out
+    assert run.rc == 0 and "start: no home given; the joints start at the most dexterous" in run.out
     run = cli("simulate", path, "--out", tmp_path / "out")
     assert run.rc == 0 and "success" in run.out, run
     scenario, _ = sr.load_scenario(path)
-    assert scenario.initial_condition.q0[7:] == tuple(0.5 * (-1) ** i for i in range(7))
+    api = sr.circle_scenario(scenario.robot)
+    assert scenario.initial_condition.q0 == start_configuration(scenario.robot)[0]
+    assert scenario.initial_condition.q0 == api.initial_condition.q0
+    assert scenario.reference == api.reference and api.reference.axis is not None
 
 
 def test_a_circle_beside_the_tool_of_a_robot_with_mimic_followers(tmp_path, cli) -> None:

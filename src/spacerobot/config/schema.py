@@ -211,8 +211,10 @@ class TrueRobotSpec(_Model):
         None,
         description="Spatial, 'none': one factor per body on the inertias (default: mass_factors).",
     )
-    masses: list[Mass] | None = Field(
-        None, description="Spatial, 'none': every body's mass, kg (base first)."
+    masses: list[Annotated[float, Field(ge=0, le=1e9, allow_inf_nan=False)]] | None = Field(
+        None,
+        description="Spatial, 'none': every body's mass, kg (base first; 0 for a massless "
+        "link between two joints, as a URDF may have).",
     )
     inertias: list[list[FiniteFloat]] | None = Field(
         None,

@@ -284,8 +284,8 @@ def _root_placement(arm: _Arm) -> Array:
     names = robot.all_frames
     if link not in names:
         raise ValueError(f"{arm.link_field}: the arm has no link named {link!r}")
-    k = names.index(link) - robot.n_bodies
-    body = 0 if k < 0 else robot.frame_bodies[k]
+    k = names.index(link) - robot.n_bodies  # < 0: a body (a link behind a moving joint)
+    body = names.index(link) if k < 0 else robot.frame_bodies[k]
     if body != 0:
         joint = robot.joint_names[body - 1]
         raise ValueError(
