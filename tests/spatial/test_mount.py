@@ -63,7 +63,10 @@ def _composite(tmp_path: Path, extra: str, arms: list[tuple[Path, str]]) -> Path
         parts.append(body)
     out = tmp_path / "composite.urdf"
     out.write_text(
-        '<?xml version="1.0"?>\n<robot name="composite">\n' + extra + "\n".join(parts) + "</robot>\n",
+        '<?xml version="1.0"?>\n<robot name="composite">\n'
+        + extra
+        + "\n".join(parts)
+        + "</robot>\n",
         encoding="utf-8",
     )
     return out
@@ -140,8 +143,9 @@ def test_a_full_inertia_and_a_turned_mount_equal_pinocchio(tmp_path) -> None:
 def test_two_arms_equal_pinocchio_with_two_fixed_joints(tmp_path) -> None:
     """A UR5 and the six-joint test arm on one spacecraft, each with its prefix and mount."""
     craft = sr.Spacecraft(600.0, (90.0, 80.0, 70.0))
-    left, right = sr.Mount((0.4, 0.1, 0.6), (0.0, 0.0, 0.5), prefix="l_"), sr.Mount(
-        (-0.5, 0.0, 0.1), (0.0, -math.pi / 2, 0.0), prefix="r_"
+    left, right = (
+        sr.Mount((0.4, 0.1, 0.6), (0.0, 0.0, 0.5), prefix="l_"),
+        sr.Mount((-0.5, 0.0, 0.1), (0.0, -math.pi / 2, 0.0), prefix="r_"),
     )
     robot = sr.mount([(UR5, left), (ARM, right)], craft)
     extra = _spacecraft_xml(600.0, np.diag([90.0, 80.0, 70.0]))
@@ -162,7 +166,9 @@ def test_mounting_equals_loading_the_composite_urdf(tmp_path) -> None:
     loaded = sr.load_urdf(_composite(tmp_path, extra, [(UR5, "")]))
     assert loaded.body_names == robot.body_names and loaded.joint_names == robot.joint_names
     for field in ("joint_axes", "joint_origins", "masses", "coms", "inertias"):
-        np.testing.assert_allclose(getattr(robot, field), getattr(loaded, field), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(
+            getattr(robot, field), getattr(loaded, field), rtol=0, atol=1e-12
+        )
     assert set(loaded.frame_names) == set(robot.frame_names)
     for name in robot.frame_names:
         i, j = robot.frame_names.index(name), loaded.frame_names.index(name)

@@ -71,7 +71,10 @@ def test_the_position_jacobian_equals_central_differences(seed: int) -> None:
     """Every column of every end-effector of the two-arm tree (revolute, continuous and
     prismatic joints), and a mimic robot's coordinates, against central differences."""
     rng = np.random.default_rng(seed)
-    for robot in (sr.satellite_two_arms(), sr.load_urdf(URDFS / "gripper_mimic.urdf", mimic="follow")):
+    for robot in (
+        sr.satellite_two_arms(),
+        sr.load_urdf(URDFS / "gripper_mimic.urdf", mimic="follow"),
+    ):
         q = robot.neutral_configuration()
         q[3:7] = rng.normal(size=4) / 2
         q[7:] = rng.uniform(-1.5, 1.5, robot.n_joints)
@@ -81,7 +84,9 @@ def test_the_position_jacobian_equals_central_differences(seed: int) -> None:
                 qp, qm = q.copy(), q.copy()
                 qp[7 + j] += 1e-6
                 qm[7 + j] -= 1e-6
-                fd = (cf.frame_pose(robot, qp, frame)[:3, 3] - cf.frame_pose(robot, qm, frame)[:3, 3]) / 2e-6
+                fd = (
+                    cf.frame_pose(robot, qp, frame)[:3, 3] - cf.frame_pose(robot, qm, frame)[:3, 3]
+                ) / 2e-6
                 np.testing.assert_allclose(J[:, j], fd, rtol=0, atol=1e-8)
 
 

@@ -16,6 +16,7 @@ from spacerobot._lazy import lazy
 
 _EXPORTS = {
     "InputError": "errors",
+    "base_parts": "load",
     "ScenarioFile": "schema",
     "load_scenario": "load",
     "resolve": "load",

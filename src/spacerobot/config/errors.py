@@ -77,6 +77,7 @@ _TAGS = {
     "lissajous", "point", "paper", "visible", "step", "sinusoid", "noise", "function-after",
     "list", "float", "int", "str", "dict[str,float]", "tuple[float, float]",
     "tuple[float, float, float]", "literal['paper']", "literal['auto']",
+    "free_floating", "wrench", "reaction_wheels", "thrusters",
 }  # fmt: skip
 
 

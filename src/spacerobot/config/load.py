@@ -44,7 +44,7 @@ from spacerobot.references import (
 from spacerobot.simulation.scenario import InitialCondition, Scenario
 from spacerobot.uncertainty import true_robot
 
-__all__ = ["load_scenario", "resolve", "scenario_from_dict", "scenario_to_dict"]
+__all__ = ["base_parts", "load_scenario", "resolve", "scenario_from_dict", "scenario_to_dict"]
 
 _STUDY_KEYS = {"base", "grid", "replicates", "random", "parameters", "objective"}
 
@@ -123,12 +123,61 @@ def resolve(spec: S.ScenarioFile, *, base_dir: str | Path | None = None) -> Scen
         if spec.kind == "planar":
             scenario = _planar(spec)
             _check_planar_physics(scenario)
-            return scenario
-        return _spatial(spec, Path(base_dir) if base_dir is not None else Path.cwd())
+        else:
+            scenario = _spatial(spec, Path(base_dir) if base_dir is not None else Path.cwd())
     except InputError:
         raise
     except ValueError as exc:
         raise InputError(first_line(str(exc))) from None
+    _check_base_tables(spec)
+    return scenario
+
+
+# --------------------------------------------------------------------------- the base
+# NOT YET WIRED. [base_actuation] and [base_controller] are parsed (base_parts) and checked
+# here, but Scenario has no fields for them and the engines run free-floating, so a file that
+# sets them is refused once they pass the checks (no run ignores them silently). Wiring them:
+# give Scenario the fields, build them from base_parts(spec), and set BASE_WIRED = True.
+BASE_WIRED = False
+
+
+def base_parts(spec: S.ScenarioFile) -> tuple[Any, Any]:
+    """The file's base actuation (:class:`~spacerobot.FreeFloating` by default) and base
+    controller (None by default), as the :mod:`spacerobot.actuation` classes, checked for the
+    file's kind by :func:`spacerobot.actuation.check_base`.
+
+    Raises
+    ------
+    InputError
+        One line naming the field (``base_actuation.axes[1]: ...``, ``base_controller: ...``).
+    """
+    from spacerobot.actuation import check_base
+
+    actuation = _built("base_actuation", spec.base_actuation.build)
+    controller = (
+        None
+        if spec.base_controller is None
+        else _built("base_controller", spec.base_controller.build)
+    )
+    try:
+        check_base(actuation, controller, spec.kind)
+    except ValueError as exc:
+        text = first_line(str(exc))
+        raise InputError(
+            text if text.startswith("base_controller") else f"base_actuation.{text}"
+        ) from None
+    return actuation, controller
+
+
+def _check_base_tables(spec: S.ScenarioFile) -> None:
+    actuation, controller = base_parts(spec)
+    if BASE_WIRED or (actuation.name == "free_floating" and controller is None):
+        return
+    field = "base_actuation" if actuation.name != "free_floating" else "base_controller"
+    raise InputError(
+        f"{field}: checked and valid, but this version does not simulate base actuation or "
+        'base control yet; leave it out (or type = "free_floating") to run free-floating'
+    )
 
 
 def _built(where: str, make: Any) -> Any:
@@ -284,7 +333,7 @@ def _planar_reference(ref: Any, robot: PlanarRobot, q0: tuple[float, ...] | None
         centre = paper.centre if ref.centre in (None, "paper") else ref.centre
         phase = paper.phase if ref.phase is None or ref.phase == "paper" else float(ref.phase)
         return Circle(
-            centre=centre,  # type: ignore[arg-type]
+            centre=centre,  # type: ignore[arg-type,unused-ignore]
             radius=1.0 if ref.radius is None else ref.radius,
             omega=2 * math.pi / 10 if ref.omega is None else ref.omega,
             phase=phase,
@@ -451,10 +500,11 @@ def _arm_list(r: Any, sc: Any, base_dir: Path) -> list[tuple[Any, Any, str, str]
     for key, default in (("tool", None), ("lock_joints", None), ("mimic", "independent")):
         if getattr(r, key) != default:
             raise InputError(f"robot.{key}: with [[robot.arms]] give it in each arm's table")
-    for key, default in (("mount_xyz", None), ("mount_rpy", (0.0, 0.0, 0.0)), ("mount_link", None)):
-        if getattr(sc, key) != default:
-            raise InputError(f"robot.spacecraft.{key}: with [[robot.arms]] give each arm's "
-                             f"{key} in its table")  # fmt: skip
+    placed = {"mount_xyz": None, "mount_rpy": (0.0, 0.0, 0.0), "mount_link": None}
+    for field, unset in placed.items():
+        if getattr(sc, field) != unset:
+            raise InputError(f"robot.spacecraft.{field}: with [[robot.arms]] give each arm's "
+                             f"{field} in its table")  # fmt: skip
     out = []
     for k, arm in enumerate(r.arms):
         where = f"robot.arms[{k}]"

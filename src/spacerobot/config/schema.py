@@ -67,7 +67,9 @@ class SpacecraftSpec(_Model):
     """Spatial: the spacecraft body an arm URDF is mounted on (it becomes the free-floating
     base; the arm's root link and the links fixed to it merge into it)."""
 
-    mass: Mass = Field(description="m_s, the spacecraft's own mass, kg (the arms' roots add to it).")
+    mass: Mass = Field(
+        description="m_s, the spacecraft's own mass, kg (the arms' roots add to it)."
+    )
     inertia: Annotated[list[InertiaEntry], Field(min_length=3, max_length=9)] = Field(
         description="I_s about the spacecraft's CoM, kg m^2: 3 principal values, or 9 numbers "
         "(row-major) in the spacecraft axes."
@@ -532,6 +534,98 @@ class LimitsSpec(_Model):
     )
 
 
+# --------------------------------------------------------------------------- the base
+# [base_actuation] and [base_controller] are parsed and checked here and by the loader, but the
+# engines do not act on the base yet: the loader refuses a file that sets them (after checking
+# them), so that no run silently ignores them. See spacerobot.actuation.
+
+# one number for every wheel or thruster, or one each (the classes check they are positive)
+OneOrEach = FiniteFloat | Annotated[list[FiniteFloat], Field(min_length=1, max_length=10_000)]
+Vectors = Annotated[list[list[FiniteFloat]], Field(min_length=1, max_length=10_000)]
+
+
+class FreeFloatingSpec(_Model):
+    """Nothing acts on the base (the default)."""
+
+    type: Literal["free_floating"] = Field(description="'free_floating': the free-floating base.")
+
+    def build(self) -> Any:
+        from spacerobot.actuation import FreeFloating
+
+        return FreeFloating()
+
+
+class WrenchSpec(_Model):
+    """An ideal force and torque on the base body, limited in magnitude."""
+
+    type: Literal["wrench"] = Field(description="'wrench': an ideal base force and torque.")
+    max_force: PositiveFloat = Field(description="|F| limit, N.")
+    max_torque: PositiveFloat = Field(description="|T| limit about the base frame's origin, N m.")
+
+    def build(self) -> Any:
+        from spacerobot.actuation import BaseWrench
+
+        return BaseWrench(self.max_force, self.max_torque)
+
+
+class ReactionWheelsSpec(_Model):
+    """Reaction wheels on the base (planar: one about z)."""
+
+    type: Literal["reaction_wheels"] = Field(description="'reaction_wheels': wheels on the base.")
+    axes: Vectors = Field(
+        description="Spin axes in the base frame, one [x, y, z] per wheel (normalised; not zero)."
+    )
+    inertia: OneOrEach = Field(description="Spin inertia, kg m^2 (one, or one per wheel).")
+    max_torque: OneOrEach = Field(description="Motor torque limit, N m (one, or per wheel).")
+    max_speed: OneOrEach = Field(description="Wheel speed limit, rad/s (one, or per wheel).")
+
+    def build(self) -> Any:
+        from spacerobot.actuation import ReactionWheels
+
+        return ReactionWheels(self.axes, self.inertia, self.max_torque, self.max_speed)  # type: ignore[arg-type]
+
+
+class ThrustersSpec(_Model):
+    """Thrusters on the base: forces 0 <= f_i <= max_force along fixed directions."""
+
+    type: Literal["thrusters"] = Field(description="'thrusters': thrusters on the base.")
+    positions: Vectors = Field(
+        description="Where each acts, base frame, m: [x, y, z] (planar [x, y]) per thruster."
+    )
+    directions: Vectors = Field(
+        description="The direction of each one's force on the base (normalised; not zero)."
+    )
+    max_force: OneOrEach = Field(description="Force limit, N (one, or one per thruster).")
+
+    def build(self) -> Any:
+        from spacerobot.actuation import Thrusters
+
+        return Thrusters(self.positions, self.directions, self.max_force)  # type: ignore[arg-type]
+
+
+class HoldSpec(_Model):
+    """Hold the base: its attitude ('attitude_hold') or its pose ('pose_hold') at the start."""
+
+    type: Literal["attitude_hold", "pose_hold"] = Field(
+        description="'attitude_hold' (any actuator) or 'pose_hold' (thrusters or a wrench)."
+    )
+    kp: PositiveFloat = Field(
+        1.0, description="Stiffness, 1/s^2 (commanded acceleration per error)."
+    )
+    kd: PositiveFloat = Field(2.0, description="Damping, 1/s.")
+
+    def build(self) -> Any:
+        from spacerobot.actuation import AttitudeHold, PoseHold
+
+        cls = AttitudeHold if self.type == "attitude_hold" else PoseHold
+        return cls(self.kp, self.kd)
+
+
+BaseActuationSpec = Annotated[
+    FreeFloatingSpec | WrenchSpec | ReactionWheelsSpec | ThrustersSpec, Field(discriminator="type")
+]
+
+
 class OutputsSpec(_Model):
     """What a results folder gets."""
 
@@ -600,6 +694,17 @@ class ScenarioFile(_Model):
     )
     desired_attitude: list[FiniteFloat] | None = Field(
         None, description="Spatial pose task: R_d, 9 numbers row-major (default: the start's)."
+    )
+    base_actuation: BaseActuationSpec = Field(
+        default_factory=lambda: FreeFloatingSpec(type="free_floating"),
+        description="What acts on the base: 'free_floating' (default), 'wrench', "
+        "'reaction_wheels' or 'thrusters' (checked; not yet simulated, so a file setting it is "
+        "refused after the checks).",
+    )
+    base_controller: HoldSpec | None = Field(
+        None,
+        description="Hold the base: 'attitude_hold' or 'pose_hold' (default none; checked, not "
+        "yet simulated).",
     )
 
     @pydantic.model_validator(mode="before")

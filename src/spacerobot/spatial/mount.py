@@ -202,7 +202,9 @@ class Spacecraft:
         if self.size is None:
             set_field(self, "size", _equivalent_box(self.mass, I))
         else:
-            set_field(self, "size", tuple(positive("size", v) for v in numbers("size", self.size, 3)))
+            set_field(
+                self, "size", tuple(positive("size", v) for v in numbers("size", self.size, 3))
+            )
         if self.mount_xyz is None:
             set_field(self, "mount_xyz", (0.0, 0.0, 0.5 * self.box[2]))
         else:
@@ -421,7 +423,9 @@ def _assemble(arms: list[_Arm], spacecraft: Spacecraft, spacecraft_field: str) -
             mimic=tuple(tree.mimic), load_report=_report(arms, spacecraft), spacecraft=spacecraft,
         )  # fmt: skip
     except SingularMassMatrixError as exc:
-        raise ValueError(f"arm: the mounted robot's mass matrix is singular: {exc.detail}") from None
+        raise ValueError(
+            f"arm: the mounted robot's mass matrix is singular: {exc.detail}"
+        ) from None
 
 
 def mount(arms: Any, spacecraft: Spacecraft) -> SpatialRobot:
