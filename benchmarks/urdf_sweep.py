@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-import spacerobot.spatial as sp
+import spacerobot as sp
 
 TOL = 1e-9
 

@@ -106,3 +106,12 @@ def test_free_floating_written_out_runs_as_today(scenario_file, cli, tmp_path) -
     path = scenario_file(SPATIAL + '[base_actuation]\ntype = "free_floating"\n')
     run = cli("simulate", path, "--out", tmp_path / "out")
     assert run.rc == 0 and ": success: " in run.out, run
+
+
+def test_a_zero_axis_is_one_line_on_a_real_stderr(
+    scenario_file, cli_subprocess, assert_bad_input, tmp_path
+) -> None:
+    path = scenario_file(SPATIAL + WHEELS.replace("[0.0, 1.0, 0.0]", "[0.0, 0.0, 0.0]"))
+    run = cli_subprocess("simulate", path, "--out", tmp_path / "out")
+    assert_bad_input(run, file=path, field="base_actuation.axes[1]", folder=tmp_path,
+                     keep=[path.name])  # fmt: skip

@@ -199,3 +199,35 @@ def test_the_two_arm_file_mounts_each_arm_where_it_says(scenario_file) -> None:
     assert sr.end_effector_pose(robot, q, frame="l_world")[:3, 3] == pytest.approx([0.4, 0, 0.6])
     assert robot.spacecraft is not None and robot.spacecraft.size == (1.4, 1.2, 1.2)
     assert math.isclose(robot.masses[0], 600.0 + 4.0 + 4.0)
+
+
+def test_a_mount_off_the_root_is_one_line_on_a_real_stderr(
+    scenario_file, cli_subprocess, assert_bad_input, tmp_path
+) -> None:
+    path = scenario_file(ONE_ARM + 'mount_link = "forearm_link"\n')
+    run = cli_subprocess("simulate", path, "--out", tmp_path / "out")
+    assert_bad_input(run, file=path, field="robot.spacecraft.mount_link", folder=tmp_path,
+                     keep=[path.name])  # fmt: skip
+
+
+def test_a_study_base_with_arms_names_its_urdfs_from_its_folder(tmp_path, monkeypatch) -> None:
+    """[[robot.arms]] with relative URDF paths in a study's base file: the study finds them
+    from the base file's folder wherever it runs."""
+    from spacerobot.studies.spec import load_study
+
+    folder = tmp_path / "case"
+    folder.mkdir()
+    (folder / "ur5.urdf").write_bytes(UR5.read_bytes())
+    (folder / "arm.urdf").write_bytes(ARM.read_bytes())
+    (folder / "base.toml").write_text(
+        TWO_ARMS.replace(str(UR5), "ur5.urdf").replace(str(ARM), "arm.urdf"), encoding="utf-8"
+    )
+    (folder / "study.toml").write_text('name = "s"\nbase = "base.toml"\nreplicates = 1\n')
+    monkeypatch.chdir(tmp_path)
+    _, base = load_study(folder / "study.toml")
+    urdfs = [arm["urdf"] for arm in base["robot"]["arms"]]
+    assert urdfs == [str((folder / "ur5.urdf").resolve()), str((folder / "arm.urdf").resolve())]
+    from spacerobot.config import scenario_from_dict
+
+    scenario, _ = scenario_from_dict(base)
+    assert scenario.robot.n_joints == 12

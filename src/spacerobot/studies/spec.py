@@ -225,8 +225,11 @@ def _base_dict(spec: StudySpec, folder: Path) -> dict[str, Any]:
     if "disturbance" not in base:  # make the default explicit, so dotted paths can reach it
         base["disturbance"] = [] if base.get("kind") == "spatial" else [{"type": "paper"}]
     robot = base.get("robot")
-    if isinstance(robot, dict) and isinstance(robot.get("urdf"), str):
-        robot["urdf"] = str((folder / robot["urdf"]).resolve())  # runs anywhere, same robot
+    if isinstance(robot, dict):  # URDF paths made absolute: runs anywhere, same robot
+        arms = robot.get("arms")
+        for table in [robot, *(arms if isinstance(arms, list) else [])]:
+            if isinstance(table, dict) and isinstance(table.get("urdf"), str):
+                table["urdf"] = str((folder / table["urdf"]).resolve())
     return base
 
 
