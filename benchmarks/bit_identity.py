@@ -245,7 +245,8 @@ def compare(saved: Arrays, now: Arrays) -> tuple[list[str], float, list[str]]:
             bad.append(f"{key}: shape/dtype {a.shape} {a.dtype} vs {b.shape} {b.dtype}")
             continue
         if a.dtype.kind in "fc":
-            same = np.array_equal(a.reshape(-1).view(np.uint8), b.reshape(-1).view(np.uint8))
+            flat = [np.ascontiguousarray(x.reshape(-1)) for x in (a, b)]  # a strided column
+            same = np.array_equal(flat[0].view(np.uint8), flat[1].view(np.uint8))
             if not same:
                 worst = max(worst, float(np.nanmax(np.abs(a - b))))
         else:

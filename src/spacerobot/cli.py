@@ -339,7 +339,7 @@ def _validate(args: argparse.Namespace) -> int:
         note = start_configuration(scenario.robot, frame=scenario.frame,
                                    task_joints=scenario.task_joints,
                                    threshold=scenario.singularity_threshold)[1]  # fmt: skip
-        if note is not None:  # the start was bent away from a singular neutral configuration
+        if note is not None:  # the start is the searched posture, not the zero configuration
             echo(note)
     return EXIT_OK
 

@@ -689,8 +689,8 @@ class ScenarioFile(_Model):
     home: list[FiniteFloat] | None = Field(
         None,
         description="Spatial: the joints' start (unless initial_condition.q0 is given) and q_home "
-        "of the null-space term, rad (default: zero, or bent +-0.5 rad where the tool is "
-        "singular at zero; validate says so).",
+        "of the null-space term, rad (default: the most dexterous posture a deterministic "
+        "search finds, the circle then between tool and arm; validate says so).",
     )
     desired_attitude: list[FiniteFloat] | None = Field(
         None, description="Spatial pose task: R_d, 9 numbers row-major (default: the start's)."
