@@ -27,7 +27,7 @@ _EXPORTS: dict[str, str] = {
     "InitialCondition": "spacerobot.simulation.scenario",
     "SimulationResult": "spacerobot.simulation.result",
     "simulate_plant": "spacerobot.plant",
-    "PlantResult": "spacerobot.plant",
+    "PlantResult": "spacerobot.simulation.result",
     # named scenarios, files, uncertainty
     "paper_scenario": "spacerobot.scenarios",
     "circle_scenario": "spacerobot.scenarios",
@@ -39,6 +39,7 @@ _EXPORTS: dict[str, str] = {
     # robots
     "PlanarRobot": "spacerobot.planar.model",
     "planar_robot": "spacerobot.planar.model",
+    "PAPER_Q0": "spacerobot.planar.model",
     "paper2015": "spacerobot.planar.model",
     "SpatialRobot": "spacerobot.spatial.model",
     "spatial_robot": "spacerobot.spatial.build",
@@ -50,7 +51,7 @@ _EXPORTS: dict[str, str] = {
     "satellite_two_arms": "spacerobot.spatial.urdf",
     "Spacecraft": "spacerobot.spatial.mount",
     "Mount": "spacerobot.spatial.mount",
-    "mount": "spacerobot.spatial.mount",
+    "mount": "spacerobot.spatial.mount:mount",
     # base actuation and base control (data; the engines act on them where wired)
     "FreeFloating": "spacerobot.actuation",
     "BaseWrench": "spacerobot.actuation",
@@ -64,6 +65,13 @@ _EXPORTS: dict[str, str] = {
     "TaskSpacePD": "spacerobot.control.controllers",
     "ComputedTorque": "spacerobot.control.controllers",
     "InputMap": "spacerobot.control.inputs",
+    "PythonController": "spacerobot.control.user",
+    "CompiledController": "spacerobot.control.user",
+    "compiled_controller": "spacerobot.control.user",
+    # sampled-data control
+    "Sampling": "spacerobot.simulation.sampling",
+    "Measurement": "spacerobot.simulation.sampling",
+    "Stepper": "spacerobot.simulation.stepper",
     # references and disturbances
     "Circle": "spacerobot.references",
     "Line": "spacerobot.references",
@@ -124,6 +132,7 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
         TaskSpacePD,
     )
     from spacerobot.control.inputs import InputMap
+    from spacerobot.control.user import CompiledController, PythonController, compiled_controller
     from spacerobot.disturbances import (
         ActuatorFault,
         CallableDisturbance,
@@ -149,8 +158,8 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
         reduced_nonlinear_terms,
         zero_momentum_base_velocity,
     )
-    from spacerobot.planar.model import PlanarRobot, paper2015, planar_robot
-    from spacerobot.plant import PlantResult, simulate_plant
+    from spacerobot.planar.model import PAPER_Q0, PlanarRobot, paper2015, planar_robot
+    from spacerobot.plant import simulate_plant
     from spacerobot.references import (
         CallableReference,
         Circle,
@@ -161,9 +170,11 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
         PointToPoint,
     )
     from spacerobot.scenarios import PAPER_CASES, ROBOT_PRESETS, circle_scenario, paper_scenario
-    from spacerobot.simulation.result import SimulationResult
+    from spacerobot.simulation.result import PlantResult, SimulationResult
     from spacerobot.simulation.runner import simulate, simulate_batch
+    from spacerobot.simulation.sampling import Measurement, Sampling
     from spacerobot.simulation.scenario import InitialCondition, Scenario
+    from spacerobot.simulation.stepper import Stepper
     from spacerobot.spatial.build import from_planar, random_spatial_robot, spatial_robot
     from spacerobot.spatial.model import SpatialRobot
     from spacerobot.spatial.mount import Mount, Spacecraft, mount

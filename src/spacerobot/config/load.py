@@ -13,8 +13,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pydantic
@@ -31,7 +32,7 @@ from spacerobot.disturbances import (
     Step,
     Sum,
 )
-from spacerobot.planar.model import PlanarRobot, paper2015, planar_robot
+from spacerobot.engines import engine_for
 from spacerobot.references import (
     Circle,
     Circle3D,
@@ -43,6 +44,9 @@ from spacerobot.references import (
 )
 from spacerobot.simulation.scenario import InitialCondition, Scenario
 from spacerobot.uncertainty import true_robot
+
+if TYPE_CHECKING:
+    from spacerobot import PlanarRobot
 
 __all__ = ["base_parts", "load_scenario", "resolve", "scenario_from_dict", "scenario_to_dict"]
 
@@ -120,11 +124,12 @@ def _absolute_urdfs(spec: S.ScenarioFile, base_dir: Path) -> S.ScenarioFile:
 def resolve(spec: S.ScenarioFile, *, base_dir: str | Path | None = None) -> Scenario:
     """Build the Scenario of a validated file, with the physical checks of the inputs."""
     try:
+        folder = Path(base_dir) if base_dir is not None else Path.cwd()
         if spec.kind == "planar":
-            scenario = _planar(spec)
+            scenario = _planar(spec, folder)
             _check_planar_physics(scenario)
         else:
-            scenario = _spatial(spec, Path(base_dir) if base_dir is not None else Path.cwd())
+            scenario = _spatial(spec, folder)
     except InputError:
         raise
     except ValueError as exc:
@@ -203,7 +208,9 @@ def _refuse(kind: str, fields: dict[str, Any], defaults: dict[str, Any]) -> None
 # --------------------------------------------------------------------------- shared parts
 
 
-def _controller(spec: S.ScenarioFile) -> Any:
+def _controller(spec: S.ScenarioFile, base_dir: Path) -> Any:
+    if isinstance(spec.controller, S.PythonControllerSpec):
+        return spec.controller.build(base_dir)  # its errors name the file already
     return _built("controller", spec.controller.build)
 
 
@@ -256,6 +263,7 @@ def _common(spec: S.ScenarioFile, t_final: float, divergence: float) -> dict[str
         "singularity_threshold": lim.singularity_threshold,
         "divergence_limit": lim.divergence_limit if lim.divergence_limit is not None else divergence,
         "name": spec.name,
+        "sampling": None if spec.sampling is None else _built("sampling", spec.sampling.build),
     }  # fmt: skip
 
 
@@ -263,9 +271,11 @@ def _common(spec: S.ScenarioFile, t_final: float, divergence: float) -> dict[str
 
 
 def _planar_robot(r: Any, where: str) -> PlanarRobot:
+    import spacerobot
+
     given = [f for f in S.PLANAR_NUMBERS if getattr(r, f) is not None]
     if not given:
-        robot = paper2015()
+        robot = spacerobot.paper2015()
         return (
             robot if r.mount_angle == 0 else dataclasses.replace(robot, mount_angle=r.mount_angle)
         )
@@ -274,13 +284,13 @@ def _planar_robot(r: Any, where: str) -> PlanarRobot:
         raise InputError(
             f"{where}.{missing[0]}: missing; give all of {', '.join(S.PLANAR_NUMBERS)} or only a preset"
         )
-    return _built(where, lambda: planar_robot(
+    return _built(where, lambda: spacerobot.planar_robot(
         r.base_mass, r.base_inertia, r.b0, r.link_masses, r.link_inertias, r.a, r.b,
         mount_angle=r.mount_angle,
     ))  # fmt: skip
 
 
-def _planar(spec: S.ScenarioFile) -> Scenario:
+def _planar(spec: S.ScenarioFile, base_dir: Path) -> Scenario:
     r, tr = spec.robot, spec.true_robot
     if r.preset not in (None, *S.PLANAR_PRESETS):
         raise InputError(f'robot.preset: {r.preset!r} is a spatial robot; set kind = "spatial"')
@@ -315,7 +325,7 @@ def _planar(spec: S.ScenarioFile) -> Scenario:
         )
     paper = [S.PaperDisturbanceSpec(type="paper")]
     return Scenario(
-        robot=robot, true_robot=plant, controller=_controller(spec),
+        robot=robot, true_robot=plant, controller=_controller(spec, base_dir),
         reference=_built("reference", lambda: _planar_reference(spec.reference, robot, q0)),
         disturbance=_disturbance(spec, n, paper), log_theta=spec.outputs.log_theta,
         log_weights=spec.outputs.log_weights, **common,
@@ -333,7 +343,7 @@ def _planar_reference(ref: Any, robot: PlanarRobot, q0: tuple[float, ...] | None
         centre = paper.centre if ref.centre in (None, "paper") else ref.centre
         phase = paper.phase if ref.phase is None or ref.phase == "paper" else float(ref.phase)
         return Circle(
-            centre=centre,  # type: ignore[arg-type,unused-ignore]
+            centre=centre,
             radius=1.0 if ref.radius is None else ref.radius,
             omega=2 * math.pi / 10 if ref.omega is None else ref.omega,
             phase=phase,
@@ -351,7 +361,11 @@ def _planar_reference(ref: Any, robot: PlanarRobot, q0: tuple[float, ...] | None
 
 def _check_planar_physics(s: Scenario) -> None:
     """A start at a dynamic singularity, or a reference outside the reachable workspace."""
-    from spacerobot.planar.closed_form import center_of_mass, generalized_jacobian
+    kinematics = engine_for(s).closed_form  # compiles nothing
+    center_of_mass, generalized_jacobian = (
+        kinematics.center_of_mass,
+        kinematics.generalized_jacobian,
+    )
 
     q0 = s.initial_condition.q0
     assert q0 is not None  # resolved by the Scenario
@@ -434,7 +448,7 @@ def _spatial_robot(r: Any, base_dir: Path) -> tuple[Any, dict[str, Any]]:
 
 def _urdf_robot(r: Any, base_dir: Path, field: str = "robot") -> Any:
     """``load_urdf`` of a [robot] table or a [[robot.arms]] entry, errors naming ``field``."""
-    from spacerobot.spatial.urdf import load_urdf
+    from spacerobot import load_urdf
 
     path = Path(r.urdf)
     if not path.is_absolute():
@@ -461,7 +475,7 @@ def _urdf_robot(r: Any, base_dir: Path, field: str = "robot") -> Any:
 
 def _mounted_robot(r: Any, base_dir: Path) -> Any:
     """One arm (robot.urdf) or several ([[robot.arms]]) on [robot.spacecraft]."""
-    from spacerobot.spatial.mount import Spacecraft, mount_arms
+    import spacerobot
 
     sc = r.spacecraft
     if sc is None:
@@ -472,7 +486,7 @@ def _mounted_robot(r: Any, base_dir: Path) -> Any:
     if r.base_link is not None:
         raise InputError("robot.base_link: with [robot.spacecraft] the spacecraft is the base; "
                          "name the arm's bolted link with robot.spacecraft.mount_link")  # fmt: skip
-    craft = _built("robot.spacecraft", lambda: Spacecraft(
+    craft = _built("robot.spacecraft", lambda: spacerobot.Spacecraft(
         sc.mass, tuple(sc.inertia), size=sc.size, mount_xyz=sc.mount_xyz,
         mount_rpy=sc.mount_rpy, mount_link=sc.mount_link, name=sc.name,
     ))  # fmt: skip
@@ -480,19 +494,33 @@ def _mounted_robot(r: Any, base_dir: Path) -> Any:
         if r.urdf is None:
             raise InputError("robot.spacecraft: needs the arm to mount: robot.urdf = PATH (or "
                              "[[robot.arms]] tables)")  # fmt: skip
-        arms = [(_urdf_robot(r, base_dir), craft.mount, "robot.spacecraft.mount_link",
-                 "robot.spacecraft.name")]  # fmt: skip
+        arms: Any = _urdf_robot(r, base_dir)
     else:
         arms = _arm_list(r, sc, base_dir)
     try:
-        return mount_arms(arms, craft, "robot.spacecraft.name")
+        return spacerobot.mount(arms, craft)
     except ValueError as exc:
-        raise InputError(first_line(str(exc))) from None
+        raise InputError(_mount_field(first_line(str(exc)))) from None
 
 
-def _arm_list(r: Any, sc: Any, base_dir: Path) -> list[tuple[Any, Any, str, str]]:
-    """The [[robot.arms]] entries as (robot, Mount, link field, prefix field)."""
-    from spacerobot.spatial.mount import Mount
+def _mount_field(text: str) -> str:
+    """:func:`spacerobot.mount`'s error with the file's field: ``mount_link`` ->
+    ``robot.spacecraft.mount_link``, ``arms[1].link`` -> ``robot.arms[1].mount_link``, ..."""
+    field, sep, rest = text.partition(": ")
+    arm = re.fullmatch(r"arms\[(\d+)\](?:\.(link|prefix))?", field)
+    if arm is not None:
+        key = {"link": ".mount_link", "prefix": ".prefix", None: ""}[arm.group(2)]
+        return f"robot.arms[{arm.group(1)}]{key}{sep}{rest}"
+    if field in ("mount_link", "mount_xyz", "mount_rpy", "name"):
+        return f"robot.spacecraft.{field}{sep}{rest}"
+    if field == "arm":
+        return f"robot.urdf{sep}{rest}"
+    return f"robot.{field}{sep}{rest}" if sep else f"robot: {text}"
+
+
+def _arm_list(r: Any, sc: Any, base_dir: Path) -> list[tuple[Any, Any]]:
+    """The [[robot.arms]] entries as (robot, Mount) pairs."""
+    import spacerobot
 
     if r.urdf is not None:
         raise InputError("robot.urdf: give one arm as robot.urdf or several as [[robot.arms]], "
@@ -509,9 +537,9 @@ def _arm_list(r: Any, sc: Any, base_dir: Path) -> list[tuple[Any, Any, str, str]
     for k, arm in enumerate(r.arms):
         where = f"robot.arms[{k}]"
         robot = _urdf_robot(arm, base_dir, where)
-        m = _built(where, lambda arm=arm: Mount(arm.mount_xyz, arm.mount_rpy, arm.mount_link,
-                                                arm.prefix))  # fmt: skip
-        out.append((robot, m, f"{where}.mount_link", f"{where}.prefix"))
+        m = _built(where, lambda arm=arm: spacerobot.Mount(
+            arm.mount_xyz, arm.mount_rpy, arm.mount_link, arm.prefix))  # fmt: skip
+        out.append((robot, m))
     return out
 
 
@@ -580,7 +608,8 @@ def _spatial(spec: S.ScenarioFile, base_dir: Path) -> Scenario:
         lambda: _spatial_reference(spec.reference, nominal, q0, task["frame"], searched),
     )
     return Scenario(
-        robot=nominal, true_robot=plant, controller=_controller(spec), reference=reference,
+        robot=nominal, true_robot=plant, controller=_controller(spec, base_dir),
+        reference=reference,
         disturbance=_disturbance(spec, n, []), **common, **task,
     )  # fmt: skip
 
@@ -589,10 +618,8 @@ def _home_configuration(
     robot: Any, home: tuple[float, ...] | None, frame: str | None,
     task_joints: tuple[int, ...] | None, threshold: float,
 ) -> tuple[float, ...]:  # fmt: skip
-    from spacerobot.spatial.closed_form import start_configuration
-
     try:
-        return start_configuration(
+        return engine_for(robot).closed_form.start_configuration(
             robot, home, frame=frame, task_joints=task_joints, threshold=threshold
         )[0]
     except ValueError as exc:  # a home of the wrong length, an unknown frame or task joint
@@ -627,9 +654,7 @@ def _spatial_reference(
         if ref.initial_error is not None:
             raise ValueError("initial_error: applies to centre = 'auto' only; leave it out")
         return dataclasses.replace(probe, centre=ref.centre)
-    from spacerobot.spatial.closed_form import frame_pose
-
-    x0 = frame_pose(robot, q0, frame)[:3, 3]
+    x0 = engine_for(robot).closed_form.frame_pose(robot, q0, frame)[:3, 3]
     err = 0.05 if ref.initial_error is None else ref.initial_error
     centre = x0 - (probe.radius - err) * probe.in_plane_axes[0]
     return dataclasses.replace(probe, centre=(float(centre[0]), float(centre[1]), float(centre[2])))
@@ -667,12 +692,20 @@ def scenario_to_dict(spec: S.ScenarioFile, scenario: Scenario) -> dict[str, Any]
         ref["type"] = {v: k for k, v in S.SPATIAL_REFERENCE_TYPES.items()}[ref["type"]]
         d["reference"] = ref
         robot = d.setdefault("robot", {})
-        if "urdf" not in robot and "arms" not in robot:
+        report = getattr(s.robot, "load_report", None)
+        if "urdf" in robot:  # the file the loader read (a relative path is the scenario's)
+            mounted = getattr(s.robot, "spacecraft", None) is not None  # its report names more
+            source = robot["urdf"] if report is None or mounted else report.source
+            robot["urdf"] = str(Path(source).resolve())
+        elif "arms" not in robot:  # the arms' paths were made absolute by scenario_from_dict
             robot.setdefault("preset", "satellite_7dof")
         for key in S.SPATIAL_FIELDS:
             value = getattr(s, key)
             if value is not None:
                 d[key] = list(value) if isinstance(value, tuple) else value
+    source = getattr(s.controller, "source", None)
+    if d.get("controller", {}).get("type") == "python" and isinstance(source, str):
+        d["controller"]["file"] = source  # absolute: the results folder runs again anywhere
     for f in d.get("faults", []):
         if f.get("end") in (math.inf, "inf", "Infinity"):
             f.pop("end")

@@ -23,16 +23,19 @@ Design specification, sections 2.4 to 2.8 and 5.3 (initial conditions).
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from spacerobot.control.controllers import CNNL2Controller
+from spacerobot.control.user import CompiledController
 from spacerobot.disturbances import fault_tables
 from spacerobot.simulation._shared import (
     STATUS,
+    quiet_first_class_functions,
+    sampled_layout,
     stage_tables,
     stop_message,
     stop_messages,
@@ -40,6 +43,7 @@ from spacerobot.simulation._shared import (
     unpack_log,
 )
 from spacerobot.simulation.result import SimulationResult, run_metrics
+from spacerobot.simulation.sampling import Sampling, coordinate_tables, noise_table, samples
 from spacerobot.simulation.scenario import Scenario
 from spacerobot.spatial import _loop as _cl
 from spacerobot.spatial import layout
@@ -51,11 +55,14 @@ from spacerobot.spatial.dynamics import (
 )
 
 __all__ = [
+    "METRIC_KEYS",
     "MIN_LANES",
     "base_attitude_angle",
     "control_signals",
     "initial_state",
     "lanes",
+    "metrics",
+    "network_size",
     "simulate",
     "simulate_many",
     "task_jacobian",
@@ -179,21 +186,71 @@ class Prepared:
     offsets: NDArray[np.int64]
     spans: dict[str, tuple[int, int]]
     width: int
+    smp: NDArray[np.int64] | None = None
+    nz: Array | None = None
+    res: Array | None = None
 
 
-def prepare(s: Scenario, *, tables: bool = True) -> Prepared:
-    """Tabulate and pack a scenario for the compiled loop (``tables=False``: one row, t = 0)."""
+def measured_sizes(n: int) -> dict[str, int]:
+    """Coordinates of each measured channel of an n-joint spatial robot (the base pose: its
+    position and a rotation vector)."""
+    return {"base_pose": 6, "q": n, "base_twist": 6, "qd": n}
+
+
+def _sampling_tables(
+    s: Scenario, spans: dict[str, tuple[int, int]], width: int, sampling: Sampling
+) -> tuple[NDArray[np.int64], Array, Array, dict[str, tuple[int, int]], int]:
+    """A sampled run's ``smp``, noise table and resolutions (the base attitude is not
+    quantised: its three resolutions are 0), and the log's spans and width with the sampled
+    groups."""
+    n = s.robot.n_joints
+    P, D = sampling.steps(s.dt)
+    offsets, spans, width = sampled_layout(spans, width, n, 7 + n, 6 + n)
+    sizes = measured_sizes(n)
+    nz = noise_table(sampling, sizes, samples(P, s.n_steps))
+    res = coordinate_tables(sampling, sizes)[1]
+    position = (
+        sampling.resolution("base_pose", 3)
+        if "base_pose" in dict(sampling.quantization)
+        else np.zeros(3)
+    )
+    res[:6] = (*position, 0.0, 0.0, 0.0)
+    return np.array([P, D, *offsets], dtype=np.int64), nz, res, spans, width
+
+
+def user_function(controller: Any, sampled: bool) -> tuple[Any, Array, Array, int]:
+    """The sampled kernel's ``(ufn, params, state0, mode)`` of a controller (see
+    :func:`spacerobot.planar.engine.user_function`)."""
+    from spacerobot.control.user import CompiledController
+    from spacerobot.spatial import _sampled
+
+    if isinstance(controller, CompiledController):
+        params, state0 = controller.arrays
+        mode = _sampled.MODE_USER if sampled else _sampled.MODE_USER_CONTINUOUS
+        return controller.function, params, state0, mode
+    return _sampled.NO_USER_FUNCTION, np.zeros(0), np.zeros(0), _sampled.MODE_BUILTIN
+
+
+def prepare(s: Scenario, *, tables: bool = True, sampling: Sampling | None = None) -> Prepared:
+    """Tabulate and pack a scenario for the compiled loop (``tables=False``: one row, t = 0);
+    ``sampling``: the updates of a loop driven from Python where the scenario has none."""
     n, m = s.robot.n_joints, s.task_dim
     ref, taud, eff, bias = stage_tables(s, None if tables else 1)
     c = s.controller
     input_map = c.input_map if isinstance(c, CNNL2Controller) else CNNL2Controller().input_map
     offsets, spans, width = layout.log_layout(n, m)
     q0 = np.array(s.initial_condition.q0)
+    smp = nz = res = None
+    compiled = isinstance(c, CompiledController)
+    sampling = s.sampling or sampling or (Sampling(period=s.dt) if compiled else None)
+    if sampling is not None and tables:
+        smp, nz, res, spans, width = _sampling_tables(s, spans, width, sampling)
     return Prepared(
         pt=_packed(s.true_robot), pn=_packed(s.robot), tk=_task_vector(s, q0),
         cp=layout.pack_controller(c), ip=layout.pack_inputs(input_map, s.reference.scale),
-        so=stop_options(s), ref=ref, taud=taud, eff=eff, bias=bias, x0=initial_state(s), L=layout.network_size(c, n, m),
-        offsets=offsets, spans=spans, width=width,
+        so=stop_options(s), ref=ref, taud=taud, eff=eff, bias=bias, x0=initial_state(s),
+        L=layout.network_size(c, n, m), offsets=offsets, spans=spans, width=width, smp=smp,
+        nz=nz, res=res,
     )  # fmt: skip
 
 
@@ -219,6 +276,8 @@ def base_attitude_angle(quaternions: ArrayLike) -> Array:
 
 def _series(s: Scenario, log: Array, spans: dict[str, tuple[int, int]]) -> dict[str, Array]:
     data = unpack_log(log, spans, layout.SCALAR_GROUPS)
+    if "tau_applied" not in data:  # continuous: the command is applied as computed
+        data["tau_applied"] = data["tau"]
     q, v = np.ascontiguousarray(data["q"]), np.ascontiguousarray(data["v"])
     data["base_quaternion"] = q[:, 3:7].copy()
     data["quaternion_norm"] = np.linalg.norm(q[:, 3:7], axis=1)
@@ -230,29 +289,89 @@ def _series(s: Scenario, log: Array, spans: dict[str, tuple[int, int]]) -> dict[
     return data
 
 
+#: The metric keys this engine adds to the common ones.
+METRIC_KEYS = (
+    "rms_z1_second_half",
+    "max_base_attitude_deg",
+    "final_base_attitude_deg",
+    "max_tool_attitude_error_deg",
+    "min_sigma_min",
+    "quaternion_norm_drift",
+)
+
+
+def metrics(scenario: Scenario, data: Mapping[str, Array]) -> dict[str, Any]:
+    """The spatial run's own metrics (:data:`METRIC_KEYS`): the rms position error over the
+    second half, the base attitude change (largest and final), the tool's largest attitude
+    error, the smallest sigma_min(J0) and the quaternion norm's drift."""
+    s, d = scenario, data
+    t = d["t"]
+    half = t >= 0.5 * s.t_final
+    e = np.linalg.norm(d["z1"][:, :3], axis=1)
+    att = np.clip(np.linalg.norm(d["attitude_error"], axis=1), 0.0, 1.0)
+    return {
+        "rms_z1_second_half": float(np.sqrt(np.mean(e[half] ** 2))) if half.any() else None,
+        "max_base_attitude_deg": float(np.degrees(d["base_attitude_angle"].max())),
+        "final_base_attitude_deg": float(np.degrees(d["base_attitude_angle"][-1])),
+        "max_tool_attitude_error_deg": float(np.degrees(np.arcsin(att).max())),
+        "min_sigma_min": float(d["sigma_min"].min()),
+        "quaternion_norm_drift": float(np.abs(d["quaternion_norm"] - 1.0).max()),
+    }
+
+
 def simulate(scenario: Scenario) -> SimulationResult:
     """Run one spatial scenario with fixed-step RK4 (compiled)."""
     s = scenario
     p = prepare(s)
     log = np.zeros((s.n_steps // s.log_every + 1, p.width))
-    code, n_log, k, x = _cl.run(
-        p.pt, p.pn, p.tk, p.cp, p.ip, p.so, p.ref, p.taud, p.eff, p.bias, p.x0, s.n_steps,
-        s.log_every, p.L, p.offsets, log,
-    )  # fmt: skip
-    status = STATUS[int(code)]
-    data = _series(s, log[: int(n_log)], p.spans)
-    message = stop_message(_MESSAGES, status, s, int(k))
+    if p.smp is None:
+        code, n_log, k, x = _cl.run(
+            p.pt, p.pn, p.tk, p.cp, p.ip, p.so, p.ref, p.taud, p.eff, p.bias, p.x0, s.n_steps,
+            s.log_every, p.L, p.offsets, log,
+        )  # fmt: skip
+    else:
+        from spacerobot.spatial import _sampled
+
+        with quiet_first_class_functions():
+            code, n_log, k, x = _sampled.run(
+                p.pt, p.pn, p.tk, p.cp, p.ip, p.so, p.ref, p.taud, p.eff, p.bias, p.x0,
+                s.n_steps, s.log_every, p.L, p.offsets, log, p.smp, p.nz, p.res,
+                *user_function(s.controller, s.sampling is not None),
+            )  # fmt: skip
+    return finish(s, p, int(code), int(n_log), int(k), x, log)
+
+
+def finish(
+    s: Scenario, p: Prepared, code: int, n_log: int, k: int, x: Array, log: Array,
+    why: str = "", note: str = "",
+) -> SimulationResult:  # fmt: skip
+    """The result of a finished run: the log cut into series, the invariants, the metrics
+    (``why``: what a failed controller said; ``note``: appended to the message)."""
+    status = STATUS[code]
+    data = _series(s, log[:n_log], p.spans)
+    message = stop_message(_MESSAGES, status, s, k, why) + note
     return SimulationResult(s, status, message, data, run_metrics(s, data, status), x)
 
 
-def structure(s: Scenario) -> tuple[Any, ...]:
+def structure(scenario: Scenario) -> tuple[Any, ...]:
     """What scenarios must share to run in one compiled batch."""
+    s = scenario
     n, m = s.robot.n_joints, s.task_dim
-    return n, m, layout.n_states(s.controller, n, m), s.n_steps, s.log_every
+    sampled = s.sampling is not None
+    return n, m, layout.n_states(s.controller, n, m), s.n_steps, s.log_every, sampled
 
 
 #: The fewest runs of one structure in a batch: 1 (no lockstep kernel, see :func:`lanes`).
 MIN_LANES = 1
+
+
+def network_size(scenario: Scenario) -> tuple[int, int]:
+    """``(p, L)`` of the scenario's controller: the network input's channels and the basis
+    length ((0, 0) without networks)."""
+    c, n, m = scenario.controller, scenario.robot.n_joints, scenario.task_dim
+    if not isinstance(c, CNNL2Controller):
+        return 0, 0
+    return layout.n_inputs(c.input_map, n, m), layout.network_size(c, n, m)
 
 
 def lanes() -> int:
@@ -261,9 +380,9 @@ def lanes() -> int:
     return 1
 
 
-def simulate_many(items: Sequence[Scenario]) -> list[SimulationResult]:
+def simulate_many(scenarios: Sequence[Scenario]) -> list[SimulationResult]:
     """Run scenarios of one :func:`structure`, in order (one after the other)."""
-    return [simulate(s) for s in items]
+    return [simulate(s) for s in scenarios]
 
 
 def control_signals(

@@ -39,7 +39,6 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
-from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -483,12 +482,3 @@ def _refuse_spacecraft_mount(spacecraft: Spacecraft) -> None:
                 f"{field}: with several arms give each arm's pose in its Mount; leave the "
                 "spacecraft's mount fields at their defaults"
             )
-
-
-def mount_arms(
-    arms: Sequence[tuple[SpatialRobot, Mount, str, str]], spacecraft: Spacecraft, name_field: str
-) -> SpatialRobot:
-    """:func:`mount` for the scenario loader: ``(robot, mount, link_field, prefix_field)``
-    per arm, each error naming the file's field (``robot.arms[1].mount_link``, ...)."""
-    items = [_Arm(r, m, lf, pf) for r, m, lf, pf in arms]
-    return _assemble(items, spacecraft, name_field)
