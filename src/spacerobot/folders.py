@@ -19,6 +19,10 @@ the link's target (the link stays); folders are created with the permissions the
 marker, and writes the marker when it creates the folder. A folder of an earlier version (a
 store, no marker) may be resumed: the store's own checks decide, and :func:`adopt` marks it.
 
+Each temporary folder is named after the process that made it (pid and machine): a run killed
+while it writes (``kill -9``) leaves its temporary behind, and the next run into that parent,
+or into that folder, removes it once that process is gone.
+
 Failures of the file system (a full disk, a name too long, an unwritable parent) are one line,
 :class:`~spacerobot.config.InputError`, with the old results intact.
 """
@@ -33,7 +37,7 @@ import os
 from collections.abc import Callable
 from pathlib import Path
 
-from spacerobot._errors import InputError
+from spacerobot._errors import InputError, shown
 from spacerobot._fsops import (
     _NEW,
     MARKER,
@@ -48,6 +52,7 @@ from spacerobot._fsops import (
     _unmake,
     _walk,
     _writable,
+    clear_stale,
 )
 
 __all__ = [
@@ -57,6 +62,7 @@ __all__ = [
     "check_target",
     "open_workspace",
     "read_marker",
+    "replaced_by_writing",
     "write_results",
 ]
 
@@ -167,6 +173,7 @@ def check_target(out: str | Path, *, command: str, force: bool = False) -> Path:
         One line naming ``--out`` and the fix.
     """
     target = _target(out)
+    _clear_stale(target)
     if not force:
         reason = _reason(out, target, command)
         if reason is not None:
@@ -174,6 +181,14 @@ def check_target(out: str | Path, *, command: str, force: bool = False) -> Path:
                 f"--out: {out} {reason}; pass --force to replace it, or choose another folder"
             )
     return target
+
+
+def _clear_stale(target: Path) -> None:
+    """Remove the temporaries that runs killed while writing left beside ``target`` or inside
+    it (see :func:`spacerobot._fsops.clear_stale`: only dead runs' own folders)."""
+    for folder in (target.parent, target):
+        if folder.is_dir():
+            clear_stale(folder)
 
 
 def _target(out: str | Path) -> Path:
@@ -261,13 +276,37 @@ def _not_ours(target: Path, command: str, ignore: str = "") -> str | None:
         return None
     marker = read_marker(target)
     if marker is None:
-        return f"holds files spacerobot did not write ({_first_entry(target, ignore)!r})"
+        return f"holds files spacerobot did not write ({shown(_first_entry(target, ignore))})"
     if marker.command != command or marker.entries is None:
-        return f"holds the results of 'spacerobot {marker.command}' ({marker.run!r})"
+        return f"holds the results of 'spacerobot {marker.command}' ({shown(marker.run)})"
     extra = _unlisted(target, {*marker.entries, MARKER}, ignore)
     if extra is not None:
-        return f"holds files spacerobot did not write there ({extra!r})"
+        return f"holds files spacerobot did not write there ({shown(extra)})"
     return None
+
+
+def replaced_by_writing(out: str | Path) -> str | None:
+    """What a write into ``out`` replaces, as a phrase for one line (None: nothing there).
+
+    Call it after :func:`check_target` (which clears the temporaries of dead runs) and before
+    the write: ``"the results of 'spacerobot simulate' ('C1', written 2025-01-01T00:00:00+00:00)"``
+    for a marked folder, ``"3 entries spacerobot did not write"`` for another (``--force``).
+    """
+    target = Path(os.path.realpath(os.path.abspath(os.fspath(out))))
+    try:
+        if not target.is_dir() or _is_empty(target):
+            return None
+        marker = read_marker(target)
+        if marker is None:
+            with os.scandir(target) as it:
+                count = sum(1 for _ in it)
+            return f"{count} entr{'y' if count == 1 else 'ies'} spacerobot did not write"
+    except OSError:
+        return None
+    return (
+        f"the results of 'spacerobot {marker.command}' ({shown(marker.run)}, written "
+        f"{marker.created})"
+    )
 
 
 def _is_empty(folder: Path, ignore: str = "") -> bool:

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 import spacerobot as sr
-from spacerobot.config import load_scenario
+from spacerobot.config import load_scenario, load_scenario_file
 
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLE = ROOT / "examples" / "ur5_on_spacecraft.toml"
@@ -90,7 +90,7 @@ def test_validate_says_what_merged_and_where_the_arm_starts(cli) -> None:
 
 def test_one_arm_file_equals_the_api(scenario_file) -> None:
     """[robot.spacecraft] builds the robot that sr.mount builds, and the same circle."""
-    scenario, _ = load_scenario(scenario_file(ONE_ARM))
+    scenario = load_scenario(scenario_file(ONE_ARM))
     craft = sr.Spacecraft(500.0, (80.0, 80.0, 60.0), mount_xyz=(0.3, 0.0, 0.6))
     robot = sr.mount(sr.load_urdf(UR5, tool="tool0"), craft)
     for field in ("masses", "coms", "inertias", "joint_origins", "frame_placements"):
@@ -106,9 +106,9 @@ def test_two_arms_validate_simulate_and_write_a_scenario_that_reloads(cli, scena
     out = tmp_path / "out"
     run = cli("simulate", path, "--out", out)
     assert run.rc == 0 and ": success: " in run.out, run
-    a, spec = load_scenario(path)
+    a, spec = load_scenario(path), load_scenario_file(path)
     assert a.robot.n_joints == 12 and a.frame == "r_tool0" and spec.robot.arms is not None
-    b, _ = load_scenario(out / "scenario.toml")
+    b = load_scenario(out / "scenario.toml")
     assert np.array_equal(a.robot.masses, b.robot.masses)
     assert a.reference == b.reference and a.initial_condition == b.initial_condition
 
@@ -123,7 +123,7 @@ def test_a_relative_urdf_is_written_as_the_file_it_named(cli, tmp_path) -> None:
     path.write_text(ONE_ARM.replace(str(UR5), "arm.urdf"), encoding="utf-8")
     out = tmp_path / "out"
     assert cli("simulate", path, "--out", out).rc == 0
-    _, spec = load_scenario(out / "scenario.toml")
+    spec = load_scenario_file(out / "scenario.toml")
     assert spec.robot.urdf == str((folder / "arm.urdf").resolve())
 
 
@@ -190,7 +190,7 @@ def test_bad_spacecraft_input_is_one_line_naming_the_field(
 
 def test_the_two_arm_file_mounts_each_arm_where_it_says(scenario_file) -> None:
     """Each arm's root link sits at its mount (the right one turned by -pi/2 about y)."""
-    scenario, _ = load_scenario(scenario_file(TWO_ARMS))
+    scenario = load_scenario(scenario_file(TWO_ARMS))
     robot = scenario.robot
     q = robot.neutral_configuration()
     T = sr.end_effector_pose(robot, q, frame="r_world")
@@ -229,5 +229,5 @@ def test_a_study_base_with_arms_names_its_urdfs_from_its_folder(tmp_path, monkey
     assert urdfs == [str((folder / "ur5.urdf").resolve()), str((folder / "arm.urdf").resolve())]
     from spacerobot.config import scenario_from_dict
 
-    scenario, _ = scenario_from_dict(base)
+    scenario = scenario_from_dict(base)
     assert scenario.robot.n_joints == 12

@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 import spacerobot as sr
-from spacerobot.config import load_scenario
+from spacerobot.config import load_scenario, load_scenario_file
 
 pin = pytest.importorskip("pinocchio")
 
@@ -113,7 +113,7 @@ def _compare(robot: sr.SpatialRobot, model: Any, frames: list[str], seed: int) -
 def test_the_example_file_equals_pinocchio_on_the_hand_written_composite(tmp_path) -> None:
     """[robot.spacecraft] of examples/ur5_on_spacecraft.toml: H, ABA and J* of the tool equal
     Pinocchio's composite URDF, 50 random states, to 1e-9."""
-    scenario, spec = load_scenario(EXAMPLE)
+    scenario, spec = load_scenario(EXAMPLE), load_scenario_file(EXAMPLE)
     sc = spec.robot.spacecraft
     assert sc is not None and sc.mount_xyz is not None
     extra = _spacecraft_xml(sc.mass, np.diag(sc.inertia))

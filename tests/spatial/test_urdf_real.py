@@ -44,6 +44,7 @@ N_STATES = 3
 ARM = str(URDFS / "arm_on_world.urdf")
 MOBILE = str(URDFS / "mobile_manipulator.urdf")
 GRIPPER = str(URDFS / "gripper_mimic.urdf")
+QUADRUPED = str(URDFS / "quadruped_version_0_0.urdf")
 GRIPPER_MIMIC = {  # as written in gripper_mimic.urdf: follower -> (master, multiplier, offset)
     "left_inner_finger_joint": ("finger_joint", -1.0, 0.1),
     "right_outer_knuckle_joint": ("finger_joint", -1.0, 0.0),
@@ -225,6 +226,49 @@ def test_base_footprint_mobile_manipulator_matches_pinocchio() -> None:
     assert {"continuous", "prismatic", "revolute"} == set(robot.joint_types)
     assert robot.load_report is not None and "imu_link, laser" in robot.load_report.summary()
     compare_with_pinocchio(robot, pin_model(MOBILE), seed=3)
+
+
+def test_an_xml_declaration_of_version_0_0_loads_as_pinocchio_reads_it() -> None:
+    """minitaur's ``<?xml version="0.0" ?>`` (issue 19): libxml2 refuses the version, Pinocchio
+    reads the file; the loader reads it as XML 1.0 and says so in its report."""
+    robot = sp.load_urdf(QUADRUPED)
+    assert robot.n_joints == 8 and robot.body_names[0] == "base_chassis_link"
+    report = robot.load_report
+    assert report is not None
+    assert "read the XML declaration's version '0.0' as 1.0" in report.summary()
+    compare_with_pinocchio(robot, pin_model(QUADRUPED), seed=4)
+
+
+def test_an_inertia_projected_by_inertia_fix_is_the_one_pinocchio_reads_written_in(
+    tmp_path: Path,
+) -> None:
+    """The mobile manipulator with one link's inertia made indefinite, loaded with
+    inertia_fix="nearest_psd", is Pinocchio's model of the file with the projected inertia
+    written in its place (so the projection acts in the link's <inertial> frame)."""
+    text = Path(MOBILE).read_text()
+    start = text.index("<inertia ", text.index('<link name="upperarm_link"'))
+    end = text.index("/>", start) + 2
+    bad = '<inertia ixx="0.02" ixy="0.05" ixz="0.0" iyy="0.03" iyz="0.0" izz="0.01"/>'
+    B = np.array([[0.02, 0.05, 0.0], [0.05, 0.03, 0.0], [0.0, 0.0, 0.01]])
+    w, V = np.linalg.eigh(B)
+    assert w.min() < 0
+    P = V @ np.diag(np.maximum(w, 0.0)) @ V.T
+    names = {
+        "ixx": (0, 0),
+        "ixy": (0, 1),
+        "ixz": (0, 2),
+        "iyy": (1, 1),
+        "iyz": (1, 2),
+        "izz": (2, 2),
+    }
+    fixed = (
+        "<inertia " + " ".join(f'{k}="{float(P[i, j])!r}"' for k, (i, j) in names.items()) + "/>"
+    )
+    (tmp_path / "bad.urdf").write_text(text[:start] + bad + text[end:])
+    (tmp_path / "fixed.urdf").write_text(text[:start] + fixed + text[end:])
+    robot = sp.load_urdf(tmp_path / "bad.urdf", inertia_fix="nearest_psd")
+    assert "projected the inertia of link 'upperarm_link'" in robot.load_report.summary()  # type: ignore[union-attr]
+    compare_with_pinocchio(robot, pin_model(str(tmp_path / "fixed.urdf")), seed=5)
 
 
 def test_base_link_option_moves_the_base_frame() -> None:

@@ -1,8 +1,8 @@
 """Scenario files to :class:`~spacerobot.simulation.scenario.Scenario`, and back.
 
-:func:`load_scenario` reads and validates a TOML file (:class:`~spacerobot.config.schema.
-ScenarioFile`), resolves it into a scenario of the planar or the spatial engine (its ``kind``)
-and checks the physics a schema cannot see: a start at a singularity, a reference outside the
+:func:`load_scenario` reads and validates a TOML file (:func:`load_scenario_file`: the
+:class:`~spacerobot.config.schema.ScenarioFile`), resolves it (:func:`resolve`) into a scenario
+of the planar or the spatial engine (its ``kind``) and checks the physics a schema cannot see: a start at a singularity, a reference outside the
 workspace. :func:`scenario_to_dict` writes the fully resolved scenario, every default explicit,
 so a run can be repeated exactly. Bad input raises :class:`~spacerobot.config.errors.InputError`
 with one line naming the file, the field, what is wrong and how to fix it. Nothing here compiles
@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pydantic
 
+from spacerobot._errors import shown
 from spacerobot._toml import read_toml
 from spacerobot.config import schema as S
 from spacerobot.config.errors import InputError, first_line, one_line
@@ -48,18 +49,51 @@ from spacerobot.uncertainty import true_robot
 if TYPE_CHECKING:
     from spacerobot import PlanarRobot
 
-__all__ = ["base_parts", "load_scenario", "resolve", "scenario_from_dict", "scenario_to_dict"]
+__all__ = [
+    "base_parts",
+    "load_scenario",
+    "load_scenario_file",
+    "resolve",
+    "scenario_file_from_dict",
+    "scenario_from_dict",
+    "scenario_to_dict",
+]
 
 _STUDY_KEYS = {"base", "grid", "replicates", "random", "parameters", "objective"}
 
 
-def load_scenario(path: str | Path) -> tuple[Scenario, S.ScenarioFile]:
-    """Read, validate and resolve a scenario file (planar or spatial).
+def load_scenario(path: str | Path) -> Scenario:
+    """Read, validate and resolve a scenario file (planar or spatial) into the Scenario.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The TOML file; a relative URDF path in it is taken from the file's folder.
 
     Returns
     -------
-    (Scenario, ScenarioFile)
-        The scenario to simulate and the validated file.
+    Scenario
+        The scenario to simulate (``spacerobot.simulate(load_scenario(path))``). The
+        validated file itself is :func:`load_scenario_file`'s.
+
+    Raises
+    ------
+    InputError
+        One line: ``FILE: FIELD: what is wrong; how to fix it``.
+    """
+    return resolve(load_scenario_file(path), source=path)
+
+
+def load_scenario_file(path: str | Path) -> S.ScenarioFile:
+    """Read and validate a scenario file: the file as written, its defaults filled in.
+
+    Nothing is resolved (no robot is built): :func:`resolve` with ``source=path`` makes the
+    Scenario from it, as :func:`load_scenario` does. The command line uses both: the file's
+    ``outputs`` table and the Scenario.
+
+    Returns
+    -------
+    ScenarioFile
 
     Raises
     ------
@@ -75,14 +109,12 @@ def load_scenario(path: str | Path) -> tuple[Scenario, S.ScenarioFile]:
             "run it with 'spacerobot study' or 'spacerobot tune'"
         )
     try:
-        return scenario_from_dict(raw, base_dir=p.parent)
+        return scenario_file_from_dict(raw)
     except InputError as exc:
         raise InputError(f"{p}: {exc}") from None
 
 
-def scenario_from_dict(
-    raw: dict[str, Any], *, base_dir: str | Path | None = None
-) -> tuple[Scenario, S.ScenarioFile]:
+def scenario_from_dict(raw: dict[str, Any], *, base_dir: str | Path | None = None) -> Scenario:
     """Validate a scenario mapping (as read from TOML) and build the Scenario.
 
     Parameters
@@ -91,40 +123,57 @@ def scenario_from_dict(
         The mapping; ``kind`` selects the planar (default) or the spatial engine.
     base_dir : path, optional
         Where relative paths (a URDF) are resolved; default the working directory.
+
+    Returns
+    -------
+    Scenario
+        The validated mapping itself is :func:`scenario_file_from_dict`'s.
+    """
+    return resolve(scenario_file_from_dict(raw), base_dir=base_dir)
+
+
+def scenario_file_from_dict(raw: dict[str, Any]) -> S.ScenarioFile:
+    """Validate a scenario mapping (as read from TOML) against the schema; nothing is built.
+
+    Raises
+    ------
+    InputError
+        One line naming the field.
     """
     try:
-        spec = S.ScenarioFile.model_validate(raw)
+        return S.ScenarioFile.model_validate(raw)
     except pydantic.ValidationError as exc:
         raise InputError(one_line(exc, S.ScenarioFile)) from None
     except RecursionError:
         raise InputError("the scenario is nested too deeply; flatten it") from None
-    spec = _absolute_urdfs(spec, Path(base_dir) if base_dir is not None else Path.cwd())
-    return resolve(spec, base_dir=base_dir), spec
 
 
-def _absolute_urdfs(spec: S.ScenarioFile, base_dir: Path) -> S.ScenarioFile:
-    """The spec with its URDF paths made absolute from the file's folder, so that the resolved
-    scenario written next to a run names the same files from anywhere."""
-    r = spec.robot
+def resolve(
+    spec: S.ScenarioFile,
+    *,
+    base_dir: str | Path | None = None,
+    source: str | Path | None = None,
+) -> Scenario:
+    """Build the Scenario of a validated file, with the physical checks of the inputs.
 
-    def absolute(path: str) -> str:
-        p = Path(path)
-        return str(p if p.is_absolute() else (base_dir / p).resolve())
-
-    update: dict[str, Any] = {}
-    if r.urdf is not None:
-        update["urdf"] = absolute(r.urdf)
-    if r.arms is not None:
-        update["arms"] = [a.model_copy(update={"urdf": absolute(a.urdf)}) for a in r.arms]
-    if not update:
-        return spec
-    return spec.model_copy(update={"robot": r.model_copy(update=update)})
-
-
-def resolve(spec: S.ScenarioFile, *, base_dir: str | Path | None = None) -> Scenario:
-    """Build the Scenario of a validated file, with the physical checks of the inputs."""
+    Parameters
+    ----------
+    spec : ScenarioFile
+    base_dir : path, optional
+        Where relative paths (a URDF) are resolved; default the folder of ``source``, else
+        the working directory.
+    source : path, optional
+        The file ``spec`` was read from: named at the start of every error.
+    """
+    folder = base_dir if base_dir is not None else Path(source).parent if source else None
     try:
-        folder = Path(base_dir) if base_dir is not None else Path.cwd()
+        return _resolve(spec, Path(folder) if folder is not None else Path.cwd())
+    except InputError as exc:
+        raise InputError(f"{source}: {exc}" if source is not None else str(exc)) from None
+
+
+def _resolve(spec: S.ScenarioFile, folder: Path) -> Scenario:
+    try:
         if spec.kind == "planar":
             scenario = _planar(spec, folder)
             _check_planar_physics(scenario)
@@ -293,7 +342,9 @@ def _planar_robot(r: Any, where: str) -> PlanarRobot:
 def _planar(spec: S.ScenarioFile, base_dir: Path) -> Scenario:
     r, tr = spec.robot, spec.true_robot
     if r.preset not in (None, *S.PLANAR_PRESETS):
-        raise InputError(f'robot.preset: {r.preset!r} is a spatial robot; set kind = "spatial"')
+        raise InputError(
+            f'robot.preset: {shown(r.preset)} is a spatial robot; set kind = "spatial"'
+        )
     for key in ("spacecraft", "arms"):
         if getattr(r, key) is not None:
             raise InputError(
@@ -301,7 +352,7 @@ def _planar(spec: S.ScenarioFile, base_dir: Path) -> Scenario:
                 'numbers (base_mass, base_inertia, b0); set kind = "spatial" to mount a URDF arm'
             )
     _refuse("planar", {f"robot.{k}": getattr(r, k) for k in ("urdf", *S.URDF_OPTIONS)},
-            {f"robot.{k}": None for k in ("urdf", "base_link", "tool", "lock_joints")}
+            {f"robot.{k}": None for k in ("urdf", "base_link", "tool", "lock_joints", "inertia_fix")}
             | {"robot.mimic": "independent"})  # fmt: skip
     _refuse("planar", {f"true_robot.{k}": getattr(tr, k)
                        for k in ("mass_factors", "inertia_factors", "masses", "inertias")}, {})  # fmt: skip
@@ -420,12 +471,15 @@ def workspace_annulus(robot: PlanarRobot) -> tuple[float, float]:
 # --------------------------------------------------------------------------- spatial
 
 
-def _spatial_robot(r: Any, base_dir: Path) -> tuple[Any, dict[str, Any]]:
-    """The nominal spatial robot and its preset's scenario defaults."""
+def _spatial_robot(r: Any, base_dir: Path, task: str) -> tuple[Any, dict[str, Any]]:
+    """The nominal spatial robot and its preset's scenario defaults for the task.
+
+    A preset is a shipped URDF: the loader's options apply to it as to a file of one's own,
+    and its home and task joints follow the joints that remain (by name)."""
     from spacerobot.scenarios import ROBOT_PRESETS
 
     if r.preset in S.PLANAR_PRESETS:
-        raise InputError(f"robot.preset: {r.preset!r} is a planar robot; set kind = \"planar\" or choose "
+        raise InputError(f"robot.preset: {shown(r.preset)} is a planar robot; set kind = \"planar\" or choose "
                          f"{' or '.join(S.SPATIAL_PRESETS)}")  # fmt: skip
     _refuse("spatial", {f"robot.{k}": getattr(r, k) for k in S.PLANAR_NUMBERS},
             dict.fromkeys(f"robot.{k}" for k in S.PLANAR_NUMBERS))  # fmt: skip
@@ -436,41 +490,14 @@ def _spatial_robot(r: Any, base_dir: Path) -> tuple[Any, dict[str, Any]]:
     if r.urdf is not None:
         if r.preset is not None:
             raise InputError("robot.preset: give a preset or a urdf, not both")
-        return _urdf_robot(r, base_dir), {}
-    options = {k: getattr(r, k) for k in S.URDF_OPTIONS}
-    _refuse("spatial", {f"robot.{k}": v for k, v in options.items()},
-            {"robot.base_link": None, "robot.tool": None, "robot.lock_joints": None,
-             "robot.mimic": "independent"})  # fmt: skip
+        return _urdf_robot(r, _urdf_path(r.urdf, base_dir)), {}
     preset = ROBOT_PRESETS[r.preset or "satellite_7dof"]
-    defaults = {"frame": preset.tool, "task_joints": preset.task_joints, "home": preset.home}
-    return preset.build(), defaults
+    if not _urdf_options(r):
+        return preset.build(), preset.scenario_defaults(task=task)
+    from spacerobot import model_path
 
-
-def _urdf_robot(r: Any, base_dir: Path, field: str = "robot") -> Any:
-    """``load_urdf`` of a [robot] table or a [[robot.arms]] entry, errors naming ``field``."""
-    from spacerobot import load_urdf
-
-    path = Path(r.urdf)
-    if not path.is_absolute():
-        path = base_dir / path
-    if not path.is_file():
-        raise InputError(
-            f"{field}.urdf: no URDF file at {path} (a relative path is taken from the scenario "
-            "file's folder); check the path"
-        )
-    options: dict[str, Any] = {"base_link": getattr(r, "base_link", None)}
-    if r.tool is not None:
-        options["tool"] = r.tool
-    if r.lock_joints:
-        options["lock_joints"] = dict(r.lock_joints)
-    if r.mimic != "independent":
-        options["mimic"] = r.mimic
-    try:
-        return load_urdf(path, **options)
-    except TypeError as exc:  # a loader option this version does not know
-        raise InputError(f"{field}: {first_line(str(exc))}") from None
-    except ValueError as exc:
-        raise InputError(f"{field}.urdf: {path}: {first_line(str(exc))}") from None
+    robot = _urdf_robot(r, Path(model_path(preset.name)), preset=preset.name)
+    return robot, preset.scenario_defaults(robot, task=task, tool=r.tool)
 
 
 def _mounted_robot(r: Any, base_dir: Path) -> Any:
@@ -494,7 +521,7 @@ def _mounted_robot(r: Any, base_dir: Path) -> Any:
         if r.urdf is None:
             raise InputError("robot.spacecraft: needs the arm to mount: robot.urdf = PATH (or "
                              "[[robot.arms]] tables)")  # fmt: skip
-        arms: Any = _urdf_robot(r, base_dir)
+        arms: Any = _urdf_robot(r, _urdf_path(r.urdf, base_dir))
     else:
         arms = _arm_list(r, sc, base_dir)
     try:
@@ -525,8 +552,8 @@ def _arm_list(r: Any, sc: Any, base_dir: Path) -> list[tuple[Any, Any]]:
     if r.urdf is not None:
         raise InputError("robot.urdf: give one arm as robot.urdf or several as [[robot.arms]], "
                          "not both")  # fmt: skip
-    for key, default in (("tool", None), ("lock_joints", None), ("mimic", "independent")):
-        if getattr(r, key) != default:
+    for key in ("tool", "lock_joints", "mimic", "inertia_fix"):
+        if key in _urdf_options(r):
             raise InputError(f"robot.{key}: with [[robot.arms]] give it in each arm's table")
     placed = {"mount_xyz": None, "mount_rpy": (0.0, 0.0, 0.0), "mount_link": None}
     for field, unset in placed.items():
@@ -536,11 +563,68 @@ def _arm_list(r: Any, sc: Any, base_dir: Path) -> list[tuple[Any, Any]]:
     out = []
     for k, arm in enumerate(r.arms):
         where = f"robot.arms[{k}]"
-        robot = _urdf_robot(arm, base_dir, where)
+        try:
+            robot = _urdf_robot(arm, _urdf_path(arm.urdf, base_dir))
+        except InputError as exc:  # robot.urdf: ... / robot.tool: ... of this arm's table
+            raise InputError(re.sub(r"^robot(?=[.:])", where, str(exc))) from None
         m = _built(where, lambda arm=arm: spacerobot.Mount(
             arm.mount_xyz, arm.mount_rpy, arm.mount_link, arm.prefix))  # fmt: skip
         out.append((robot, m))
     return out
+
+
+def _urdf_path(urdf: str, base_dir: Path) -> Path:
+    path = Path(urdf)
+    if not path.is_absolute():
+        path = base_dir / path
+    try:
+        found = path.is_file()
+    except OSError:  # a name too long for the file system, ...
+        found = False
+    if not found:
+        raise InputError(
+            f"robot.urdf: no URDF file at {shown(str(path))} (a relative path is taken from the "
+            "scenario file's folder); check the path"
+        )
+    return path
+
+
+def _urdf_options(r: Any) -> dict[str, Any]:
+    """The loader's options that ``[robot]`` (or a ``[[robot.arms]]`` entry, which has no
+    ``base_link``) sets (those left at their default are left out)."""
+    options: dict[str, Any] = {}
+    if getattr(r, "base_link", None) is not None:
+        options["base_link"] = r.base_link
+    if r.tool is not None:
+        options["tool"] = r.tool
+    if r.lock_joints:
+        options["lock_joints"] = dict(r.lock_joints)
+    if r.mimic != "independent":
+        options["mimic"] = r.mimic
+    if r.inertia_fix is not None:
+        options["inertia_fix"] = r.inertia_fix
+    return options
+
+
+#: The loader's options, named ``robot.OPTION`` when :func:`load_urdf` refuses one.
+_OPTION_ERRORS = tuple(f"{k}: " for k in S.URDF_OPTIONS)
+
+
+def _urdf_robot(r: Any, path: Path, preset: str | None = None) -> Any:
+    """The URDF at ``path`` loaded with the options of ``[robot]``; a bad option is named as
+    ``robot.OPTION``, anything else about the file as ``robot.urdf`` (or ``robot.preset``)."""
+    from spacerobot import load_urdf
+
+    try:
+        return load_urdf(path, **_urdf_options(r))
+    except TypeError as exc:  # a loader option this version does not know
+        raise InputError(f"robot: {first_line(str(exc))}") from None
+    except ValueError as exc:
+        text = first_line(str(exc))
+        if text.startswith(_OPTION_ERRORS):
+            raise InputError(f"robot.{text}") from None
+        where = f"robot.preset: {preset}" if preset is not None else f"robot.urdf: {path}"
+        raise InputError(f"{where}: {text}") from None
 
 
 def _spatial_plant(nominal: Any, tr: Any) -> Any:
@@ -578,7 +662,7 @@ def _spatial_plant(nominal: Any, tr: Any) -> Any:
 
 
 def _spatial(spec: S.ScenarioFile, base_dir: Path) -> Scenario:
-    nominal, defaults = _spatial_robot(spec.robot, base_dir)
+    nominal, defaults = _spatial_robot(spec.robot, base_dir, spec.task)
     plant = _spatial_plant(nominal, spec.true_robot)
     out = spec.outputs
     if out.log_weights:
@@ -591,6 +675,10 @@ def _spatial(spec: S.ScenarioFile, base_dir: Path) -> Scenario:
     for key in ("task_joints", "home", "desired_attitude"):
         if task[key] is not None:
             task[key] = tuple(task[key])
+    try:  # before the start and the reference are placed from it
+        nominal.frame_id(task["frame"])
+    except ValueError as exc:
+        raise InputError(first_line(str(exc))) from None
     ic = common["initial_condition"]
     searched = ic.q0 is None and task["home"] is None  # the start comes from the search
     if ic.q0 is not None:
@@ -634,7 +722,7 @@ def _spatial_reference(
     if isinstance(ref, S.PointSpec):
         return Point3D(position=ref.position, size=ref.size)
     if not isinstance(ref, S.CircleSpec):
-        raise ValueError(f"type: {ref.type!r} is a planar reference; use 'circle' or 'point'")
+        raise ValueError(f"type: {shown(ref.type)} is a planar reference; use 'circle' or 'point'")
     if ref.centre == "paper" or ref.phase == "paper":
         raise ValueError("centre: 'paper' is the planar paper circle; use 'auto' or 3 numbers")
     if isinstance(ref.centre, tuple) and len(ref.centre) != 3:
@@ -693,11 +781,14 @@ def scenario_to_dict(spec: S.ScenarioFile, scenario: Scenario) -> dict[str, Any]
         d["reference"] = ref
         robot = d.setdefault("robot", {})
         report = getattr(s.robot, "load_report", None)
+        files = list(report.sources) if report is not None else []  # a mounted robot's arms
         if "urdf" in robot:  # the file the loader read (a relative path is the scenario's)
-            mounted = getattr(s.robot, "spacecraft", None) is not None  # its report names more
-            source = robot["urdf"] if report is None or mounted else report.source
+            source = files[0] if files else report.source if report is not None else robot["urdf"]
             robot["urdf"] = str(Path(source).resolve())
-        elif "arms" not in robot:  # the arms' paths were made absolute by scenario_from_dict
+        elif "arms" in robot:
+            for arm, file in zip(robot["arms"], files, strict=True):
+                arm["urdf"] = str(Path(file).resolve())
+        else:
             robot.setdefault("preset", "satellite_7dof")
         for key in S.SPATIAL_FIELDS:
             value = getattr(s, key)

@@ -72,7 +72,7 @@ class InitialCondition:
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
             raise ValueError(
-                f"initial_condition.kind: unknown {self.kind!r}; choose matched, rest or explicit"
+                f"initial_condition.kind: unknown {check.shown(self.kind)}; choose matched, rest or explicit"
             )
         for field in ("q0", "qd_m0"):
             value = getattr(self, field)
@@ -87,7 +87,7 @@ def numbers(field: str, value: Any) -> tuple[float, ...]:
     try:
         items = list(value)
     except TypeError:
-        raise ValueError(f"{field}: expected a list of numbers, got {value!r}") from None
+        raise ValueError(f"{field}: expected a list of numbers, got {check.shown(value)}") from None
     return tuple(check.finite(field, v, refuse_nan=True) for v in items)
 
 
@@ -112,7 +112,8 @@ class Scenario:
     t_final : float
         Duration, s (spec: 20).
     dt : float
-        RK4 step, s (spec: 1e-3).
+        The integrator's (RK4) step, s (spec: 1e-3); the controller runs continuously, at
+        every integrator stage, whatever dt is.
     log_every : int
         Log every this many steps (spec: 10).
     torque_limit : float or None
@@ -214,14 +215,15 @@ def _validate_common(s: Scenario) -> Engine:
     if type(s.true_robot) is not type(s.robot):
         raise ValueError("true_robot: must be the same kind of robot as robot")
     if not isinstance(s.controller, Controller):
-        raise ValueError(f"controller: expected a controller, got {s.controller!r}")
+        raise ValueError(f"controller: expected a controller, got {check.shown(s.controller)}")
     if not isinstance(s.reference, Reference):
-        raise ValueError(f"reference: expected a reference, got {s.reference!r}")
+        raise ValueError(f"reference: expected a reference, got {check.shown(s.reference)}")
     for field in ("t_final", "dt", "singularity_threshold", "divergence_limit"):
         v = getattr(s, field)
         x = check.finite(field, v, refuse_nan=True)
         if not x > 0:
-            raise ValueError(f"{field}: must be a positive finite number, got {v!r}")
+            raise ValueError(f"{field}: must be a positive finite number, got {check.shown(v)}")
+        check.set_field(s, field, x)  # a plain float, whatever number was given
     if s.dt > s.t_final:
         raise ValueError(f"dt: the step {s.dt} s is longer than t_final = {s.t_final} s")
     ratio = s.t_final / s.dt
@@ -233,21 +235,22 @@ def _validate_common(s: Scenario) -> Engine:
     steps = round(ratio)
     if abs(ratio - steps) > 1e-9 * ratio:
         raise ValueError(f"dt: t_final = {s.t_final} s is not a whole number of {s.dt} s steps")
-    if isinstance(s.log_every, bool) or not isinstance(s.log_every, int):
-        raise ValueError(f"log_every: must be an integer, got {s.log_every!r}")
+    check.set_field(s, "log_every", check.integer("log_every", s.log_every))
     if not 1 <= s.log_every <= max(steps, 1):
         raise ValueError(
-            f"log_every: must be an integer from 1 to the number of steps ({steps}), got {s.log_every!r}"
+            f"log_every: must be an integer from 1 to the number of steps ({steps}), got {check.shown(s.log_every)}"
         )
-    if s.torque_limit is not None and not check.finite("torque_limit", s.torque_limit) > 0:
-        raise ValueError(f"torque_limit: must be positive (or none), got {s.torque_limit}")
+    if s.torque_limit is not None:
+        if not check.finite("torque_limit", s.torque_limit) > 0:
+            raise ValueError(f"torque_limit: must be positive (or none), got {s.torque_limit}")
+        check.set_field(s, "torque_limit", check.number("torque_limit", s.torque_limit))
     if s.torque_limit_mode not in ("saturate", "abort"):
         raise ValueError(
-            f"torque_limit_mode: choose 'saturate' or 'abort', got {s.torque_limit_mode!r}"
+            f"torque_limit_mode: choose 'saturate' or 'abort', got {check.shown(s.torque_limit_mode)}"
         )
     if not isinstance(s.initial_condition, InitialCondition):
         raise ValueError(
-            f"initial_condition: expected an InitialCondition, got {s.initial_condition!r}"
+            f"initial_condition: expected an InitialCondition, got {check.shown(s.initial_condition)}"
         )
     _sampling.check(s.sampling, s.dt)
     n = s.robot.n_joints
@@ -256,7 +259,7 @@ def _validate_common(s: Scenario) -> Engine:
         raise ValueError(f"initial_condition.qd_m0: needs {n} joint rates, got {len(qd_m0)}")
     for i, f in enumerate(s.faults):
         if not isinstance(f, ActuatorFault):
-            raise ValueError(f"faults[{i}]: expected an ActuatorFault, got {f!r}")
+            raise ValueError(f"faults[{i}]: expected an ActuatorFault, got {check.shown(f)}")
         if not 0 <= f.joint < n:
             raise ValueError(f"faults[{i}].joint: {f.joint} is not a joint index in 0..{n - 1}")
     return engine

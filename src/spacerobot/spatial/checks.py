@@ -1,7 +1,8 @@
 """What the spatial engine checks in a scenario, and the defaults it fills in.
 
 :func:`check` refuses what a spatial run cannot do (a true plant of another tree, an unknown
-task or frame, task joints out of range, a home or desired attitude of the wrong length, a
+task or frame, task joints out of range, a home or desired attitude of the wrong length (or an
+attitude that is no rotation), a
 zero base quaternion, a log that would not fit in memory); :func:`start` gives the initial
 configuration: the scenario's own (its base quaternion renormalised), else the base at the
 origin with the joints at ``home``, else at zero, else bent where zero is singular for the
@@ -40,10 +41,10 @@ def check(scenario: Any) -> None:
     layout.check_controller(s.controller)
     s.robot.frame_id(s.frame)
     if s.task not in TASKS:
-        raise ValueError(f"task: unknown {s.task!r}; choose one of {tuple(TASKS)}")
+        raise ValueError(f"task: unknown {_validate.shown(s.task)}; choose one of {tuple(TASKS)}")
     if s.reference.dim != 3:
         raise ValueError(
-            f"reference: a spatial robot needs a 3-D reference, got {s.reference.name!r}"
+            f"reference: a spatial robot needs a 3-D reference, got {_validate.shown(s.reference.name)}"
         )
     if s.task_joints is not None:
         _validate.set_field(s, "task_joints", _task_joints(s, n))
@@ -68,7 +69,9 @@ def _task_joints(s: Any, n: int) -> tuple[int, ...]:
     try:
         tj = tuple(_validate.index("task_joints", j) for j in s.task_joints)
     except TypeError:
-        raise ValueError(f"task_joints: expected joint indices, got {s.task_joints!r}") from None
+        raise ValueError(
+            f"task_joints: expected joint indices, got {_validate.shown(s.task_joints)}"
+        ) from None
     if not tj or len(set(tj)) != len(tj) or not all(0 <= j < n for j in tj):
         raise ValueError(f"task_joints: expected distinct joint indices in 0..{n - 1}")
     if len(tj) < s.task_dim:
@@ -77,7 +80,8 @@ def _task_joints(s: Any, n: int) -> tuple[int, ...]:
 
 
 def _fixed_lengths(s: Any, n: int) -> None:
-    """``home`` (n) and ``desired_attitude`` (9) as tuples of finite floats of their length."""
+    """``home`` (n) and ``desired_attitude`` (9) as tuples of finite floats of their length;
+    the desired attitude a rotation, for the pose task."""
     from spacerobot.simulation.scenario import numbers
 
     for field, size in (("home", n), ("desired_attitude", 9)):
@@ -87,6 +91,10 @@ def _fixed_lengths(s: Any, n: int) -> None:
             if len(tup) != size:
                 raise ValueError(f"{field}: expected {size} finite numbers, got {len(tup)}")
             _validate.set_field(s, field, tup)
+    if s.desired_attitude is not None and s.task != "pose":
+        raise ValueError('desired_attitude: applies to the pose task only; set task = "pose"')
+    if s.desired_attitude is not None:
+        _validate.rotation("desired_attitude", s.desired_attitude)
 
 
 def start(scenario: Any) -> tuple[tuple[float, ...], str | None]:

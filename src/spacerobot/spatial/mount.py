@@ -380,7 +380,7 @@ def _check_names(arms: list[_Arm], spacecraft: Spacecraft, spacecraft_field: str
 
 
 def _report(arms: list[_Arm], spacecraft: Spacecraft) -> LoadReport:
-    sources, merged, locked, mimic, ignored = [], [], [], [], []
+    sources, merged, locked, mimic, ignored, notes = [], [], [], [], [], []
     for arm in arms:
         r, p = arm.robot, arm.mount.prefix
         rep = r.load_report
@@ -393,9 +393,12 @@ def _report(arms: list[_Arm], spacecraft: Spacecraft) -> LoadReport:
         locked += [(p + j, v) for j, v in rep.locked]
         mimic += [(p + j, p + m, mul, off, how) for j, m, mul, off, how in rep.mimic]
         ignored += list(rep.ignored)
+        notes += list(rep.notes)
+    files = tuple(r.load_report.source for r in (a.robot for a in arms) if r.load_report)
     return LoadReport(
         source=f"{' + '.join(sources)} on {spacecraft.name} ({spacecraft.mass:g} kg)",
         merged=tuple(merged), locked=tuple(locked), mimic=tuple(mimic), ignored=tuple(ignored),
+        notes=tuple(notes), sources=files if len(files) == len(arms) else (),
     )  # fmt: skip
 
 
