@@ -56,7 +56,7 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import NDArray
 
-from spacerobot._validate import finite, positive, set_field
+from spacerobot._validate import finite, positive, set_field, shown
 
 __all__ = [
     "ACTUATIONS",
@@ -84,7 +84,7 @@ def _vectors(field: str, value: Any, dims: tuple[int, ...]) -> tuple[tuple[float
     try:
         rows = [list(v) for v in value]
     except TypeError:
-        raise ValueError(f"{field}: expected a list of vectors, got {value!r}") from None
+        raise ValueError(f"{field}: expected a list of vectors, got {shown(value)}") from None
     if not rows:
         raise ValueError(f"{field}: give at least one")
     size = len(rows[0])

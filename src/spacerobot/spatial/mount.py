@@ -44,7 +44,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from spacerobot._validate import finite, numbers, positive, set_field
+from spacerobot._validate import finite, numbers, positive, set_field, shown
 from spacerobot.spatial._urdf_xml import rpy_matrix
 from spacerobot.spatial.model import LoadReport, SingularMassMatrixError, SpatialRobot
 
@@ -61,7 +61,7 @@ def _inertia_matrix(value: Any) -> Array:
     try:
         items = [finite("inertia", v) for v in value]
     except TypeError:
-        raise ValueError(f"inertia: expected 3 or 9 numbers, got {value!r}") from None
+        raise ValueError(f"inertia: expected 3 or 9 numbers, got {shown(value)}") from None
     if len(items) == 3:
         I = np.diag(items)
     elif len(items) == 9:
@@ -76,18 +76,18 @@ def _inertia_matrix(value: Any) -> Array:
     moments = np.linalg.eigvalsh(0.5 * (I + I.T))
     if not moments[0] > 0:
         raise ValueError(
-            f"inertia: the principal moments must be positive, got {_shown(moments)} kg m^2"
+            f"inertia: the principal moments must be positive, got {_listed(moments)} kg m^2"
         )
     if moments[2] > (moments[0] + moments[1]) * (1 + _TRIANGLE_TOL):
         raise ValueError(
-            f"inertia: the principal moments {_shown(moments)} kg m^2 break the triangle "
+            f"inertia: the principal moments {_listed(moments)} kg m^2 break the triangle "
             "inequality (the largest must not exceed the sum of the other two); no rigid body "
             "has them"
         )
     return 0.5 * (I + I.T)
 
 
-def _shown(values: Any) -> str:
+def _listed(values: Any) -> str:
     return "[" + ", ".join(f"{v:.6g}" for v in values) + "]"
 
 
@@ -142,9 +142,9 @@ class Mount:
         set_field(self, "xyz", numbers("xyz", self.xyz, 3))
         set_field(self, "rpy", numbers("rpy", self.rpy, 3))
         if self.link is not None and not isinstance(self.link, str):
-            raise ValueError(f"link: expected a link name, got {self.link!r}")
+            raise ValueError(f"link: expected a link name, got {shown(self.link)}")
         if not isinstance(self.prefix, str):
-            raise ValueError(f"prefix: expected text, got {self.prefix!r}")
+            raise ValueError(f"prefix: expected text, got {shown(self.prefix)}")
 
     @property
     def placement(self) -> Array:
@@ -210,9 +210,9 @@ class Spacecraft:
             set_field(self, "mount_xyz", numbers("mount_xyz", self.mount_xyz, 3))
         set_field(self, "mount_rpy", numbers("mount_rpy", self.mount_rpy, 3))
         if self.mount_link is not None and not isinstance(self.mount_link, str):
-            raise ValueError(f"mount_link: expected a link name, got {self.mount_link!r}")
+            raise ValueError(f"mount_link: expected a link name, got {shown(self.mount_link)}")
         if not isinstance(self.name, str) or not self.name:
-            raise ValueError(f"name: expected a non-empty name, got {self.name!r}")
+            raise ValueError(f"name: expected a non-empty name, got {shown(self.name)}")
 
     @property
     def inertia_matrix(self) -> Array:
@@ -252,7 +252,7 @@ def _arm_robot(arm: Any, field: str) -> SpatialRobot:
         from spacerobot.spatial.urdf import load_urdf
 
         return load_urdf(arm)
-    raise ValueError(f"{field}: expected a SpatialRobot or a URDF path, got {arm!r}")
+    raise ValueError(f"{field}: expected a SpatialRobot or a URDF path, got {shown(arm)}")
 
 
 def _arms(arms: Any, spacecraft: Spacecraft) -> list[_Arm]:
@@ -263,14 +263,14 @@ def _arms(arms: Any, spacecraft: Spacecraft) -> list[_Arm]:
         pairs = list(arms)
     except TypeError:
         raise ValueError(
-            f"arm: expected a SpatialRobot, a URDF path or a list of (arm, Mount) pairs, got {arms!r}"
+            f"arm: expected a SpatialRobot, a URDF path or a list of (arm, Mount) pairs, got {shown(arms)}"
         ) from None
     if not pairs:
         raise ValueError("arms: give at least one (arm, Mount) pair")
     out = []
     for k, pair in enumerate(pairs):
         if not (isinstance(pair, tuple | list) and len(pair) == 2 and isinstance(pair[1], Mount)):
-            raise ValueError(f"arms[{k}]: expected an (arm, Mount) pair, got {pair!r}")
+            raise ValueError(f"arms[{k}]: expected an (arm, Mount) pair, got {shown(pair)}")
         robot = _arm_robot(pair[0], f"arms[{k}]")
         out.append(_Arm(robot, pair[1], f"arms[{k}].link", f"arms[{k}].prefix"))
     return out
@@ -284,14 +284,14 @@ def _root_placement(arm: _Arm) -> Array:
         return T
     names = robot.all_frames
     if link not in names:
-        raise ValueError(f"{arm.link_field}: the arm has no link named {link!r}")
+        raise ValueError(f"{arm.link_field}: the arm has no link named {shown(link)}")
     k = names.index(link) - robot.n_bodies  # < 0: a body (a link behind a moving joint)
     body = names.index(link) if k < 0 else robot.frame_bodies[k]
     if body != 0:
         joint = robot.joint_names[body - 1]
         raise ValueError(
-            f"{arm.link_field}: {link!r} is not the arm's root: it moves relative to the root "
-            f"{robot.body_names[0]!r} (behind joint {joint!r}); mount the root link or a link "
+            f"{arm.link_field}: {shown(link)} is not the arm's root: it moves relative to the root "
+            f"{shown(robot.body_names[0])} (behind joint {shown(joint)}); mount the root link or a link "
             "fixed to it"
         )
     return T @ _inverse(robot.frame_placements[k])
@@ -367,14 +367,14 @@ def _check_names(arms: list[_Arm], spacecraft: Spacecraft, spacecraft_field: str
         names = {p + n for n in (*r.all_frames, *r.joint_names)}
         if spacecraft.name in names:
             raise ValueError(
-                f"{spacecraft_field}: an arm has a link or joint named {spacecraft.name!r}; "
+                f"{spacecraft_field}: an arm has a link or joint named {shown(spacecraft.name)}; "
                 "give the spacecraft another name"
             )
         for name in sorted(names):
             if name in seen:
                 raise ValueError(
                     f"{arm.prefix_field}: arms {seen[name]} and {k} both have a link or joint "
-                    f"named {name!r}; give each arm its own prefix (e.g. 'left_', 'right_')"
+                    f"named {shown(name)}; give each arm its own prefix (e.g. 'left_', 'right_')"
                 )
             seen[name] = k
 
@@ -470,7 +470,7 @@ def mount(arms: Any, spacecraft: Spacecraft) -> SpatialRobot:
     ...                 (arm, sr.Mount((-0.3, 0, 0.6), prefix="right_"))], craft)  # doctest: +SKIP
     """
     if not isinstance(spacecraft, Spacecraft):
-        raise ValueError(f"spacecraft: expected a Spacecraft, got {spacecraft!r}")
+        raise ValueError(f"spacecraft: expected a Spacecraft, got {shown(spacecraft)}")
     items = _arms(arms, spacecraft)
     if not isinstance(arms, SpatialRobot | str | os.PathLike):
         _refuse_spacecraft_mount(spacecraft)
