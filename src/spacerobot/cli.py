@@ -340,7 +340,7 @@ def _validate(args: argparse.Namespace) -> int:
         # the file leaves the start to the engine: say where it chose to start, if it says
         ic = dataclasses.replace(scenario.initial_condition, q0=None)
         note = dataclasses.replace(scenario, initial_condition=ic).start_note
-        if note is not None:  # the start was bent away from a singular neutral configuration
+        if note is not None:  # the start is the searched posture, not the zero configuration
             echo(note)
     return EXIT_OK
 

@@ -17,6 +17,7 @@ from spacerobot._lazy import lazy
 
 _EXPORTS = {
     "InputError": "errors",
+    "base_parts": "load",
     "ScenarioFile": "schema",
     "load_scenario": "load",
     "load_scenario_file": "load",

@@ -81,6 +81,7 @@ def _is_union_tag(part: Any, previous: Any) -> bool:
 _TYPE_TAGS = {
     "function-after", "list", "float", "int", "str", "dict[str,float]", "tuple[float, float]",
     "tuple[float, float, float]", "literal['paper']", "literal['auto']",
+    "free_floating", "wrench", "reaction_wheels", "thrusters",
 }  # fmt: skip
 _VALUE_TAGS = {
     "cnn_l2", "backstepping", "pd", "computed_torque", "python", "circle", "line",

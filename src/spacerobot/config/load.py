@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -49,6 +50,7 @@ if TYPE_CHECKING:
     from spacerobot import PlanarRobot
 
 __all__ = [
+    "base_parts",
     "load_scenario",
     "load_scenario_file",
     "resolve",
@@ -175,12 +177,61 @@ def _resolve(spec: S.ScenarioFile, folder: Path) -> Scenario:
         if spec.kind == "planar":
             scenario = _planar(spec, folder)
             _check_planar_physics(scenario)
-            return scenario
-        return _spatial(spec, folder)
+        else:
+            scenario = _spatial(spec, folder)
     except InputError:
         raise
     except ValueError as exc:
         raise InputError(first_line(str(exc))) from None
+    _check_base_tables(spec)
+    return scenario
+
+
+# --------------------------------------------------------------------------- the base
+# NOT YET WIRED. [base_actuation] and [base_controller] are parsed (base_parts) and checked
+# here, but Scenario has no fields for them and the engines run free-floating, so a file that
+# sets them is refused once they pass the checks (no run ignores them silently). Wiring them:
+# give Scenario the fields, build them from base_parts(spec), and set BASE_WIRED = True.
+BASE_WIRED = False
+
+
+def base_parts(spec: S.ScenarioFile) -> tuple[Any, Any]:
+    """The file's base actuation (:class:`~spacerobot.FreeFloating` by default) and base
+    controller (None by default), as the :mod:`spacerobot.actuation` classes, checked for the
+    file's kind by :func:`spacerobot.actuation.check_base`.
+
+    Raises
+    ------
+    InputError
+        One line naming the field (``base_actuation.axes[1]: ...``, ``base_controller: ...``).
+    """
+    from spacerobot.actuation import check_base
+
+    actuation = _built("base_actuation", spec.base_actuation.build)
+    controller = (
+        None
+        if spec.base_controller is None
+        else _built("base_controller", spec.base_controller.build)
+    )
+    try:
+        check_base(actuation, controller, spec.kind)
+    except ValueError as exc:
+        text = first_line(str(exc))
+        raise InputError(
+            text if text.startswith("base_controller") else f"base_actuation.{text}"
+        ) from None
+    return actuation, controller
+
+
+def _check_base_tables(spec: S.ScenarioFile) -> None:
+    actuation, controller = base_parts(spec)
+    if BASE_WIRED or (actuation.name == "free_floating" and controller is None):
+        return
+    field = "base_actuation" if actuation.name != "free_floating" else "base_controller"
+    raise InputError(
+        f"{field}: checked and valid, but this version does not simulate base actuation or "
+        'base control yet; leave it out (or type = "free_floating") to run free-floating'
+    )
 
 
 def _built(where: str, make: Any) -> Any:
@@ -294,6 +345,12 @@ def _planar(spec: S.ScenarioFile, base_dir: Path) -> Scenario:
         raise InputError(
             f'robot.preset: {shown(r.preset)} is a spatial robot; set kind = "spatial"'
         )
+    for key in ("spacecraft", "arms"):
+        if getattr(r, key) is not None:
+            raise InputError(
+                f"robot.{key}: applies to spatial robots only; a planar robot keeps its base "
+                'numbers (base_mass, base_inertia, b0); set kind = "spatial" to mount a URDF arm'
+            )
     _refuse("planar", {f"robot.{k}": getattr(r, k) for k in ("urdf", *S.URDF_OPTIONS)},
             {f"robot.{k}": None for k in ("urdf", "base_link", "tool", "lock_joints", "inertia_fix")}
             | {"robot.mimic": "independent"})  # fmt: skip
@@ -428,6 +485,8 @@ def _spatial_robot(r: Any, base_dir: Path, task: str) -> tuple[Any, dict[str, An
             dict.fromkeys(f"robot.{k}" for k in S.PLANAR_NUMBERS))  # fmt: skip
     if r.mount_angle != 0.0:
         raise InputError("robot.mount_angle: applies to planar robots only; leave it out")
+    if r.spacecraft is not None or r.arms is not None:
+        return _mounted_robot(r, base_dir), {}
     if r.urdf is not None:
         if r.preset is not None:
             raise InputError("robot.preset: give a preset or a urdf, not both")
@@ -439,6 +498,79 @@ def _spatial_robot(r: Any, base_dir: Path, task: str) -> tuple[Any, dict[str, An
 
     robot = _urdf_robot(r, Path(model_path(preset.name)), preset=preset.name)
     return robot, preset.scenario_defaults(robot, task=task, tool=r.tool)
+
+
+def _mounted_robot(r: Any, base_dir: Path) -> Any:
+    """One arm (robot.urdf) or several ([[robot.arms]]) on [robot.spacecraft]."""
+    import spacerobot
+
+    sc = r.spacecraft
+    if sc is None:
+        raise InputError("robot.arms: needs [robot.spacecraft], the body the arms are mounted on")
+    if r.preset is not None:
+        raise InputError("robot.preset: a preset brings its own spacecraft; give the arm as "
+                         "robot.urdf (or [[robot.arms]]) to mount it on [robot.spacecraft]")  # fmt: skip
+    if r.base_link is not None:
+        raise InputError("robot.base_link: with [robot.spacecraft] the spacecraft is the base; "
+                         "name the arm's bolted link with robot.spacecraft.mount_link")  # fmt: skip
+    craft = _built("robot.spacecraft", lambda: spacerobot.Spacecraft(
+        sc.mass, tuple(sc.inertia), size=sc.size, mount_xyz=sc.mount_xyz,
+        mount_rpy=sc.mount_rpy, mount_link=sc.mount_link, name=sc.name,
+    ))  # fmt: skip
+    if r.arms is None:
+        if r.urdf is None:
+            raise InputError("robot.spacecraft: needs the arm to mount: robot.urdf = PATH (or "
+                             "[[robot.arms]] tables)")  # fmt: skip
+        arms: Any = _urdf_robot(r, _urdf_path(r.urdf, base_dir))
+    else:
+        arms = _arm_list(r, sc, base_dir)
+    try:
+        return spacerobot.mount(arms, craft)
+    except ValueError as exc:
+        raise InputError(_mount_field(first_line(str(exc)))) from None
+
+
+def _mount_field(text: str) -> str:
+    """:func:`spacerobot.mount`'s error with the file's field: ``mount_link`` ->
+    ``robot.spacecraft.mount_link``, ``arms[1].link`` -> ``robot.arms[1].mount_link``, ..."""
+    field, sep, rest = text.partition(": ")
+    arm = re.fullmatch(r"arms\[(\d+)\](?:\.(link|prefix))?", field)
+    if arm is not None:
+        key = {"link": ".mount_link", "prefix": ".prefix", None: ""}[arm.group(2)]
+        return f"robot.arms[{arm.group(1)}]{key}{sep}{rest}"
+    if field in ("mount_link", "mount_xyz", "mount_rpy", "name"):
+        return f"robot.spacecraft.{field}{sep}{rest}"
+    if field == "arm":
+        return f"robot.urdf{sep}{rest}"
+    return f"robot.{field}{sep}{rest}" if sep else f"robot: {text}"
+
+
+def _arm_list(r: Any, sc: Any, base_dir: Path) -> list[tuple[Any, Any]]:
+    """The [[robot.arms]] entries as (robot, Mount) pairs."""
+    import spacerobot
+
+    if r.urdf is not None:
+        raise InputError("robot.urdf: give one arm as robot.urdf or several as [[robot.arms]], "
+                         "not both")  # fmt: skip
+    for key in ("tool", "lock_joints", "mimic", "inertia_fix"):
+        if key in _urdf_options(r):
+            raise InputError(f"robot.{key}: with [[robot.arms]] give it in each arm's table")
+    placed = {"mount_xyz": None, "mount_rpy": (0.0, 0.0, 0.0), "mount_link": None}
+    for field, unset in placed.items():
+        if getattr(sc, field) != unset:
+            raise InputError(f"robot.spacecraft.{field}: with [[robot.arms]] give each arm's "
+                             f"{field} in its table")  # fmt: skip
+    out = []
+    for k, arm in enumerate(r.arms):
+        where = f"robot.arms[{k}]"
+        try:
+            robot = _urdf_robot(arm, _urdf_path(arm.urdf, base_dir))
+        except InputError as exc:  # robot.urdf: ... / robot.tool: ... of this arm's table
+            raise InputError(re.sub(r"^robot(?=[.:])", where, str(exc))) from None
+        m = _built(where, lambda arm=arm: spacerobot.Mount(
+            arm.mount_xyz, arm.mount_rpy, arm.mount_link, arm.prefix))  # fmt: skip
+        out.append((robot, m))
+    return out
 
 
 def _urdf_path(urdf: str, base_dir: Path) -> Path:
@@ -458,9 +590,10 @@ def _urdf_path(urdf: str, base_dir: Path) -> Path:
 
 
 def _urdf_options(r: Any) -> dict[str, Any]:
-    """The loader's options that ``[robot]`` sets (those left at their default are left out)."""
+    """The loader's options that ``[robot]`` (or a ``[[robot.arms]]`` entry, which has no
+    ``base_link``) sets (those left at their default are left out)."""
     options: dict[str, Any] = {}
-    if r.base_link is not None:
+    if getattr(r, "base_link", None) is not None:
         options["base_link"] = r.base_link
     if r.tool is not None:
         options["tool"] = r.tool
@@ -547,6 +680,7 @@ def _spatial(spec: S.ScenarioFile, base_dir: Path) -> Scenario:
     except ValueError as exc:
         raise InputError(first_line(str(exc))) from None
     ic = common["initial_condition"]
+    searched = ic.q0 is None and task["home"] is None  # the start comes from the search
     if ic.q0 is not None:
         q0 = ic.q0
     else:
@@ -558,7 +692,8 @@ def _spatial(spec: S.ScenarioFile, base_dir: Path) -> Scenario:
     common["initial_condition"] = dataclasses.replace(ic, q0=tuple(q0))
     n = nominal.n_joints
     reference = _built(
-        "reference", lambda: _spatial_reference(spec.reference, nominal, q0, task["frame"])
+        "reference",
+        lambda: _spatial_reference(spec.reference, nominal, q0, task["frame"], searched),
     )
     return Scenario(
         robot=nominal, true_robot=plant, controller=_controller(spec, base_dir),
@@ -579,7 +714,11 @@ def _home_configuration(
         raise InputError(first_line(str(exc))) from None
 
 
-def _spatial_reference(ref: Any, robot: Any, q0: tuple[float, ...], frame: str | None) -> Reference:
+def _spatial_reference(
+    ref: Any, robot: Any, q0: tuple[float, ...], frame: str | None, searched: bool
+) -> Reference:
+    """The file's 3-D reference; the default circle beside the tool, its phase axis from the
+    arm towards the tool after a searched start (as :func:`spacerobot.circle_scenario`)."""
     if isinstance(ref, S.PointSpec):
         return Point3D(position=ref.position, size=ref.size)
     if not isinstance(ref, S.CircleSpec):
@@ -588,11 +727,16 @@ def _spatial_reference(ref: Any, robot: Any, q0: tuple[float, ...], frame: str |
         raise ValueError("centre: 'paper' is the planar paper circle; use 'auto' or 3 numbers")
     if isinstance(ref.centre, tuple) and len(ref.centre) != 3:
         raise ValueError("centre: a spatial circle needs 3 numbers [cx, cy, cz] or 'auto'")
+    normal = (1.0, 0.5, 0.5) if ref.normal is None else ref.normal
+    axis = ref.axis
+    if axis is None and searched and not isinstance(ref.centre, tuple):
+        from spacerobot.scenarios import circle_axis
+
+        axis = circle_axis(robot, q0, frame, normal)
     probe = Circle3D(
         centre=(0.0, 0.0, 0.0), radius=0.15 if ref.radius is None else ref.radius,
-        normal=(1.0, 0.5, 0.5) if ref.normal is None else ref.normal,
-        omega=2 * math.pi / 5 if ref.omega is None else ref.omega,
-        phase=0.0 if ref.phase is None else float(ref.phase), axis=ref.axis,
+        normal=normal, omega=2 * math.pi / 5 if ref.omega is None else ref.omega,
+        phase=0.0 if ref.phase is None else float(ref.phase), axis=axis,
     )  # fmt: skip
     if isinstance(ref.centre, tuple):
         if ref.initial_error is not None:
@@ -637,10 +781,13 @@ def scenario_to_dict(spec: S.ScenarioFile, scenario: Scenario) -> dict[str, Any]
         d["reference"] = ref
         robot = d.setdefault("robot", {})
         report = getattr(s.robot, "load_report", None)
+        files = list(report.sources) if report is not None else []  # a mounted robot's arms
         if "urdf" in robot:  # the file the loader read (a relative path is the scenario's)
-            robot["urdf"] = str(
-                Path(report.source if report is not None else robot["urdf"]).resolve()
-            )
+            source = files[0] if files else report.source if report is not None else robot["urdf"]
+            robot["urdf"] = str(Path(source).resolve())
+        elif "arms" in robot:
+            for arm, file in zip(robot["arms"], files, strict=True):
+                arm["urdf"] = str(Path(file).resolve())
         else:
             robot.setdefault("preset", "satellite_7dof")
         for key in S.SPATIAL_FIELDS:

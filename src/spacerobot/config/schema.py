@@ -58,6 +58,68 @@ SPATIAL_PRESETS = ("satellite_7dof", "satellite_two_arms")
 # --------------------------------------------------------------------------- robots
 
 
+Triple = tuple[FiniteFloat, FiniteFloat, FiniteFloat]
+# an inertia entry, kg m^2: bounded where the arithmetic, not the physics, would overflow
+InertiaEntry = Annotated[float, Field(ge=-1e12, le=1e12, allow_inf_nan=False)]
+
+
+class SpacecraftSpec(_Model):
+    """Spatial: the spacecraft body an arm URDF is mounted on (it becomes the free-floating
+    base; the arm's root link and the links fixed to it merge into it)."""
+
+    mass: Mass = Field(
+        description="m_s, the spacecraft's own mass, kg (the arms' roots add to it)."
+    )
+    inertia: Annotated[list[InertiaEntry], Field(min_length=3, max_length=9)] = Field(
+        description="I_s about the spacecraft's CoM, kg m^2: 3 principal values, or 9 numbers "
+        "(row-major) in the spacecraft axes."
+    )
+    size: tuple[Size, Size, Size] | None = Field(
+        None,
+        description="A box centred on the CoM, m, for pictures (default: the uniform box with "
+        "this mass and inertia).",
+    )
+    mount_xyz: Point3 | None = Field(
+        None,
+        description="Where the arm's mounted link is bolted, in the spacecraft frame, m "
+        "(default: the centre of the box's +z face).",
+    )
+    mount_rpy: Triple = Field(
+        (0.0, 0.0, 0.0), description="Its attitude, URDF roll-pitch-yaw, rad (default none)."
+    )
+    mount_link: str | None = Field(
+        None, description="The arm's mounted link: its root link (default) or a link fixed to it."
+    )
+    name: str = Field(
+        "spacecraft", min_length=1, max_length=200, description="The base body's name."
+    )
+
+
+class ArmSpec(_Model):
+    """Spatial: one of several arms mounted on [robot.spacecraft] (a [[robot.arms]] entry)."""
+
+    urdf: str = Field(description="The arm's URDF file (path relative to this file).")
+    mount_xyz: Point3 = Field(description="Where its mounted link is bolted, spacecraft frame, m.")
+    mount_rpy: Triple = Field((0.0, 0.0, 0.0), description="Its attitude, URDF rpy, rad.")
+    mount_link: str | None = Field(
+        None, description="The mounted link: the root (default) or a link fixed to it."
+    )
+    prefix: str = Field(
+        "", max_length=200, description="Prefixed to the arm's link and joint names ('left_')."
+    )
+    tool: str | None = Field(None, description="The arm's tool frame (default: its first leaf).")
+    lock_joints: dict[str, FiniteFloat] | None = Field(
+        None, description="Joints fixed at a value, {name = value} (rad or m)."
+    )
+    mimic: Literal["independent", "follow", "lock"] = Field(
+        "independent", description="Mimic joints: independent, follow their master, or locked."
+    )
+    inertia_fix: Literal["nearest_psd"] | None = Field(
+        None,
+        description="'nearest_psd': project an inertia that is not PSD (as robot.inertia_fix).",
+    )
+
+
 class RobotSpec(_Model):
     """The nominal robot the controller uses: a preset, numbers (planar) or a URDF (spatial)."""
 
@@ -119,6 +181,16 @@ class RobotSpec(_Model):
     mount_angle: FiniteFloat = Field(
         0.0, description="Planar: joint-1 zero direction from the base x-axis, rad (default 0)."
     )
+    spacecraft: SpacecraftSpec | None = Field(
+        None,
+        description="Spatial URDF: mount the arm on this spacecraft body, which becomes the "
+        "free-floating base (planar robots keep base_mass, base_inertia and b0).",
+    )
+    arms: Annotated[list[ArmSpec], Field(min_length=1, max_length=64)] | None = Field(
+        None,
+        description="Spatial: several arms on [robot.spacecraft], each with its urdf and mount "
+        "([[robot.arms]] tables; instead of robot.urdf).",
+    )
 
 
 PLANAR_NUMBERS = ("base_mass", "base_inertia", "b0", "link_masses", "link_inertias", "a", "b")
@@ -158,8 +230,10 @@ class TrueRobotSpec(_Model):
         None,
         description="Spatial, 'none': one factor per body on the inertias (default: mass_factors).",
     )
-    masses: list[Mass] | None = Field(
-        None, description="Spatial, 'none': every body's mass, kg (base first)."
+    masses: list[Annotated[float, Field(ge=0, le=1e9, allow_inf_nan=False)]] | None = Field(
+        None,
+        description="Spatial, 'none': every body's mass, kg (base first; 0 for a massless "
+        "link between two joints, as a URDF may have).",
     )
     inertias: list[list[FiniteFloat]] | None = Field(
         None,
@@ -502,6 +576,98 @@ class LimitsSpec(_Model):
     )
 
 
+# --------------------------------------------------------------------------- the base
+# [base_actuation] and [base_controller] are parsed and checked here and by the loader, but the
+# engines do not act on the base yet: the loader refuses a file that sets them (after checking
+# them), so that no run silently ignores them. See spacerobot.actuation.
+
+# one number for every wheel or thruster, or one each (the classes check they are positive)
+OneOrEach = FiniteFloat | Annotated[list[FiniteFloat], Field(min_length=1, max_length=10_000)]
+Vectors = Annotated[list[list[FiniteFloat]], Field(min_length=1, max_length=10_000)]
+
+
+class FreeFloatingSpec(_Model):
+    """Nothing acts on the base (the default)."""
+
+    type: Literal["free_floating"] = Field(description="'free_floating': the free-floating base.")
+
+    def build(self) -> Any:
+        from spacerobot.actuation import FreeFloating
+
+        return FreeFloating()
+
+
+class WrenchSpec(_Model):
+    """An ideal force and torque on the base body, limited in magnitude."""
+
+    type: Literal["wrench"] = Field(description="'wrench': an ideal base force and torque.")
+    max_force: PositiveFloat = Field(description="|F| limit, N.")
+    max_torque: PositiveFloat = Field(description="|T| limit about the base frame's origin, N m.")
+
+    def build(self) -> Any:
+        from spacerobot.actuation import BaseWrench
+
+        return BaseWrench(self.max_force, self.max_torque)
+
+
+class ReactionWheelsSpec(_Model):
+    """Reaction wheels on the base (planar: one about z)."""
+
+    type: Literal["reaction_wheels"] = Field(description="'reaction_wheels': wheels on the base.")
+    axes: Vectors = Field(
+        description="Spin axes in the base frame, one [x, y, z] per wheel (normalised; not zero)."
+    )
+    inertia: OneOrEach = Field(description="Spin inertia, kg m^2 (one, or one per wheel).")
+    max_torque: OneOrEach = Field(description="Motor torque limit, N m (one, or per wheel).")
+    max_speed: OneOrEach = Field(description="Wheel speed limit, rad/s (one, or per wheel).")
+
+    def build(self) -> Any:
+        from spacerobot.actuation import ReactionWheels
+
+        return ReactionWheels(self.axes, self.inertia, self.max_torque, self.max_speed)  # type: ignore[arg-type]
+
+
+class ThrustersSpec(_Model):
+    """Thrusters on the base: forces 0 <= f_i <= max_force along fixed directions."""
+
+    type: Literal["thrusters"] = Field(description="'thrusters': thrusters on the base.")
+    positions: Vectors = Field(
+        description="Where each acts, base frame, m: [x, y, z] (planar [x, y]) per thruster."
+    )
+    directions: Vectors = Field(
+        description="The direction of each one's force on the base (normalised; not zero)."
+    )
+    max_force: OneOrEach = Field(description="Force limit, N (one, or one per thruster).")
+
+    def build(self) -> Any:
+        from spacerobot.actuation import Thrusters
+
+        return Thrusters(self.positions, self.directions, self.max_force)  # type: ignore[arg-type]
+
+
+class HoldSpec(_Model):
+    """Hold the base: its attitude ('attitude_hold') or its pose ('pose_hold') at the start."""
+
+    type: Literal["attitude_hold", "pose_hold"] = Field(
+        description="'attitude_hold' (any actuator) or 'pose_hold' (thrusters or a wrench)."
+    )
+    kp: PositiveFloat = Field(
+        1.0, description="Stiffness, 1/s^2 (commanded acceleration per error)."
+    )
+    kd: PositiveFloat = Field(2.0, description="Damping, 1/s.")
+
+    def build(self) -> Any:
+        from spacerobot.actuation import AttitudeHold, PoseHold
+
+        cls = AttitudeHold if self.type == "attitude_hold" else PoseHold
+        return cls(self.kp, self.kd)
+
+
+BaseActuationSpec = Annotated[
+    FreeFloatingSpec | WrenchSpec | ReactionWheelsSpec | ThrustersSpec, Field(discriminator="type")
+]
+
+
 # the values are checked by Sampling (one line naming the channel)
 ChannelValues = dict[Literal["base_pose", "q", "base_twist", "qd"], float | list[float]]
 
@@ -613,11 +779,22 @@ class ScenarioFile(_Model):
     home: list[FiniteFloat] | None = Field(
         None,
         description="Spatial: the joints' start (unless initial_condition.q0 is given) and q_home "
-        "of the null-space term, rad (default: zero, or bent +-0.5 rad where the tool is "
-        "singular at zero; validate says so).",
+        "of the null-space term, rad (default: the most dexterous posture a deterministic "
+        "search finds, the circle then between tool and arm; validate says so).",
     )
     desired_attitude: list[FiniteFloat] | None = Field(
         None, description="Spatial pose task: R_d, 9 numbers row-major (default: the start's)."
+    )
+    base_actuation: BaseActuationSpec = Field(
+        default_factory=lambda: FreeFloatingSpec(type="free_floating"),
+        description="What acts on the base: 'free_floating' (default), 'wrench', "
+        "'reaction_wheels' or 'thrusters' (checked; not yet simulated, so a file setting it is "
+        "refused after the checks).",
+    )
+    base_controller: HoldSpec | None = Field(
+        None,
+        description="Hold the base: 'attitude_hold' or 'pose_hold' (default none; checked, not "
+        "yet simulated).",
     )
 
     @pydantic.model_validator(mode="before")

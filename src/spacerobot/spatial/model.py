@@ -44,7 +44,7 @@ Featherstone (2008), *Rigid Body Dynamics Algorithms*, ch. 4 (kinematic trees); 
 from __future__ import annotations
 
 import dataclasses
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -55,6 +55,9 @@ from spacerobot.spatial.coupling import coupling as coupling_of
 from spacerobot.spatial.coupling import full_coupling, tree_states
 from spacerobot.spatial.regularity import SingularMassMatrixError, check_regular
 from spacerobot.spatial.tolerances import PSD_TOL, ROT_TOL
+
+if TYPE_CHECKING:
+    from spacerobot.spatial.mount import Spacecraft
 
 __all__ = [
     "JOINT_TYPES",
@@ -100,6 +103,9 @@ class LoadReport:
     notes : tuple of str
         What was read otherwise than written, one phrase each (an XML version read as 1.0,
         inertias projected by ``inertia_fix``).
+    sources : tuple of str
+        The URDF files read, in order, where ``source`` describes more than one (a robot from
+        :func:`~spacerobot.mount`: one per arm); default none (``source`` is the file).
     """
 
     source: str
@@ -108,6 +114,7 @@ class LoadReport:
     mimic: tuple[tuple[str, str, float, float, str], ...] = ()
     ignored: tuple[str, ...] = ()
     notes: tuple[str, ...] = ()
+    sources: tuple[str, ...] = ()
 
     def summary(self) -> str:
         """One line for a log or the CLI (counts, and the first few locked joints)."""
@@ -171,6 +178,10 @@ class SpatialRobot:
         Default none.
     load_report : LoadReport, optional
         What the URDF loader did (None for robots built otherwise).
+    spacecraft : Spacecraft, optional
+        The spacecraft body that :func:`~spacerobot.mount` made the base of (its mass,
+        inertia, picture box and mount), as data; None for other robots. The dynamics read
+        the arrays above only.
 
     Raises
     ------
@@ -199,6 +210,7 @@ class SpatialRobot:
     name: str = "spatial"
     mimic: tuple[tuple[str, str, float, float], ...] = ()
     load_report: LoadReport | None = None
+    spacecraft: Spacecraft | None = None
 
     #: The engine that runs this robot (:func:`spacerobot.engines.engine_for`).
     ENGINE: ClassVar[str] = "spacerobot.spatial"
