@@ -20,10 +20,12 @@ from spacerobot._errors import SHOWN_CHARS, shown
 
 SRC = Path(sr.__file__).parent
 
-#: (file, text of the line) of the reprs that are not error messages: texts of the schema and
-#: of a callable's description in a scenario's record.
+#: (file, text of the line) of the reprs that are not error messages: texts of the schema, of
+#: a callable's description in a scenario's record, and the CSV writer's numbers (Python's
+#: shortest round-trip form, as pandas writes them).
 NOT_ERRORS = {
     ("outputs.py", "repr(field.get_default(call_default_factory=True))"),
+    ("outputs.py", 'lines += [",".join("" if v != v else repr(v) for v in row) for row in table]'),
     ("disturbances.py", 'getattr(self.fn, "__qualname__", repr(self.fn))'),
     ("references.py", 'getattr(self.fn, "__qualname__", repr(self.fn))'),
 }

@@ -95,6 +95,7 @@ _EXPORTS: dict[str, str] = {
     "end_effector_jacobian": "spacerobot.dynamics",
     "end_effector_pose": "spacerobot.dynamics",
     "forward_dynamics": "spacerobot.dynamics",
+    "base_actuated_dynamics": "spacerobot.dynamics",
     "generalized_jacobian": "spacerobot.dynamics",
     "kinetic_energy": "spacerobot.dynamics",
     "mass_matrix": "spacerobot.dynamics",
@@ -144,6 +145,7 @@ if TYPE_CHECKING:  # for type checkers and IDEs: the same names, imported eagerl
         Sum,
     )
     from spacerobot.dynamics import (
+        base_actuated_dynamics,
         center_of_mass,
         configuration_derivative,
         end_effector,

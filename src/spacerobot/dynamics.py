@@ -30,6 +30,7 @@ from numpy.typing import ArrayLike, NDArray
 from spacerobot.engines import BY_TYPE, engine_for
 
 __all__ = [
+    "base_actuated_dynamics",
     "center_of_mass",
     "configuration_derivative",
     "end_effector",
@@ -81,9 +82,34 @@ def nonlinear_terms(robot: Any, q: ArrayLike, qd: ArrayLike) -> Array:
     return (BY_TYPE.get(type(robot)) or engine_for(robot)).nonlinear_terms(robot, q, qd)
 
 
-def forward_dynamics(robot: Any, q: ArrayLike, qd: ArrayLike, tau: ArrayLike) -> Array:
-    """Accelerations under joint torques tau (n,), base unactuated: ``H qdd + c = [0, tau]``."""
-    return (BY_TYPE.get(type(robot)) or engine_for(robot)).forward_dynamics(robot, q, qd, tau)
+def forward_dynamics(
+    robot: Any, q: ArrayLike, qd: ArrayLike, tau: ArrayLike, *, base_wrench: ArrayLike | None = None
+) -> Array:
+    """Accelerations under joint torques tau (n,): ``H qdd + c = [Q_b, tau]``, with Q_b the
+    generalized force of ``base_wrench`` (base axes: spatial ``[F (3), T (3)]`` about the base
+    origin, planar ``[F_x, F_y, T_z]`` at the base CoM), or none: the base unactuated."""
+    eng = BY_TYPE.get(type(robot)) or engine_for(robot)
+    if base_wrench is None:
+        return eng.forward_dynamics(robot, q, qd, tau)
+    return eng.forward_dynamics(robot, q, qd, tau, base_wrench=base_wrench)
+
+
+def base_actuated_dynamics(
+    robot: Any,
+    actuation: Any,
+    q: ArrayLike,
+    qd: ArrayLike,
+    tau: ArrayLike,
+    command: ArrayLike,
+    *,
+    wheel_speeds: ArrayLike | None = None,
+) -> tuple[Array, Array, Array]:
+    """Accelerations under joint torques and a base actuator's command (a wrench, wheel
+    torques or thruster forces), limits applied: ``(qdd, wheel accelerations, base wrench)``,
+    the simulator's own kernel (see the engines' ``base_actuated_dynamics``)."""
+    return (BY_TYPE.get(type(robot)) or engine_for(robot)).base_actuated_dynamics(
+        robot, actuation, q, qd, tau, command, wheel_speeds=wheel_speeds
+    )
 
 
 def generalized_jacobian(
@@ -114,10 +140,21 @@ def zero_momentum_base_velocity(robot: Any, q: ArrayLike, qd_m: ArrayLike) -> Ar
     )
 
 
-def momentum(robot: Any, q: ArrayLike, qd: ArrayLike) -> tuple[Array, Array]:
+def momentum(
+    robot: Any,
+    q: ArrayLike,
+    qd: ArrayLike,
+    *,
+    wheels: Any = None,
+    wheel_speeds: ArrayLike | None = None,
+) -> tuple[Array, Array]:
     """Linear momentum P and angular momentum L about the world origin: planar (2,) and ();
-    spatial (3,) and (3,), per state."""
-    return (BY_TYPE.get(type(robot)) or engine_for(robot)).momentum(robot, q, qd)
+    spatial (3,) and (3,), per state; with ``wheels`` (ReactionWheels) and their
+    ``wheel_speeds`` relative to the base, L includes their spin momentum."""
+    eng = BY_TYPE.get(type(robot)) or engine_for(robot)
+    if wheels is None:
+        return eng.momentum(robot, q, qd)
+    return eng.momentum(robot, q, qd, wheels=wheels, wheel_speeds=wheel_speeds)
 
 
 def center_of_mass(robot: Any, q: ArrayLike) -> Array:

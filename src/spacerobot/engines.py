@@ -85,8 +85,18 @@ class Engine(Protocol):
     def nonlinear_terms(self, robot: Any, q: ArrayLike, qd: ArrayLike) -> Array:
         """Coriolis, centrifugal and gyroscopic terms c(q, qd)."""
 
-    def forward_dynamics(self, robot: Any, q: ArrayLike, qd: ArrayLike, tau: ArrayLike) -> Array:
-        """Accelerations under joint torques, base unactuated."""
+    def forward_dynamics(
+        self, robot: Any, q: ArrayLike, qd: ArrayLike, tau: ArrayLike, *,
+        base_wrench: ArrayLike | None = None,
+    ) -> Array:  # fmt: skip
+        """Generalized accelerations under joint torques (and a base wrench, base axes)."""
+
+    def base_actuated_dynamics(
+        self, robot: Any, actuation: Any, q: ArrayLike, qd: ArrayLike, tau: ArrayLike,
+        command: ArrayLike, *, wheel_speeds: ArrayLike | None = None,
+    ) -> tuple[Array, Array, Array]:  # fmt: skip
+        """Accelerations, wheel accelerations and the base wrench under a base actuator's
+        command, limits applied."""
 
     def generalized_jacobian(
         self, robot: Any, q: ArrayLike, *, frame: str | None = None, position_only: bool = False
@@ -102,8 +112,11 @@ class Engine(Protocol):
     def zero_momentum_base_velocity(self, robot: Any, q: ArrayLike, qd_m: ArrayLike) -> Array:
         """Base velocity of zero total momentum for joint rates qd_m."""
 
-    def momentum(self, robot: Any, q: ArrayLike, qd: ArrayLike) -> tuple[Array, Array]:
-        """Linear and angular momentum about the world origin."""
+    def momentum(
+        self, robot: Any, q: ArrayLike, qd: ArrayLike, *, wheels: Any = None,
+        wheel_speeds: ArrayLike | None = None,
+    ) -> tuple[Array, Array]:  # fmt: skip
+        """Linear and angular momentum about the world origin (with reaction wheels')."""
 
     def center_of_mass(self, robot: Any, q: ArrayLike) -> Array:
         """System centre of mass."""
@@ -185,6 +198,7 @@ FACE: tuple[str, ...] = (
     "mass_matrix",
     "nonlinear_terms",
     "forward_dynamics",
+    "base_actuated_dynamics",
     "generalized_jacobian",
     "reduced_inertia",
     "reduced_nonlinear_terms",

@@ -183,16 +183,10 @@ def _resolve(spec: S.ScenarioFile, folder: Path) -> Scenario:
         raise
     except ValueError as exc:
         raise InputError(first_line(str(exc))) from None
-    _check_base_tables(spec)
     return scenario
 
 
 # --------------------------------------------------------------------------- the base
-# NOT YET WIRED. [base_actuation] and [base_controller] are parsed (base_parts) and checked
-# here, but Scenario has no fields for them and the engines run free-floating, so a file that
-# sets them is refused once they pass the checks (no run ignores them silently). Wiring them:
-# give Scenario the fields, build them from base_parts(spec), and set BASE_WIRED = True.
-BASE_WIRED = False
 
 
 def base_parts(spec: S.ScenarioFile) -> tuple[Any, Any]:
@@ -221,17 +215,6 @@ def base_parts(spec: S.ScenarioFile) -> tuple[Any, Any]:
             text if text.startswith("base_controller") else f"base_actuation.{text}"
         ) from None
     return actuation, controller
-
-
-def _check_base_tables(spec: S.ScenarioFile) -> None:
-    actuation, controller = base_parts(spec)
-    if BASE_WIRED or (actuation.name == "free_floating" and controller is None):
-        return
-    field = "base_actuation" if actuation.name != "free_floating" else "base_controller"
-    raise InputError(
-        f"{field}: checked and valid, but this version does not simulate base actuation or "
-        'base control yet; leave it out (or type = "free_floating") to run free-floating'
-    )
 
 
 def _built(where: str, make: Any) -> Any:
@@ -313,6 +296,7 @@ def _common(spec: S.ScenarioFile, t_final: float, divergence: float) -> dict[str
         "divergence_limit": lim.divergence_limit if lim.divergence_limit is not None else divergence,
         "name": spec.name,
         "sampling": None if spec.sampling is None else _built("sampling", spec.sampling.build),
+        **dict(zip(("base_actuation", "base_controller"), base_parts(spec), strict=True)),
     }  # fmt: skip
 
 

@@ -577,9 +577,8 @@ class LimitsSpec(_Model):
 
 
 # --------------------------------------------------------------------------- the base
-# [base_actuation] and [base_controller] are parsed and checked here and by the loader, but the
-# engines do not act on the base yet: the loader refuses a file that sets them (after checking
-# them), so that no run silently ignores them. See spacerobot.actuation.
+# [base_actuation] and [base_controller]: spacerobot.actuation's classes, built and checked
+# together by the loader (config.load.base_parts).
 
 # one number for every wheel or thruster, or one each (the classes check they are positive)
 OneOrEach = FiniteFloat | Annotated[list[FiniteFloat], Field(min_length=1, max_length=10_000)]
@@ -788,13 +787,12 @@ class ScenarioFile(_Model):
     base_actuation: BaseActuationSpec = Field(
         default_factory=lambda: FreeFloatingSpec(type="free_floating"),
         description="What acts on the base: 'free_floating' (default), 'wrench', "
-        "'reaction_wheels' or 'thrusters' (checked; not yet simulated, so a file setting it is "
-        "refused after the checks).",
+        "'reaction_wheels' or 'thrusters'.",
     )
     base_controller: HoldSpec | None = Field(
         None,
-        description="Hold the base: 'attitude_hold' or 'pose_hold' (default none; checked, not "
-        "yet simulated).",
+        description="Hold the base at its start: 'attitude_hold' or 'pose_hold' (default none); "
+        "the arm's controller then uses the model of the arm on the held base.",
     )
 
     @pydantic.model_validator(mode="before")

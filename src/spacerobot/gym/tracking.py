@@ -229,7 +229,9 @@ class TrackingEnv(gym.Env[Array, Array]):
         render_mode: str | None = None,
     ) -> None:
         if render_mode is not None:
-            raise ValueError(f"render_mode: this environment does not render, got {render_mode!r}")
+            raise ValueError(
+                f"render_mode: this environment does not render, got {shown(render_mode)}"
+            )
         self.render_mode = None
         self.scenario = _base_scenario(self.KIND, scenario, residual, sampling, t_final)
         s = self.scenario
@@ -658,7 +660,9 @@ def _base_scenario(
             f"scenario: this environment takes a {kind} scenario, got a {scenario.kind} one"
         )
     if scenario.task != "position":
-        raise ValueError(f"scenario.task: the environment tracks a position, got {scenario.task!r}")
+        raise ValueError(
+            f"scenario.task: the environment tracks a position, got {shown(scenario.task)}"
+        )
     if sampling is not None and not isinstance(sampling, Sampling):
         raise ValueError(f"sampling: expected spacerobot.Sampling, got {shown(sampling)}")
     changes: dict[str, Any] = {"sampling": sampling or scenario.sampling or Sampling(period=PERIOD)}
@@ -667,7 +671,7 @@ def _base_scenario(
     if residual is not None:
         if residual not in RESIDUALS:
             raise ValueError(
-                f"residual: unknown {residual!r}; choose one of {', '.join(RESIDUALS)} or None"
+                f"residual: unknown {shown(residual)}; choose one of {', '.join(RESIDUALS)} or None"
             )
         cls = RESIDUALS[residual]
         if type(scenario.controller) is not cls:
@@ -696,7 +700,7 @@ def _horizon(s: Scenario) -> int:
 def _uncertainty(uncertainty: str | None, delta: float) -> tuple[str | None, float]:
     if uncertainty is not None and uncertainty not in UNCERTAINTY_PRESETS:
         raise ValueError(
-            f"uncertainty: unknown preset {uncertainty!r}; choose one of "
+            f"uncertainty: unknown preset {shown(uncertainty)}; choose one of "
             f"{', '.join(UNCERTAINTY_PRESETS)} or None"
         )
     d = _non_negative("delta", delta)

@@ -26,7 +26,7 @@ _FACE: dict[str, str] = {
         name: "spacerobot.planar.dynamics"
         for name in (
             "end_effector", "end_effector_pose", "end_effector_jacobian", "mass_matrix",
-            "nonlinear_terms", "forward_dynamics", "generalized_jacobian", "reduced_inertia",
+            "nonlinear_terms", "forward_dynamics", "base_actuated_dynamics", "generalized_jacobian", "reduced_inertia",
             "reduced_nonlinear_terms", "zero_momentum_base_velocity", "momentum",
             "center_of_mass", "kinetic_energy", "configuration_derivative",
         )

@@ -351,19 +351,39 @@ def base_elimination(p, M):  # type: ignore[no-untyped-def]
 
 
 @_jit(**_INNER)
-def reduced_from_kin(p, qd_m, K, M, Jstar, Hstar, cstar, qd_b):  # type: ignore[no-untyped-def]
+def hold_mask(H, free):  # type: ignore[no-untyped-def]
+    """Remove the held base coordinates (``free[r] == 0``) from H in place: their rows and
+    columns of the base block become those of the identity, their coupling rows H_bm zero, so
+    that :func:`base_elimination` gives X_f (zero held rows; :mod:`spacerobot.control.base`,
+    eq. 2)."""
+    d = H.shape[0]
+    for r in range(3):
+        if free[r] == 0.0:
+            for c in range(d):
+                H[r, c] = 0.0
+                H[c, r] = 0.0
+            H[r, r] = 1.0
+
+
+@_jit(**_INNER)
+def reduced_from_kin(p, qd_m, K, M, Jstar, Hstar, cstar, qd_b, free):  # type: ignore[no-untyped-def]
     """J* (2, n), H* (n, n), c* (n,) and the zero-momentum base rates (3,) (spec 1.7-1.8),
     from the kinematics of q already in K. Leaves H, X = H_b^-1 H_bm and the factor of H_b
     in M (for :func:`generalized_jacobian_rate`).
 
     ``J* = J_m - J_b X`` with ``J_b = [I2 | S(x - r0)]`` and J_m's columns ``S(x - J_k)``;
     ``H* = H_m - H_bm^T X``; ``c* = c_m - X^T c_b`` with c at the zero-momentum base rates.
+    ``free`` empty: the free-floating base; else (3,), 0 for each held base coordinate: then
+    they are J_act, H_act, c_act of the arm on the held base (:mod:`spacerobot.control.base`,
+    eq. 3), and H in M is masked (:func:`hold_mask`).
     """
     n = n_of(p)
     px, py = K[PX], K[PY]
     H, X = M[MH], M[MX]
     qd, c = K[QDF], K[VEC]
     mass_matrix_from_kin(p, K, H)
+    if free.shape[0] > 0:
+        hold_mask(H, free)
     base_elimination(p, M)
     xe = px[n + 1]
     ye = py[n + 1]
@@ -396,9 +416,10 @@ def reduced_from_kin(p, qd_m, K, M, Jstar, Hstar, cstar, qd_b):  # type: ignore[
 
 
 @_jit(**_INNER)
-def generalized_jacobian_rate(p, qd, K, M, Jd):  # type: ignore[no-untyped-def]
+def generalized_jacobian_rate(p, qd, K, M, Jd, free):  # type: ignore[no-untyped-def]
     """dJ*/dt (2, n) along the motion qd, from the kinematics in K and H, the Cholesky factor
-    of H_b and X = H_b^-1 H_bm left in M by :func:`reduced_from_kin`.
+    of H_b and X = H_b^-1 H_bm left in M by :func:`reduced_from_kin` (``free``: as there; the
+    held rows and columns of dH/dt are masked alike).
 
     ``dJ*/dt = dJ_m/dt - dJ_b/dt X - J_b dX/dt`` with ``dX/dt = H_b^-1 (dH_bm/dt - dH_b/dt X)``;
     the rows 0..2 of dH/dt come from the point velocities of the chain. Scratch: the velocity
@@ -437,6 +458,11 @@ def generalized_jacobian_rate(p, qd, K, M, Jd):  # type: ignore[no-untyped-def]
             Hd[2, 2 + k] += mi * (v0x * dkx + v0y * dky + d0x * dvx + d0y * dvy)
     Hd[2, 0] = Hd[0, 2]
     Hd[2, 1] = Hd[1, 2]
+    if free.shape[0] > 0:
+        for r in range(3):
+            for c in range(d):
+                if free[r] == 0.0 or (c < 3 and free[c] == 0.0):
+                    Hd[r, c] = 0.0
     col = Lc[3]
     for k in range(n):
         for r in range(3):
@@ -646,7 +672,7 @@ def batch_reduced(p, Q, QDM, JS, HS, CS, QDB):  # type: ignore[no-untyped-def]
     K, M = borrowed(owner)
     for k in range(Q.shape[0]):
         kinematics(p, Q[k], K)
-        reduced_from_kin(p, QDM[k], K, M, JS[k], HS[k], CS[k], QDB[k])
+        reduced_from_kin(p, QDM[k], K, M, JS[k], HS[k], CS[k], QDB[k], QDM[k, :0])
     release(owner)
 
 

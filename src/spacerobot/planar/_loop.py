@@ -41,10 +41,13 @@ from typing import Any
 import numpy as np
 from numba import njit
 
+from spacerobot.control.base import BA_K, BA_TYPE, TYPE_WHEELS
 from spacerobot.control.chebyshev import basis_into, basis_rate_into
+from spacerobot.planar import _base
 from spacerobot.planar._inputs import channels_from_kin
 from spacerobot.planar._kernels import (
     COS,
+    MLC,
     PHI,
     PX,
     PY,
@@ -74,9 +77,13 @@ from spacerobot.planar.layout import (
     CP_NETWORKS,
     CP_ORDER,
     CP_RHO1,
+    CP_SIZE,
     CP_TAU_F,
     CP_XI1,
     CP_XI2,
+    G_BC,
+    G_BT,
+    G_BW,
     G_F1,
     G_F1H,
     G_F2,
@@ -97,6 +104,7 @@ from spacerobot.planar.layout import (
     G_W1F,
     G_W2,
     G_W2F,
+    G_WS,
     G_X,
     G_XD,
     G_XD1,
@@ -111,6 +119,7 @@ from spacerobot.simulation._shared import (
     SO_DT,
     SO_LIMIT_ABORT,
     SO_SING,
+    SO_SIZE,
     SO_TAU_LIMIT,
     ST_DIV,
     ST_LIMIT,
@@ -173,8 +182,9 @@ def _measure(p, q, qd, K, V):  # type: ignore[no-untyped-def]
 
 
 @_jit(inline="always", **_INNER)
-def _nominal_model(pt, pn, q, qd_m, Kt, Kn, Mn, R, V):  # type: ignore[no-untyped-def]
-    """J0, M0 into R and c0 into V: the nominal reduced model at q (spec 1.9).
+def _nominal_model(pt, pn, q, qd_m, Kt, Kn, Mn, R, V, free):  # type: ignore[no-untyped-def]
+    """J0, M0 into R and c0 into V: the nominal reduced model at q (spec 1.9); ``free``: the
+    held base's mask (``cp[CP_SIZE:]``, empty free-floating; see ``reduced_from_kin``).
 
     The absolute angles depend on q and the mount angle only: when the nominal and true mount
     angles agree, their cosines and sines are copied from the plant's table Kt.
@@ -186,7 +196,7 @@ def _nominal_model(pt, pn, q, qd_m, Kt, Kn, Mn, R, V):  # type: ignore[no-untype
         points_into(pn, q, Kn)
     else:
         kinematics(pn, q, Kn)
-    reduced_from_kin(pn, qd_m, Kn, Mn, R[R_J0], R[R_M0], V[V_C0], V[V_QDB])
+    reduced_from_kin(pn, qd_m, Kn, Mn, R[R_J0], R[R_M0], V[V_C0], V[V_QDB], free)
 
 
 @_jit(**_INNER)
@@ -375,7 +385,7 @@ def _cnn_law(cp, ip, L, pn, x, ref, dx, ws, i00, i01, i11):  # type: ignore[no-u
     if cp[CP_FILTER] != 0.0:
         _qbar_rate_filter(cp, n, L, x, dx, V)
     else:
-        generalized_jacobian_rate(pn, qd, Kn, Mn, R[R_JD])
+        generalized_jacobian_rate(pn, qd, Kn, Mn, R[R_JD], cp[CP_SIZE:])
         _qbar_rate_exact(R, V, w0, w1, vd0, vd1, i00, i01, i11)
     _cnn_torque(cp, R, V, z10, z11, s0, s1)
     return f10, f11, s0, s1
@@ -400,7 +410,7 @@ def _baseline_law(cp, pn, qd, ref, ws, i00, i01, i11):  # type: ignore[no-untype
         for k in range(n):
             tau[k] = -J0[0, k] * (kp * z10 + kd * e0) - J0[1, k] * (kp * z11 + kd * e1)
         return
-    generalized_jacobian_rate(pn, qd, Kn, Mn, Jd)
+    generalized_jacobian_rate(pn, qd, Kn, Mn, Jd, cp[CP_SIZE:])
     a0 = ref[2, 0] - kd * e0 - kp * z10
     a1 = ref[2, 1] - kd * e1 - kp * z11
     for k in range(n):
@@ -433,7 +443,7 @@ def law_at(pt, pn, cp, ip, ref, x, dx, ws, L):  # type: ignore[no-untyped-def]
     q = x[:d]
     qd = x[d : 2 * d]
     _measure(pt, q, qd, Kt, V)
-    _nominal_model(pt, pn, q, qd[3:], Kt, Kn, Mn, R, V)
+    _nominal_model(pt, pn, q, qd[3:], Kt, Kn, Mn, R, V, cp[CP_SIZE:])
     i00, i01, i11, manip = _inverse_gram(R[R_J0])
     f10 = f11 = s0 = s1 = 0.0
     if cp[CP_KIND] == 0.0:
@@ -458,12 +468,59 @@ def rhs(pt, pn, cp, ip, so, ref, taud, eff, bias, t, x, dx, ws, L, lo, log, want
     _actuate(so, eff, bias, taud, V)
     qdd = V[V_QDD]
     forward_dynamics_from_kin(pt, qd, V[V_TAUA], qdd, Kt, Mt)  # Kt holds the kinematics of q
+    if so.shape[0] > SO_SIZE:
+        w, cmd = based_rates(so, x, dx, V[V_TAU][:n], qdd, Mt)
+        if want_log:
+            log_base(log, lo, x, w, cmd, base_states(so))
     for i in range(d):
         dx[i] = qd[i]
         dx[d + i] = qdd[i]
     if want_log:
         _log_row(n, L, t, x, ref, taud, R, V, lo, log, f10, f11, s0, s1, manip, cnn)
     return manip
+
+
+@_jit(**_INNER)
+def base_states(so):  # type: ignore[no-untyped-def]
+    """How many base states end the augmented state: 0 free-floating (``so`` without a base
+    block), else the wheel speed (a wheel) and the two totals (:mod:`spacerobot.control.base`)."""
+    if so.shape[0] == SO_SIZE:
+        return 0
+    ba = so[SO_SIZE:]
+    return (int(ba[BA_K]) if ba[BA_TYPE] == TYPE_WHEELS else 0) + 2
+
+
+@_jit(**_INNER)
+def based_rates(so, x, dx, tau, qdd, Mt):  # type: ignore[no-untyped-def]
+    """The base actuators on top of the free-floating accelerations qdd (its first 3 + n
+    entries; Mt: the plant's stack, with the factor of H): the base controller's command for
+    the arm's command tau (n,),
+    limited; the base states' rates into the end of dx. Returns (base-frame wrench (3,),
+    command)."""
+    ba = so[SO_SIZE:]
+    N = x.shape[0]
+    nbs = base_states(so)
+    d = 3 + tau.shape[0]
+    q, qd, xb = x[:d], x[d : 2 * d], x[N - nbs :]
+    cmd = _base.commands(ba, q, qd, tau, xb)
+    w = np.empty(3)
+    _base.apply_base(ba, q, cmd, xb, qdd[:d], dx[N - nbs :], w, Mt[MLC])
+    return w, cmd
+
+
+@_jit(**_INNER)
+def log_base(log, lo, x, w, cmd, nbs):  # type: ignore[no-untyped-def]
+    """The base groups of a log row: the base-frame wrench, the actuators' command, the wheel
+    speed and the totals (impulse, time saturated)."""
+    N = x.shape[0]
+    for i in range(3):
+        log[lo[G_BW] + i] = w[i]
+    for i in range(cmd.shape[0]):
+        log[lo[G_BC] + i] = cmd[i]
+    for i in range(nbs - 2):
+        log[lo[G_WS] + i] = x[N - nbs + i]
+    log[lo[G_BT]] = x[N - 2]
+    log[lo[G_BT] + 1] = x[N - 1]
 
 
 @_jit(**_INNER)

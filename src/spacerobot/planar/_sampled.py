@@ -64,16 +64,20 @@ from spacerobot.planar._loop import (
     _log_row,
     _measure,
     _nominal_model,
+    base_states,
+    based_rates,
     cl_workspace,
     law_at,
+    log_base,
 )
-from spacerobot.planar.layout import CP_KIND
+from spacerobot.planar.layout import CP_KIND, CP_SIZE
 from spacerobot.simulation._shared import (
     SO_DIV_STATE,
     SO_DIV_Z1,
     SO_DT,
     SO_LIMIT_ABORT,
     SO_SING,
+    SO_SIZE,
     SO_TAU_LIMIT,
     ST_CONTROLLER,
     ST_DIV,
@@ -110,17 +114,18 @@ NO_USER_FUNCTION = cfunc(USER_SIGNATURE, cache=True)(_nothing)
 
 
 @_jit(**_INNER)
-def user_law(ufn, pt, pn, x, t, ref, params, state, ws):  # type: ignore[no-untyped-def]
+def user_law(ufn, pt, pn, cp, x, t, ref, params, state, ws):  # type: ignore[no-untyped-def]
     """A compiled user controller at the augmented state x: the measurement and the nominal
-    reduced model as for the built-in laws, then ``ufn`` writes the command into V[V_TAU].
-    Returns ``(|det J_G0|, whether the command is finite)``."""
+    reduced model as for the built-in laws (of the arm on the held base where ``cp`` ends with
+    the free base coordinates), then ``ufn`` writes the command into V[V_TAU]. Returns
+    ``(|det J_G0|, whether the command is finite)``."""
     Kt, Kn, Mn, R, V = ws[0], ws[2], ws[3], ws[4], ws[5]
     n = n_of(pt)
     d = 3 + n
     q = x[:d]
     qd = x[d : 2 * d]
     _measure(pt, q, qd, Kt, V)
-    _nominal_model(pt, pn, q, qd[3:], Kt, Kn, Mn, R, V)
+    _nominal_model(pt, pn, q, qd[3:], Kt, Kn, Mn, R, V, cp[CP_SIZE:])
     manip = _inverse_gram(R[R_J0])[3]
     tau = V[V_TAU][:n]
     for k in range(n):
@@ -194,11 +199,13 @@ def plant_at(pt, so, eff, bias, taud, x, dx, ws, u):  # type: ignore[no-untyped-
     _actuate(so, eff, bias, taud, V)  # u is within the limit already: the same u
     qdd = V[V_QDD]
     forward_dynamics_from_kin(pt, qd, V[V_TAUA], qdd, Kt, Mt)
+    for i in range(2 * d, x.shape[0]):
+        dx[i] = 0.0
+    if so.shape[0] > SO_SIZE:  # the base controller runs continuously, on the held command
+        based_rates(so, x, dx, u, qdd, Mt)
     for i in range(d):
         dx[i] = qd[i]
         dx[d + i] = qdd[i]
-    for i in range(2 * d, x.shape[0]):
-        dx[i] = 0.0
 
 
 @_jit(**_INNER)
@@ -267,6 +274,10 @@ def _first_stage(pt, so, REF, TAUD, EFF, BIAS, x, k, u, cmd, xm, rec, lo, smp, L
             n, L, k * so[SO_DT], x, xm, REF[j], TAUD[j], ws[5], rec, cmd, u, lo, smp,
             LOG[n_log], cnn, Vl,
         )  # fmt: skip
+        if so.shape[0] > SO_SIZE:  # the base groups, evaluated again at x for the row
+            w, bc = based_rates(so, x, np.zeros(x.shape[0]), u, ws[5][V_QDD][: 3 + n].copy(),
+                                ws[1])  # fmt: skip
+            log_base(LOG[n_log], lo, x, w, bc, base_states(so))
         return n_log + 1
     return n_log
 
@@ -275,7 +286,7 @@ def _first_stage(pt, so, REF, TAUD, EFF, BIAS, x, k, u, cmd, xm, rec, lo, smp, L
 def _other_stages(pt, so, REF, TAUD, EFF, BIAS, x, k, u, ws, KS, xs, user):  # type: ignore[no-untyped-def]
     """RK4 stages 2 to 4 of step k under u, the step, and its checks: ST_NAN, ST_DIV or -1.
 
-    ``user``: None, or ``(ufn, pn, params, state, wl, us, continuous)``; with
+    ``user``: None, or ``(ufn, pn, cp, params, state, wl, us, continuous)``; with
     ``continuous``, the user function sets the torque of each stage (into us) from the stage
     state, as a continuous law does.
     """
@@ -288,9 +299,9 @@ def _other_stages(pt, so, REF, TAUD, EFF, BIAS, x, k, u, ws, KS, xs, user):  # t
             xs[i] = x[i] + a * KS[stage - 1, i]
         torque = u
         if user is not None:
-            ufn, pn, params, state, wl, us, continuous = user
+            ufn, pn, cp, params, state, wl, us, continuous = user
             if continuous:
-                user_law(ufn, pt, pn, xs, k * dt + a, REF[j], params, state, wl)
+                user_law(ufn, pt, pn, cp, xs, k * dt + a, REF[j], params, state, wl)
                 _saturate(so, wl[5])
                 for i in range(us.shape[0]):
                     us[i] = wl[5][V_TAU, i]
@@ -335,7 +346,7 @@ def _update(pt, pn, cp, ip, so, ref, t, xm, wl, KC, rec, L, ufn, params, state, 
         manip, f10, f11, s0, s1 = law_at(pt, pn, cp, ip, ref, xm, KC[0], wl, L)
         finite = True
     else:
-        manip, finite = user_law(ufn, pt, pn, xm, t, ref, params, state, wl)
+        manip, finite = user_law(ufn, pt, pn, cp, xm, t, ref, params, state, wl)
         f10 = f11 = s0 = s1 = 0.0
     _saturate(so, V)
     _record(wl, rec, manip, f10, f11, s0, s1)
@@ -372,7 +383,7 @@ def run(pt, pn, cp, ip, so, REF, TAUD, EFF, BIAS, x0, n_steps, log_every, L, p_i
     pt, pn, cp, ip, so, REF, TAUD, EFF, BIAS, lo, LOG, smp, NZ, RES, params = borrowed(
         (pt, pn, cp, ip, so, REF, TAUD, EFF, BIAS, lo, LOG, smp, NZ, RES, params)
     )
-    user = (ufn, pn, params, sb, wl, us, mode == MODE_USER_CONTINUOUS)
+    user = (ufn, pn, cp, params, sb, wl, us, mode == MODE_USER_CONTINUOUS)
     cnn = mode == MODE_BUILTIN and cp[CP_KIND] == 0.0
     n_log = 0
     status = ST_OK
@@ -401,7 +412,7 @@ def run(pt, pn, cp, ip, so, REF, TAUD, EFF, BIAS, x0, n_steps, log_every, L, p_i
         if stop >= 0:
             status = stop
             break
-        if k % P == 0 and N > 2 * d and mode == MODE_BUILTIN:
+        if k % P == 0 and N - base_states(so) > 2 * d and mode == MODE_BUILTIN:
             _controller_step(pt, pn, cp, ip, REF[2 * k], xm, wl, KC, xs, L, T)
             for i in range(2 * d, N):
                 xb[i] = xm[i]
@@ -424,7 +435,7 @@ def buffers(n, L, p_inputs, N, n_buffer, row_width):  # type: ignore[no-untyped-
 
 
 @_jit(**_OPTS)
-def observe(pt, pn, x, nz, res, xm, ws, rec):  # type: ignore[no-untyped-def]
+def observe(pt, pn, cp, x, nz, res, xm, ws, rec):  # type: ignore[no-untyped-def]
     """A sample for a controller written in Python: the measured augmented state into xm,
     the tool's position and velocity from it, and the nominal model there (recorded in
     ``rec`` for the log rows of the period; no law values). Returns ``(x_tool (2,),
@@ -436,7 +447,7 @@ def observe(pt, pn, x, nz, res, xm, ws, rec):  # type: ignore[no-untyped-def]
     q = xm[:d]
     qd = xm[d : 2 * d]
     _measure(pt, q, qd, Kt, V)
-    _nominal_model(pt, pn, q, qd[3:], Kt, Kn, Mn, R, V)
+    _nominal_model(pt, pn, q, qd[3:], Kt, Kn, Mn, R, V, cp[CP_SIZE:])
     manip = _inverse_gram(R[R_J0])[3]
     _record(ws, rec, manip, 0.0, 0.0, 0.0, 0.0)
     return V[V_XE][:2].copy(), V[V_XDOT][:2].copy(), manip
@@ -456,7 +467,7 @@ def builtin_update(pt, pn, cp, ip, so, ref, xm, wl, KC, xs, rec, L, T):  # type:
     _record(wl, rec, manip, f10, f11, s0, s1)
     stop = _sample_status(manip, so, V)
     cmd = V[V_TAU][:n].copy()
-    if xm.shape[0] > 2 * d:
+    if xm.shape[0] - base_states(so) > 2 * d:
         _controller_step(pt, pn, cp, ip, ref, xm, wl, KC, xs, L, T)
     return cmd, stop
 

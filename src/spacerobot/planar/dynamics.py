@@ -31,6 +31,7 @@ from spacerobot.planar import _kernels as _k
 from spacerobot.planar.model import PlanarRobot
 
 __all__ = [
+    "base_actuated_dynamics",
     "center_of_mass",
     "configuration_derivative",
     "end_effector",
@@ -190,15 +191,25 @@ def nonlinear_terms(robot: PlanarRobot, q: ArrayLike, qd: ArrayLike) -> Array:
     return _out(C, single)
 
 
-def forward_dynamics(robot: PlanarRobot, q: ArrayLike, qd: ArrayLike, tau: ArrayLike) -> Array:
-    """Accelerations of the free-floating robot under joint torques, base unactuated.
+def forward_dynamics(
+    robot: PlanarRobot,
+    q: ArrayLike,
+    qd: ArrayLike,
+    tau: ArrayLike,
+    *,
+    base_wrench: ArrayLike | None = None,
+) -> Array:
+    """Accelerations of the robot under joint torques, and a base wrench if given.
 
-    Solves ``H(q) qdd + c(q, qd) = [0, 0, 0, tau]``.
+    Solves ``H(q) qdd + c(q, qd) = [R(theta0) F, T, tau]``; without ``base_wrench`` the base
+    is free-floating (F = 0, T = 0).
 
     Parameters
     ----------
     tau : array_like, shape (n,) or (N, n)
         Joint torques in N m (any joint-space disturbance already added).
+    base_wrench : array_like, shape (3,) or (N, 3), optional
+        ``[F_x, F_y, T_z]`` on the base at its CoM, in base axes (N, N m).
 
     Returns
     -------
@@ -211,6 +222,8 @@ def forward_dynamics(robot: PlanarRobot, q: ArrayLike, qd: ArrayLike, tau: Array
     # Single-state fast path: float64 vectors go straight to the kernel, which checks their
     # lengths (cheaper there than here) and returns 1 if one is wrong; anything else, and a
     # wrong length, takes the general path below, which broadcasts or raises.
+    if base_wrench is not None:
+        return _with_base_wrench(robot, q, qd, tau, base_wrench)
     if (
         type(q) is _NDARRAY and type(qd) is _NDARRAY and type(tau) is _NDARRAY
         and q.dtype is _FLOAT64 and qd.dtype is _FLOAT64 and tau.dtype is _FLOAT64
@@ -226,6 +239,78 @@ def forward_dynamics(robot: PlanarRobot, q: ArrayLike, qd: ArrayLike, tau: Array
     OUT = np.empty((Q.shape[0], d))
     _k.batch_forward_dynamics(robot.packed, Q, QD, TAU, OUT)
     return _out(OUT, single)
+
+
+def _with_base_wrench(
+    robot: PlanarRobot, q: ArrayLike, qd: ArrayLike, tau: ArrayLike, wrench: ArrayLike
+) -> Array:
+    """:func:`forward_dynamics` plus ``H^-1 [R F, T, 0]`` (the equations are linear in it)."""
+    Q, single = _states(robot, q)
+    W = _rows("base_wrench", wrench, Q.shape[0], 3)
+    free = np.atleast_2d(forward_dynamics(robot, Q, qd, tau))
+    H = np.atleast_3d(mass_matrix(robot, Q)).reshape(Q.shape[0], robot.n_coordinates, -1)
+    c, s = np.cos(Q[:, 2]), np.sin(Q[:, 2])
+    B = np.zeros((Q.shape[0], robot.n_coordinates))
+    B[:, 0] = c * W[:, 0] - s * W[:, 1]
+    B[:, 1] = s * W[:, 0] + c * W[:, 1]
+    B[:, 2] = W[:, 2]
+    OUT = free + np.linalg.solve(H, B[..., None])[..., 0]
+    return _out(np.ascontiguousarray(OUT), single)
+
+
+def base_actuated_dynamics(
+    robot: PlanarRobot,
+    actuation: Any,
+    q: ArrayLike,
+    qd: ArrayLike,
+    tau: ArrayLike,
+    command: ArrayLike,
+    *,
+    wheel_speeds: ArrayLike | None = None,
+) -> tuple[Array, Array, Array]:
+    """Accelerations under joint torques and a base actuator's command, the simulator's own
+    kernel (:func:`spacerobot.planar._base.actuated_rate`), limits applied.
+
+    Parameters
+    ----------
+    actuation : BaseWrench, ReactionWheels or Thrusters
+    command : array_like, shape (3,) or (k,) (or (N, ...))
+        A wrench's ``[F_x, F_y, T_z]`` (base axes), the wheel's motor torque (N m) or the
+        thrusters' forces (N).
+    wheel_speeds : array_like, shape (1,) or (N, 1)
+        With a wheel: its speed relative to the base, rad/s.
+
+    Returns
+    -------
+    qdd : ndarray, shape (3+n,) or (N, 3+n)
+    wheel_accelerations : ndarray, shape (k,) or (N, k)
+        dOmega/dt (empty but for a wheel).
+    base_wrench : ndarray, shape (3,) or (N, 3)
+        The wrench the actuators put on the base (base axes).
+    """
+    from spacerobot.control.base import pack_base
+    from spacerobot.planar import _base
+
+    if actuation.name == "free_floating":
+        raise ValueError("actuation: free-floating has no command; use forward_dynamics")
+    Q, single = _states(robot, q)
+    N = Q.shape[0]
+    d = robot.n_coordinates
+    QD = _rows("qd", qd, N, d)
+    TAU = _rows("tau", tau, N, robot.n_joints)
+    k = actuation.count if actuation.name != "wrench" else 3
+    CMD = _rows("command", command, N, k).copy()
+    wheels = actuation.name == "reaction_wheels"
+    if wheels and wheel_speeds is None:
+        raise ValueError("wheel_speeds: give the wheel's speed with a reaction wheel")
+    XB = np.zeros((N, (actuation.count if wheels else 0) + 2))
+    if wheels:
+        XB[:, : actuation.count] = _rows("wheel_speeds", wheel_speeds, N, actuation.count)
+    ba = pack_base(actuation, None, "planar", np.zeros(3), robot.packed)
+    QDD, DXB, W = np.empty((N, d)), np.zeros_like(XB), np.empty((N, 3))
+    _base.batch_actuated(robot.packed, ba, Q, QD, TAU, CMD, XB, QDD, DXB, W)
+    wa = DXB[:, : actuation.count] if wheels else DXB[:, :0]
+    return _out(QDD, single), _out(np.ascontiguousarray(wa), single), _out(W, single)
 
 
 _NO_RATES: Any = object()  # J* and H* do not depend on the rates: zero them internally
@@ -312,24 +397,45 @@ def zero_momentum_base_velocity(robot: PlanarRobot, q: ArrayLike, qd_m: ArrayLik
     return _reduced(robot, q, qd_m)[3]
 
 
-def momentum(robot: PlanarRobot, q: ArrayLike, qd: ArrayLike) -> tuple[Array, Array]:
+def momentum(
+    robot: PlanarRobot,
+    q: ArrayLike,
+    qd: ArrayLike,
+    *,
+    wheels: Any = None,
+    wheel_speeds: ArrayLike | None = None,
+) -> tuple[Array, Array]:
     """Linear momentum and angular momentum about the world origin.
+
+    Parameters
+    ----------
+    wheels : ReactionWheels, optional
+        A reaction wheel about z: its spin momentum ``a_z I (a_z theta0' + Omega)`` joins the
+        angular momentum.
+    wheel_speeds : array_like, shape (1,) or (N, 1)
+        Omega, the wheel's speed relative to the base (rad/s); needed with ``wheels``.
 
     Returns
     -------
     linear : ndarray, shape (2,) or (N, 2)
         P in kg m/s.
     angular : float ndarray, shape () or (N,)
-        L_O = L_r0 + (r0 x P)_z in kg m^2/s.
+        L_O = L_r0 + (r0 x P)_z in kg m^2/s (plus the wheel's).
 
     References
     ----------
-    Spec section 1.6.
+    Spec section 1.6; :mod:`spacerobot.planar._base` (the wheel).
     """
     Q, single = _states(robot, q)
     QD = _rows("qd", qd, Q.shape[0], robot.n_coordinates)
     OUT = np.empty((Q.shape[0], 3))
     _k.batch_momentum(robot.packed, Q, QD, OUT)
+    if wheels is not None:
+        if wheel_speeds is None:
+            raise ValueError("wheel_speeds: give the wheel's speed with wheels")
+        S = _rows("wheel_speeds", wheel_speeds, Q.shape[0], wheels.count)
+        az = np.array([a[2] for a in wheels.axes])
+        OUT[:, 2] += ((S + QD[:, 2:3] * az) * np.asarray(wheels.inertia) * az).sum(axis=1)
     res = _out(OUT, single)
     return res[..., :2], res[..., 2]
 

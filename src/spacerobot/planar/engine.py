@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from spacerobot.control.base import free_coordinates, n_base_states, pack_base
 from spacerobot.control.controllers import CNNL2Controller
 from spacerobot.planar import _loop as _cl
 from spacerobot.planar import dynamics, layout
@@ -37,7 +38,12 @@ from spacerobot.simulation._shared import (
     unpack_log,
 )
 from spacerobot.simulation._shared import compile_notice as compile_notice_line
-from spacerobot.simulation.result import SimulationResult, run_metrics
+from spacerobot.simulation.result import (
+    SimulationResult,
+    base_series,
+    base_structure,
+    run_metrics,
+)
 from spacerobot.simulation.sampling import Sampling, coordinate_tables, noise_table, samples
 from spacerobot.simulation.scenario import Scenario
 
@@ -85,14 +91,52 @@ def initial_state(s: Scenario, ref0: Array) -> Array:
         qd_m = np.array(ic.qd_m0, dtype=np.float64)
     else:
         qd_m = _matched_rates(s, q0, ref0, s.controller.matched_k1())
-    qd_b = dynamics.zero_momentum_base_velocity(s.true_robot, q0, qd_m)
-    x0 = np.zeros(2 * (3 + n) + layout.n_states(s.controller, n))
+    qd_b = _start_base_velocity(s, q0, qd_m)
+    nbs = n_base_states(s.base_actuation)
+    x0 = np.zeros(2 * (3 + n) + layout.n_states(s.controller, n) + nbs)
     x0[: 3 + n] = q0
     x0[3 + n : 6 + n] = qd_b
     x0[6 + n : 6 + 2 * n] = qd_m
+    end = x0.shape[0] - nbs
     if isinstance(s.controller, CNNL2Controller) and s.controller.derivative == "filter":
-        x0[-n:] = _matched_rates(s, q0, ref0, s.controller.k1)  # alpha(0), spec 2.5 option B
+        x0[end - n : end] = _matched_rates(s, q0, ref0, s.controller.k1)  # alpha(0), spec 2.5
+    if s.base_actuation.name == "reaction_wheels":  # the wheel at rest in the world: h = 0
+        x0[end] = -s.base_actuation.axes[0][2] * qd_b[2]
     return x0
+
+
+def _start_base_velocity(s: Scenario, q0: Array, qd_m: Array) -> Array:
+    """The base rates at the start: zero momentum free-floating; with a hold, zero in the held
+    coordinates and zero momentum in the free ones (eq. 2 of :mod:`spacerobot.control.base`)."""
+    if s.base_controller is None:
+        return dynamics.zero_momentum_base_velocity(s.true_robot, q0, qd_m)
+    free = free_coordinates(s.base_controller, "planar") > 0
+    H = dynamics.mass_matrix(s.true_robot, q0)
+    qd_b = np.zeros(3)
+    if free.any():
+        f = np.flatnonzero(free)
+        qd_b[f] = -np.linalg.solve(H[np.ix_(f, f)], H[f, 3:] @ qd_m)
+    return qd_b
+
+
+def base_options(s: Scenario) -> Array:
+    """The run options ``so``: the stop options, then the base block where the base is actuated
+    (the held pose: the base's start; the base controller's model: the nominal robot)."""
+    so = stop_options(s)
+    if s.base_actuation.name == "free_floating":
+        return so
+    q0 = np.asarray(s.initial_condition.q0, dtype=np.float64)
+    ba = pack_base(s.base_actuation, s.base_controller, "planar", q0[:3], s.robot.packed)
+    return np.concatenate([so, ba])
+
+
+def _controller_vector(s: Scenario) -> Array:
+    """``cp``, with the free base coordinates appended where the base is held (the arm's
+    model is then that of the arm on the held base)."""
+    cp = layout.pack_controller(s.controller)
+    if s.base_controller is None:
+        return cp
+    return np.concatenate([cp, free_coordinates(s.base_controller, "planar")])
 
 
 @dataclasses.dataclass(frozen=True)
@@ -187,14 +231,16 @@ def prepare(
     if isinstance(ctrl, CNNL2Controller):
         p_inputs = layout.n_inputs(ctrl.input_map, n)
         ip = layout.pack_inputs(ctrl.input_map, s.reference.scale)
-    offsets, spans, width = layout.log_layout(n, L, s.log_theta and L > 0, s.log_weights and L > 0)
+    offsets, spans, width = layout.log_layout(
+        n, L, s.log_theta and L > 0, s.log_weights and L > 0, s.base_actuation
+    )
     smp = nz = res = None
     sampling = s.sampling or sampling or (Sampling(period=s.dt) if _compiled(ctrl) else None)
     if sampling is not None:
         smp, nz, res, spans, width = _sampling_tables(s, spans, width, sampling)
     return Prepared(
-        pt=s.true_robot.packed.copy(), pn=s.robot.packed.copy(), cp=layout.pack_controller(ctrl),
-        ip=ip, so=stop_options(s), ref=ref, taud=taud, eff=eff, bias=bias,
+        pt=s.true_robot.packed.copy(), pn=s.robot.packed.copy(), cp=_controller_vector(s),
+        ip=ip, so=base_options(s), ref=ref, taud=taud, eff=eff, bias=bias,
         x0=initial_state(s, ref[0]), L=L, p_inputs=p_inputs,
         offsets=offsets, spans=spans, width=width, n_rows=steps // s.log_every + 1,
         smp=smp, nz=nz, res=res,
@@ -214,8 +260,12 @@ def finish(
     )
     if "tau_applied" not in data:  # continuous: the command is applied as computed
         data["tau_applied"] = data["tau"]
+    base_series(data)
     if data["t"].size:
-        P, Lm = dynamics.momentum(s.true_robot, data["q"], data["qd"])
+        wheels = s.base_actuation if s.base_actuation.name == "reaction_wheels" else None
+        P, Lm = dynamics.momentum(
+            s.true_robot, data["q"], data["qd"], wheels=wheels, wheel_speeds=data.get("wheel_speed")
+        )
         data["linear_momentum"], data["angular_momentum"] = P, Lm
         data["center_of_mass"] = dynamics.center_of_mass(s.true_robot, data["q"])
     message = stop_message(_MESSAGES, status, s, k, why) + note
@@ -341,7 +391,8 @@ def structure(scenario: Scenario) -> tuple[Any, ...]:
         family += (ctrl.networks, ctrl.derivative, ctrl.order, ctrl.input_map.kind)
     log = (s.log_theta and L > 0, s.log_weights and L > 0)
     sampled = s.sampling is not None
-    return (n, family, L, layout.n_states(ctrl, n), s.n_steps, s.log_every, *log, sampled)
+    return (n, family, L, layout.n_states(ctrl, n), s.n_steps, s.log_every, *log, sampled,
+            base_structure(s))  # fmt: skip
 
 
 def _lanes_sampling(preps: Sequence[Prepared]) -> tuple[NDArray[np.int64], Array, Array, Any]:
@@ -364,7 +415,11 @@ def simulate_many(scenarios: Sequence[Scenario]) -> list[SimulationResult]:
     lanes of one call of the lockstep kernel (:mod:`spacerobot.planar._lockstep`), else one
     by one."""
     items = scenarios
-    if len(items) < MIN_LANES or _compiled(items[0].controller):  # user functions: one by one
+    if (
+        len(items) < MIN_LANES
+        or _compiled(items[0].controller)  # user functions: one by one
+        or items[0].base_actuation.name != "free_floating"  # the lanes' base is free-floating
+    ):
         return [simulate(s) for s in items]
     if len({structure(s) for s in items}) != 1:
         raise ValueError("simulate_many: the scenarios differ in structure (see structure())")

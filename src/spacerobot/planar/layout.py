@@ -59,12 +59,14 @@ IP_SIZE = 9
 LOG_GROUPS = (
     "t", "q", "qd", "x", "xdot", "xd", "xd_dot", "z1", "z2", "tau", "tau_m", "tau_d",
     "f1", "f2", "f1_hat", "f2_hat", "W1_fro", "W2_fro", "manipulability", "qbar", "qbar_dot",
-    "s_hat", "qdd", "theta", "W1", "W2",
+    "s_hat", "qdd", "theta", "W1", "W2", "base_wrench", "base_command", "wheel_speed",
+    "base_totals",
 )  # fmt: skip
 (
     G_T, G_Q, G_QD, G_X, G_XDOT, G_XD, G_XD1, G_Z1, G_Z2, G_TAU, G_TAUM, G_TAUD, G_F1, G_F2,
     G_F1H, G_F2H, G_W1F, G_W2F, G_MANIP, G_QBAR, G_QBARD, G_SHAT, G_QDD, G_THETA, G_W1, G_W2,
-) = range(26)  # fmt: skip
+    G_BW, G_BC, G_WS, G_BT,
+) = range(30)  # fmt: skip
 #: Logged groups that are one number per sample.
 SCALAR_GROUPS = ("t", "W1_fro", "W2_fro", "manipulability")
 
@@ -149,24 +151,29 @@ def pack_inputs(input_map: InputMap, scale: tuple[Any, float, float]) -> Array:
     return ip
 
 
-def log_widths(n: int, L: int, log_theta: bool, log_weights: bool) -> dict[str, int]:
-    """Columns of each logged group (0: not logged)."""
+def log_widths(
+    n: int, L: int, log_theta: bool, log_weights: bool, base: Any = None
+) -> dict[str, int]:
+    """Columns of each logged group (0: not logged); ``base``: the scenario's base actuation
+    (the base groups are not logged without one)."""
+    from spacerobot.control.base import base_log_widths
+
     d = 3 + n
     return {
         "t": 1, "q": d, "qd": d, "x": 2, "xdot": 2, "xd": 2, "xd_dot": 2, "z1": 2, "z2": n,
         "tau": n, "tau_m": n, "tau_d": n, "f1": 2, "f2": n, "f1_hat": 2, "f2_hat": n,
         "W1_fro": 1, "W2_fro": 1, "manipulability": 1, "qbar": n, "qbar_dot": n, "s_hat": 2,
         "qdd": d, "theta": L if log_theta else 0, "W1": 2 * L if log_weights else 0,
-        "W2": n * L if log_weights else 0,
+        "W2": n * L if log_weights else 0, **base_log_widths(base, 3),
     }  # fmt: skip
 
 
 def log_layout(
-    n: int, L: int, log_theta: bool, log_weights: bool
+    n: int, L: int, log_theta: bool, log_weights: bool, base: Any = None
 ) -> tuple[NDArray[np.int64], dict[str, tuple[int, int]], int]:
     """Offsets of the groups in a log row (-1: not logged), their ``(offset, width)`` spans by
     name, and the row width."""
-    widths = log_widths(n, L, log_theta, log_weights)
+    widths = log_widths(n, L, log_theta, log_weights, base)
     offsets = np.full(len(LOG_GROUPS), -1, dtype=np.int64)
     spans: dict[str, tuple[int, int]] = {}
     o = 0

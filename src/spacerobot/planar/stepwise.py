@@ -74,7 +74,15 @@ class Plant:
         xd, |det J_G0|)``, the nominal model there kept for the log rows."""
         p = self._p
         x, xd, manip = _sampled.observe(
-            p.pt, p.pn, self.x, self._nz[k // self.period], p.res, self.xm, self._wl, self._rec
+            p.pt,
+            p.pn,
+            p.cp,
+            self.x,
+            self._nz[k // self.period],
+            p.res,
+            self.xm,
+            self._wl,
+            self._rec,
         )
         d = 3 + self.n_joints
         self._law = False

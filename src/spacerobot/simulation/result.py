@@ -27,16 +27,63 @@ if TYPE_CHECKING:
     import pandas as pd
     from matplotlib.figure import Figure
 
-__all__ = ["PlantResult", "SimulationResult", "metric_names", "run_metrics"]
+__all__ = [
+    "BASE_METRIC_KEYS",
+    "PlantResult",
+    "SimulationResult",
+    "base_metrics",
+    "metric_names",
+    "run_metrics",
+]
 
 Array = NDArray[np.float64]
 
 
-def metric_names(kind: str) -> tuple[str, ...]:
+#: The metrics a run with an actuated base adds: the largest wheel speed relative to the base
+#: (rad/s; None without wheels), the time any base actuator spent at a limit (s), the
+#: impulse of the thrusters' forces, ``sum_i int |f_i| dt`` (N s: the propellant's measure;
+#: of an ideal wrench, its force's), and the largest distance of the base from its start (m).
+BASE_METRIC_KEYS = ("peak_wheel_speed", "time_saturated", "propellant", "max_base_drift")
+
+
+def metric_names(kind: str, based: bool = False) -> tuple[str, ...]:
     """Every metric key of a run of a ``"planar"`` or ``"spatial"`` robot: the common ones,
-    the engine's own (:attr:`spacerobot.engines.Engine.METRIC_KEYS`), ``final_time`` and
-    ``status``."""
-    return (*METRIC_KEYS, *engine(kind).METRIC_KEYS, "final_time", "status")
+    the engine's own (:attr:`spacerobot.engines.Engine.METRIC_KEYS`), with ``based`` the base
+    actuation's (:data:`BASE_METRIC_KEYS`), ``final_time`` and ``status``."""
+    base = BASE_METRIC_KEYS if based else ()
+    return (*METRIC_KEYS, *engine(kind).METRIC_KEYS, *base, "final_time", "status")
+
+
+def base_series(data: dict[str, Array]) -> None:
+    """Split the logged base totals into the scalar series ``base_impulse`` (N s) and
+    ``time_saturated`` (s), in place (nothing for a free-floating run)."""
+    totals = data.pop("base_totals", None)
+    if totals is not None:
+        data["base_impulse"] = np.ascontiguousarray(totals[:, 0])
+        data["time_saturated"] = np.ascontiguousarray(totals[:, 1])
+
+
+def base_structure(s: Scenario) -> tuple[Any, ...]:
+    """What runs with a base must share to run in one batch: the actuation, its item count and
+    the base controller (empty free-floating)."""
+    a = s.base_actuation
+    if a.name == "free_floating":
+        return ()
+    count = getattr(a, "count", 0)
+    return (a.name, count, None if s.base_controller is None else s.base_controller.name)
+
+
+def base_metrics(s: Scenario, data: Mapping[str, Array]) -> dict[str, Any]:
+    """:data:`BASE_METRIC_KEYS` of a run with an actuated base."""
+    pos = 2 if s.kind == "planar" else 3
+    p = data["q"][:, :pos]
+    speeds = data.get("wheel_speed")
+    return {
+        "peak_wheel_speed": None if speeds is None else float(np.abs(speeds).max()),
+        "time_saturated": float(data["time_saturated"][-1]),
+        "propellant": float(data["base_impulse"][-1]),
+        "max_base_drift": float(np.linalg.norm(p - p[0], axis=1).max()),
+    }
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -164,8 +211,9 @@ def run_metrics(scenario: Scenario, data: Mapping[str, Array], status: str) -> d
         singular-value margin), and ``final_time`` and ``status``.
     """
     t = data["t"]
+    based = scenario.base_actuation.name != "free_floating"
     if t.size < 2:
-        out: dict[str, Any] = dict.fromkeys(metric_names(scenario.kind))
+        out: dict[str, Any] = dict.fromkeys(metric_names(scenario.kind, based))
         out["final_time"] = float(t[-1]) if t.size else 0.0
         out["status"] = status
         return out
@@ -178,6 +226,8 @@ def run_metrics(scenario: Scenario, data: Mapping[str, Array], status: str) -> d
         )
     )  # fmt: skip
     out.update(engine_for(scenario).metrics(scenario, data))
+    if based:
+        out.update(base_metrics(scenario, data))
     out["final_time"] = float(t[-1])
     out["status"] = status
     return out

@@ -19,6 +19,14 @@ import dataclasses
 from typing import Any
 
 from spacerobot import _validate as check
+from spacerobot.actuation import (
+    ACTUATIONS,
+    BASE_CONTROLLERS,
+    BaseActuation,
+    BaseController,
+    FreeFloating,
+    check_base,
+)
 from spacerobot.control.controllers import Controller
 from spacerobot.disturbances import ActuatorFault, Disturbance
 from spacerobot.engines import Engine, engine_for
@@ -147,6 +155,13 @@ class Scenario:
         (:class:`~spacerobot.simulation.sampling.Sampling`); None (default) runs it
         continuously, at every RK4 stage on the true state. ``dt`` is the integrator's step
         either way.
+    base_actuation : FreeFloating, BaseWrench, ReactionWheels or Thrusters
+        What acts on the base (:mod:`spacerobot.actuation`); default
+        :class:`~spacerobot.FreeFloating`, nothing (the free-floating robot).
+    base_controller : AttitudeHold, PoseHold or None
+        How the base is held through its actuation (:mod:`spacerobot.control.base`); None
+        (default): not at all. With a hold, the arm's controller uses the task Jacobian and the
+        reduced dynamics of the arm on the held base.
 
     Attributes
     ----------
@@ -178,6 +193,8 @@ class Scenario:
     home: tuple[float, ...] | None = None
     desired_attitude: tuple[float, ...] | None = None
     sampling: Sampling | None = None
+    base_actuation: BaseActuation = dataclasses.field(default_factory=FreeFloating)
+    base_controller: BaseController | None = None
     start_note: str | None = dataclasses.field(default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -253,6 +270,19 @@ def _validate_common(s: Scenario) -> Engine:
             f"initial_condition: expected an InitialCondition, got {check.shown(s.initial_condition)}"
         )
     _sampling.check(s.sampling, s.dt)
+    if not isinstance(s.base_actuation, tuple(ACTUATIONS.values())):
+        raise ValueError(
+            "base_actuation: expected FreeFloating, BaseWrench, ReactionWheels or Thrusters, "
+            f"got {check.shown(s.base_actuation)}"
+        )
+    if s.base_controller is not None and not isinstance(
+        s.base_controller, tuple(BASE_CONTROLLERS.values())
+    ):
+        raise ValueError(
+            "base_controller: expected AttitudeHold, PoseHold or None, got "
+            f"{check.shown(s.base_controller)}"
+        )
+    check_base(s.base_actuation, s.base_controller, engine.KIND)
     n = s.robot.n_joints
     qd_m0 = s.initial_condition.qd_m0
     if qd_m0 is not None and len(qd_m0) != n:

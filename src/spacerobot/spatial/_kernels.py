@@ -361,11 +361,13 @@ def cholesky_solve_flat(L, o, d, b, k):  # type: ignore[no-untyped-def]
 
 
 @njit(**_OPTS)
-def aba_into(tree, geom, q, v, tau, out, ws):  # type: ignore[no-untyped-def]
-    """Articulated-body forward dynamics, O(n): ``out = dv/dt`` under joint forces tau.
+def aba_into(tree, geom, q, v, tau, wb, out, ws):  # type: ignore[no-untyped-def]
+    """Articulated-body forward dynamics, O(n): ``out = dv/dt`` under joint forces tau and the
+    base wrench ``wb`` (6,: force and torque about the base origin, base axes; Pinocchio's
+    ``tau[:6]`` of a free flyer), or none (``wb`` empty: the free-floating base).
 
-    The base is unactuated (zero base wrench), no gravity. Featherstone table 7.1 in world
-    coordinates: the articulated inertias pass to the parent without a change of frame.
+    No gravity. Featherstone table 7.1 in world coordinates: the articulated inertias pass to
+    the parent without a change of frame.
     """
     nb = tree.shape[0]
     forward_kinematics(tree, geom, q, ws)
@@ -399,6 +401,12 @@ def aba_into(tree, geom, q, v, tau, out, ws):  # type: ignore[no-untyped-def]
     w0 = ws[0]
     for r in range(6):
         w0[W_A + r] = -w0[W_F + r]
+    if wb.shape[0] > 0:  # the base wrench in world axes (the base origin is the point p0)
+        R = w0[W_R : W_R + 9]
+        for r in range(3):
+            for c in range(3):
+                w0[W_A + r] += R[3 * r + c] * wb[c]
+                w0[W_A + 3 + r] += R[3 * r + c] * wb[3 + c]
     cholesky_flat(w0, W_I, 6)
     cholesky_solve_flat(w0, W_I, 6, w0, W_A)
     for i in range(1, nb):
@@ -667,15 +675,16 @@ def aba_one(tree, geom, q, v, tau, out):  # type: ignore[no-untyped-def]
         return False
     if q[3] * q[3] + q[4] * q[4] + q[5] * q[5] + q[6] * q[6] < 1e-24:
         return False
-    aba_into(tree, geom, q, v, tau, out, np.empty((nb, W_WIDTH)))
+    aba_into(tree, geom, q, v, tau, np.zeros(0), out, np.empty((nb, W_WIDTH)))
     return True
 
 
 @njit(**_OPTS)
-def batch_aba(tree, geom, Q, V, TAU, OUT):  # type: ignore[no-untyped-def]
+def batch_aba(tree, geom, Q, V, TAU, WB, OUT):  # type: ignore[no-untyped-def]
+    """Per state, :func:`aba_into`; WB (N, 6) base wrenches, or (N, 0): none."""
     ws = np.empty((tree.shape[0], W_WIDTH))
     for k in range(Q.shape[0]):
-        aba_into(tree, geom, Q[k], V[k], TAU[k], OUT[k], ws)
+        aba_into(tree, geom, Q[k], V[k], TAU[k], WB[k], OUT[k], ws)
 
 
 @njit(**_OPTS)
@@ -731,6 +740,25 @@ def base_elimination(H, L, X):  # type: ignore[no-untyped-def]
     for k in range(n):
         for r in range(6):
             col[r] = H[r, 6 + k]
+        cholesky_solve_flat(L, 0, 6, col, 0)
+        for r in range(6):
+            X[r, k] = col[r]
+
+
+@njit(**_OPTS)
+def held_elimination(H, L, X, free):  # type: ignore[no-untyped-def]
+    """:func:`base_elimination` with the held base coordinates (``free[r] == 0``) removed:
+    ``X_f = H_ff^-1 H_fm`` on the free rows, zero on the held ones (the elimination of
+    :mod:`spacerobot.control.base`, eq. 2). L (42,) receives the factor of the masked H_b."""
+    n = X.shape[1]
+    for r in range(6):
+        for c in range(6):
+            L[6 * r + c] = H[r, c] if free[r] * free[c] != 0.0 else (1.0 if r == c else 0.0)
+    cholesky_flat(L, 0, 6)
+    col = L[36:42]
+    for k in range(n):
+        for r in range(6):
+            col[r] = H[r, 6 + k] if free[r] != 0.0 else 0.0
         cholesky_solve_flat(L, 0, 6, col, 0)
         for r in range(6):
             X[r, k] = col[r]
@@ -864,10 +892,11 @@ def couple_inertia(cpl, H, n):  # type: ignore[no-untyped-def]
 
 
 @njit(**_OPTS)
-def coupled_aba_into(tree, geom, cpl, q, v, tau, out, ws):  # type: ignore[no-untyped-def]
+def coupled_aba_into(tree, geom, cpl, q, v, tau, wb, out, ws):  # type: ignore[no-untyped-def]
     """Forward dynamics of a coupled tree in its coordinates, by the projected solve:
-    ``(G^T H G) dv/dt = [0 (6), tau] - G^T c`` with H (CRBA) and c (RNEA) of the tree at the
-    tree state; tau (n) is conjugate to the coordinates. O(n_t^2 + n^3)."""
+    ``(G^T H G) dv/dt = [wb (6), tau] - G^T c`` with H (CRBA) and c (RNEA) of the tree at the
+    tree state; tau (n) is conjugate to the coordinates, wb the base wrench as in
+    :func:`aba_into` (empty: none). O(n_t^2 + n^3)."""
     n = tau.shape[0]
     d = 6 + n
     qt, vt = tree_state(cpl, q, v)
@@ -882,13 +911,14 @@ def coupled_aba_into(tree, geom, cpl, q, v, tau, out, ws):  # type: ignore[no-un
         for k in range(d):
             L[d * r + k] = Hc[r, k]
     for r in range(d):
-        out[r] = -b[r] + (tau[r - 6] if r >= 6 else 0.0)
+        out[r] = -b[r] + (tau[r - 6] if r >= 6 else (wb[r] if wb.shape[0] > 0 else 0.0))
     cholesky_flat(L, 0, d)
     cholesky_solve_flat(L, 0, d, out, 0)
 
 
 @njit(**_OPTS)
-def batch_coupled_aba(tree, geom, cpl, Q, V, TAU, OUT):  # type: ignore[no-untyped-def]
+def batch_coupled_aba(tree, geom, cpl, Q, V, TAU, WB, OUT):  # type: ignore[no-untyped-def]
+    """Per state, :func:`coupled_aba_into`; WB as in :func:`batch_aba`."""
     ws = np.empty((tree.shape[0], W_WIDTH))
     for k in range(Q.shape[0]):
-        coupled_aba_into(tree, geom, cpl, Q[k], V[k], TAU[k], OUT[k], ws)
+        coupled_aba_into(tree, geom, cpl, Q[k], V[k], TAU[k], WB[k], OUT[k], ws)

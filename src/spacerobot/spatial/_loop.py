@@ -45,6 +45,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
+from spacerobot.control.base import BA_K, BA_TYPE, TYPE_WHEELS
 from spacerobot.control.chebyshev import basis_into, basis_rate_into
 from spacerobot.simulation._shared import (
     SO_DIV_STATE,
@@ -52,6 +53,7 @@ from spacerobot.simulation._shared import (
     SO_DT,
     SO_LIMIT_ABORT,
     SO_SING,
+    SO_SIZE,
     SO_TAU_LIMIT,
     ST_DIV,
     ST_LIMIT,
@@ -59,6 +61,7 @@ from spacerobot.simulation._shared import (
     ST_OK,
     ST_SING,
 )
+from spacerobot.spatial import _base
 from spacerobot.spatial import _kernels as _k
 from spacerobot.spatial.layout import (
     CP_ETA1,
@@ -80,6 +83,9 @@ from spacerobot.spatial.layout import (
     CP_XI1,
     CP_XI2,
     G_ATT,
+    G_BC,
+    G_BT,
+    G_BW,
     G_F1,
     G_F1H,
     G_F2H,
@@ -95,6 +101,7 @@ from spacerobot.spatial.layout import (
     G_V,
     G_W1F,
     G_W2F,
+    G_WS,
     G_X,
     G_XD,
     G_XD1,
@@ -199,8 +206,11 @@ def attitude_map(R, Rd):  # type: ignore[no-untyped-def]
 
 
 @njit(**_OPTS)
-def _generalized_jacobian(tree, geom, frames, f, q, ws, H):  # type: ignore[no-untyped-def]
-    """(J* (6, n), tool placement (4, 4), X = H_b^-1 H_bm (6, n)); leaves CRBA in H."""
+def _generalized_jacobian(tree, geom, frames, f, q, ws, H, free):  # type: ignore[no-untyped-def]
+    """(J* (6, n), tool placement (4, 4), X = H_b^-1 H_bm (6, n)); leaves CRBA in H.
+
+    ``free`` empty: the free-floating base; else (6,) with 0 for each held base coordinate:
+    then X = X_f and J* = J_act of :mod:`spacerobot.control.base`, eqs. (2)-(3)."""
     n = tree.shape[0] - 1
     nv = n + 6
     _k.crba_into(tree, geom, q, H, ws)
@@ -208,7 +218,10 @@ def _generalized_jacobian(tree, geom, frames, f, q, ws, H):  # type: ignore[no-u
     T = np.empty((4, 4))
     _k.frame_jacobian_into(tree, frames, f, _k.LOCAL_WORLD_ALIGNED, ws, T, Jf)
     X = np.empty((6, n))
-    _k.base_elimination(H, np.empty(42), X)
+    if free.shape[0] == 0:
+        _k.base_elimination(H, np.empty(42), X)
+    else:
+        _k.held_elimination(H, np.empty(42), X, free)
     JS = np.empty((6, n))
     for r in range(6):
         for j in range(n):
@@ -221,17 +234,19 @@ def _generalized_jacobian(tree, geom, frames, f, q, ws, H):  # type: ignore[no-u
 
 @njit(**_OPTS)
 def task_jacobian(pn, tk, q):  # type: ignore[no-untyped-def]
-    """(x (m,), J0 (m, n), X, H) at q: the task value and the masked nominal task Jacobian."""
+    """(x (m,), J0 (m, n), X, H) at q: the task value and the masked nominal task Jacobian
+    (of the arm on the held base where ``tk`` ends with the free base coordinates)."""
     tree, geom, frames, cpl = pn
     n = _k.n_coordinates(tree, cpl)
     m = int(tk[TK_DIM])
+    free = tk[TK_MASK + 2 * n :]
     ws = _k.workspace(tree)
     H = np.empty((tree.shape[0] + 5, tree.shape[0] + 5))
     if cpl.shape[0] == 0:
-        JS, T, X = _generalized_jacobian(tree, geom, frames, int(tk[TK_FRAME]), q, ws, H)
+        JS, T, X = _generalized_jacobian(tree, geom, frames, int(tk[TK_FRAME]), q, ws, H, free)
     else:  # followers: J* G_m, X G_m and G^T H G of the tree's
         qt = _k.tree_state(cpl, q, np.zeros(n + 6))[0]
-        JS, T, X = _generalized_jacobian(tree, geom, frames, int(tk[TK_FRAME]), qt, ws, H)
+        JS, T, X = _generalized_jacobian(tree, geom, frames, int(tk[TK_FRAME]), qt, ws, H, free)
         JS, X, H = (
             _k.couple_columns(cpl, JS, n),
             _k.couple_columns(cpl, X, n),
@@ -520,11 +535,54 @@ def _plant_rate(pt, q, v, tau, dq, dv):  # type: ignore[no-untyped-def]
     """The TRUE robot's dq/dt (configuration rate) and dv/dt (articulated-body algorithm, or
     the projected solve for a robot with followers)."""
     ws = _k.workspace(pt[0])
+    none = np.zeros(0)  # no base wrench
     if pt[3].shape[0] == 0:
-        _k.aba_into(pt[0], pt[1], q, v, tau, dv, ws)
+        _k.aba_into(pt[0], pt[1], q, v, tau, none, dv, ws)
     else:
-        _k.coupled_aba_into(pt[0], pt[1], pt[3], q, v, tau, dv, ws)
+        _k.coupled_aba_into(pt[0], pt[1], pt[3], q, v, tau, none, dv, ws)
     _k.configuration_rate_into(q, v, dq, ws[0])
+
+
+@njit(**_OPTS)
+def base_states(so):  # type: ignore[no-untyped-def]
+    """How many base states end the augmented state: 0 free-floating (``so`` without a base
+    block), else the wheel speeds (wheels) and the two totals (:mod:`spacerobot.control.base`)."""
+    if so.shape[0] == SO_SIZE:
+        return 0
+    ba = so[SO_SIZE:]
+    return (int(ba[BA_K]) if ba[BA_TYPE] == TYPE_WHEELS else 0) + 2
+
+
+@njit(**_OPTS)
+def base_plant_rate(pt, pn, so, x, dx, tau, taua, n):  # type: ignore[no-untyped-def]
+    """The plant's rates with the base actuated: the base controller's command for the arm's
+    commanded torques tau (:func:`spacerobot.spatial._base.commands`), then the actuators and
+    the dynamics under the applied torques taua; the base states' rates into the end of dx.
+    Returns (base wrench (6,), actuator command)."""
+    ba = so[SO_SIZE:]
+    N = x.shape[0]
+    nbs = base_states(so)
+    q, v, xb = x[: n + 7], x[n + 7 : 13 + 2 * n], x[N - nbs :]
+    cmd = _base.commands(pn, ba, q, v, tau, xb)
+    w = np.empty(6)
+    _base.actuated_rate(
+        pt, ba, q, v, taua, cmd, xb, dx[: n + 7], dx[n + 7 : 13 + 2 * n], dx[N - nbs :], w
+    )
+    return w, cmd
+
+
+@njit(**_OPTS)
+def log_base(log, lo, so, x, w, cmd):  # type: ignore[no-untyped-def]
+    """The base groups of a log row: the base wrench, the actuators' command, the wheel speeds
+    and the totals (impulse, time saturated)."""
+    N = x.shape[0]
+    nbs = base_states(so)
+    _put(log, lo[G_BW], w)
+    _put(log, lo[G_BC], cmd)
+    for i in range(nbs - 2):
+        log[lo[G_WS] + i] = x[N - nbs + i]
+    log[lo[G_BT]] = x[N - 2]
+    log[lo[G_BT] + 1] = x[N - 1]
 
 
 @njit(**_OPTS)
@@ -574,10 +632,17 @@ def rhs(pt, pn, tk, cp, ip, so, ref, taud, eff, bias, t, x, dx, L, lo, log, want
     q, v = x[: n + 7], x[n + 7 : 13 + 2 * n]
     hit = False
     taum = np.zeros(n)
+    based = so.shape[0] > SO_SIZE
+    w, cmd = np.zeros(0), np.zeros(0)
     if ok:
         hit = _saturate(tau, so[SO_TAU_LIMIT])
         taum = eff * tau + bias  # actuator faults: tau_m = eta tau + b
-        _plant_rate(pt, q, v, taum + taud, dx[: n + 7], dx[n + 7 : 13 + 2 * n])
+        if based:
+            w, cmd = base_plant_rate(pt, pn, so, x, dx, tau, taum + taud, n)
+        else:
+            _plant_rate(pt, q, v, taum + taud, dx[: n + 7], dx[n + 7 : 13 + 2 * n])
+    if want_log and based and ok:
+        log_base(log, lo, so, x, w, cmd)
     if want_log:
         z1 = xs - _desired(ref, m)[0]
         f1 = xsd - _matvec(J, v[6:])

@@ -33,7 +33,7 @@ sections 1.2 to 1.8 (planar special case).
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -45,6 +45,7 @@ from spacerobot.spatial import _kernels as _k
 from spacerobot.spatial.model import SpatialRobot, full_coupling, tree_states
 
 __all__ = [
+    "base_actuated_dynamics",
     "center_of_mass",
     "configuration_derivative",
     "end_effector",
@@ -198,11 +199,19 @@ def _aba_one_compiled() -> None:
         _ABA_ONE_READY = True
 
 
-def forward_dynamics(robot: SpatialRobot, q: ArrayLike, qd: ArrayLike, tau: ArrayLike) -> Array:
-    """Accelerations dv/dt of the free-floating robot under joint forces, base unactuated.
+def forward_dynamics(
+    robot: SpatialRobot,
+    q: ArrayLike,
+    qd: ArrayLike,
+    tau: ArrayLike,
+    *,
+    base_wrench: ArrayLike | None = None,
+) -> Array:
+    """Accelerations dv/dt of the robot under joint forces, and a base wrench if given.
 
-    Solves ``H(q) dv/dt + c(q, v) = [0 (6), tau]`` with the articulated-body algorithm, O(n);
-    for a robot with followers, by a dense solve of the projected equations.
+    Solves ``H(q) dv/dt + c(q, v) = [w_b (6), tau]`` with the articulated-body algorithm, O(n);
+    for a robot with followers, by a dense solve of the projected equations. Without
+    ``base_wrench`` the base is free-floating (w_b = 0).
 
     Parameters
     ----------
@@ -210,6 +219,9 @@ def forward_dynamics(robot: SpatialRobot, q: ArrayLike, qd: ArrayLike, tau: Arra
     qd : array_like, shape (6+n,) or (N, 6+n)
     tau : array_like, shape (n,) or (N, n)
         Joint torques (N m) or forces (N, prismatic joints).
+    base_wrench : array_like, shape (6,) or (N, 6), optional
+        ``[F (3), T (3)]`` on the base body, in base axes, the torque about the base frame's
+        origin (N, N m): Pinocchio's external force on the free flyer's body, in its frame.
 
     Returns
     -------
@@ -226,7 +238,7 @@ def forward_dynamics(robot: SpatialRobot, q: ArrayLike, qd: ArrayLike, tau: Arra
     # here); the kernel checks lengths and values. Anything refused takes the general path,
     # which converts or says what is wrong.
     fast = robot._aba_tree  # type: ignore[attr-defined]
-    if fast is not None:
+    if fast is not None and base_wrench is None:
         if _ABA_ONE_READY:
             out = np.empty(fast[2])
             try:
@@ -250,11 +262,16 @@ def forward_dynamics(robot: SpatialRobot, q: ArrayLike, qd: ArrayLike, tau: Arra
     Q, single = _states(robot, q)
     V = _rows("qd", qd, Q.shape[0], robot.nv)
     TAU = _rows("tau", tau, Q.shape[0], robot.n_joints)
+    WB = (
+        np.zeros((Q.shape[0], 0))
+        if base_wrench is None
+        else _rows("base_wrench", base_wrench, Q.shape[0], 6)
+    )
     OUT = np.empty((Q.shape[0], robot.nv))
     if robot.coupled:
-        _k.batch_coupled_aba(tree, geom, robot.coupling, Q, V, TAU, OUT)
+        _k.batch_coupled_aba(tree, geom, robot.coupling, Q, V, TAU, WB, OUT)
     else:
-        _k.batch_aba(tree, geom, Q, V, TAU, OUT)
+        _k.batch_aba(tree, geom, Q, V, TAU, WB, OUT)
     return _out(OUT, single)
 
 
@@ -436,23 +453,115 @@ def _invariants(robot: SpatialRobot, q: ArrayLike, v: ArrayLike | None) -> tuple
     return OUT, single
 
 
-def momentum(robot: SpatialRobot, q: ArrayLike, qd: ArrayLike) -> tuple[Array, Array]:
+def momentum(
+    robot: SpatialRobot,
+    q: ArrayLike,
+    qd: ArrayLike,
+    *,
+    wheels: Any = None,
+    wheel_speeds: ArrayLike | None = None,
+) -> tuple[Array, Array]:
     """Linear momentum and angular momentum about the world origin, world frame.
+
+    Parameters
+    ----------
+    wheels : ReactionWheels, optional
+        Reaction wheels on the base: their spin momentum ``R0 sum_j a_j I_j (a_j . w0 +
+        Omega_j)`` joins the angular momentum.
+    wheel_speeds : array_like, shape (k,) or (N, k)
+        Omega_j, each wheel's speed relative to the base (rad/s); needed with ``wheels``.
 
     Returns
     -------
     linear : ndarray, shape (3,) or (N, 3)
         P in kg m/s.
     angular : ndarray, shape (3,) or (N, 3)
-        L_O = L_G + r_G x P in kg m^2/s.
+        L_O = L_G + r_G x P in kg m^2/s (plus the wheels' spin momentum).
 
     References
     ----------
-    Spec section 1.6 (planar form).
+    Spec section 1.6 (planar form); :mod:`spacerobot.spatial._base` (the wheels).
     """
-    OUT, single = _invariants(robot, q, _given("qd", qd))
+    V = _given("qd", qd)
+    OUT, single = _invariants(robot, q, V)
+    if wheels is not None:
+        Q, _ = _states(robot, q)
+        VV = _rows("qd", V, Q.shape[0], robot.nv)
+        if wheel_speeds is None:
+            raise ValueError("wheel_speeds: give the wheels' speeds with wheels")
+        S = _rows("wheel_speeds", wheel_speeds, Q.shape[0], wheels.count)
+        A = wheels.axis_matrix  # (3, k)
+        h = (S + VV[:, 3:6] @ A) * np.asarray(wheels.inertia)  # (N, k) spin momenta
+        hb = h @ A.T  # (N, 3), base axes
+        R = np.stack([quaternion_matrix(Q[i, 3:7]) for i in range(Q.shape[0])])
+        OUT[:, 3:6] += np.einsum("nij,nj->ni", R, hb)
     res = _out(OUT, single)
     return res[..., 0:3].copy(), res[..., 3:6].copy()
+
+
+def quaternion_matrix(quat: ArrayLike) -> Array:
+    """The rotation matrix (3, 3) of a quaternion (x, y, z, w), normalised first (the kernels'
+    ``base_rotation``)."""
+    from spacerobot.spatial.closed_form import _base_rotation
+
+    x, y, z, w = (float(c) for c in np.asarray(quat, dtype=np.float64))
+    return np.array(_base_rotation((0.0, 0.0, 0.0, x, y, z, w))).reshape(3, 3)
+
+
+def base_actuated_dynamics(
+    robot: SpatialRobot,
+    actuation: Any,
+    q: ArrayLike,
+    qd: ArrayLike,
+    tau: ArrayLike,
+    command: ArrayLike,
+    *,
+    wheel_speeds: ArrayLike | None = None,
+) -> tuple[Array, Array, Array]:
+    """Accelerations under joint torques and a base actuator's command, the simulator's own
+    kernel (:func:`spacerobot.spatial._base.actuated_rate`), limits applied.
+
+    Parameters
+    ----------
+    actuation : BaseWrench, ReactionWheels or Thrusters
+    q, qd, tau : as in :func:`forward_dynamics`
+    command : array_like, shape (6,) or (k,) (or (N, ...))
+        A wrench's ``[F, T]`` (base axes), the wheels' motor torques (N m) or the thrusters'
+        forces (N).
+    wheel_speeds : array_like, shape (k,) or (N, k)
+        With wheels: their speeds relative to the base, rad/s.
+
+    Returns
+    -------
+    dv : ndarray, shape (6+n,) or (N, 6+n)
+    wheel_accelerations : ndarray, shape (k,) or (N, k)
+        dOmega_j/dt (empty but for wheels).
+    base_wrench : ndarray, shape (6,) or (N, 6)
+        The wrench the actuators put on the base (base axes, about the base origin).
+    """
+    from spacerobot.control.base import pack_base
+    from spacerobot.spatial import _base
+
+    if actuation.name == "free_floating":
+        raise ValueError("actuation: free-floating has no command; use forward_dynamics")
+    Q, single = _states(robot, q)
+    N = Q.shape[0]
+    V = _rows("qd", qd, N, robot.nv)
+    TAU = _rows("tau", tau, N, robot.n_joints)
+    k = actuation.count if actuation.name != "wrench" else 6
+    CMD = _rows("command", command, N, k).copy()
+    wheels = actuation.name == "reaction_wheels"
+    if wheels and wheel_speeds is None:
+        raise ValueError("wheel_speeds: give the wheels' speeds with reaction wheels")
+    XB = np.zeros((N, (actuation.count if wheels else 0) + 2))
+    if wheels:
+        XB[:, : actuation.count] = _rows("wheel_speeds", wheel_speeds, N, actuation.count)
+    ba = pack_base(actuation, None, "spatial", np.zeros(12))
+    DV, DXB, W = np.empty((N, robot.nv)), np.zeros_like(XB), np.empty((N, 6))
+    pt = (*robot.packed, robot.coupling)
+    _base.batch_actuated(pt, ba, Q, V, TAU, CMD, XB, DV, DXB, W)
+    wa = DXB[:, : actuation.count] if wheels else DXB[:, :0]
+    return _out(DV, single), _out(np.ascontiguousarray(wa), single), _out(W, single)
 
 
 def center_of_mass(robot: SpatialRobot, q: ArrayLike) -> Array:

@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from spacerobot.control.base import free_coordinates, n_base_states, pack_base
 from spacerobot.control.controllers import CNNL2Controller
 from spacerobot.control.user import CompiledController
 from spacerobot.disturbances import fault_tables
@@ -44,7 +45,12 @@ from spacerobot.simulation._shared import (
     unpack_log,
 )
 from spacerobot.simulation._shared import compile_notice as compile_notice_line
-from spacerobot.simulation.result import SimulationResult, run_metrics
+from spacerobot.simulation.result import (
+    SimulationResult,
+    base_series,
+    base_structure,
+    run_metrics,
+)
 from spacerobot.simulation.sampling import Sampling, coordinate_tables, noise_table, samples
 from spacerobot.simulation.scenario import Scenario
 from spacerobot.spatial import _loop as _cl
@@ -52,7 +58,9 @@ from spacerobot.spatial import layout
 from spacerobot.spatial.dynamics import (
     center_of_mass,
     end_effector_pose,
+    mass_matrix,
     momentum,
+    quaternion_matrix,
     zero_momentum_base_velocity,
 )
 
@@ -99,7 +107,34 @@ def _task_vector(s: Scenario, q0: Array) -> Array:
     mask = np.ones(n) if s.task_joints is None else np.isin(np.arange(n), s.task_joints) * 1.0
     tk[layout.TK_MASK : layout.TK_MASK + n] = mask
     tk[layout.TK_MASK + n :] = q0[7:] if s.home is None else s.home
+    if s.base_controller is not None:  # the arm on the held base (spacerobot.control.base)
+        tk = np.concatenate([tk, free_coordinates(s.base_controller, "spatial")])
     return tk
+
+
+def base_options(s: Scenario, q0: Array) -> Array:
+    """The run options ``so``: the stop options, then the base block where the base is actuated
+    (the held pose: the base's start)."""
+    so = stop_options(s)
+    if s.base_actuation.name == "free_floating":
+        return so
+    R0 = quaternion_matrix(q0[3:7])
+    ba = pack_base(s.base_actuation, s.base_controller, "spatial", np.r_[q0[:3], R0.ravel()])
+    return np.concatenate([so, ba])
+
+
+def _start_base_velocity(s: Scenario, q0: Array, v_m: Array) -> Array:
+    """The base twist at the start: zero momentum free-floating; with a hold, zero in the held
+    coordinates and zero momentum in the free ones (eq. 2 of :mod:`spacerobot.control.base`)."""
+    if s.base_controller is None:
+        return zero_momentum_base_velocity(s.true_robot, q0, v_m)
+    free = free_coordinates(s.base_controller, "spatial") > 0
+    H = mass_matrix(s.true_robot, q0)
+    vb = np.zeros(6)
+    if free.any():
+        f = np.flatnonzero(free)
+        vb[f] = -np.linalg.solve(H[np.ix_(f, f)], H[f, 6:] @ v_m)
+    return vb
 
 
 def task_jacobian(scenario: Scenario, q: ArrayLike) -> tuple[Array, Array]:
@@ -135,7 +170,9 @@ def _matched_rates(s: Scenario, q0: Array, tk: Array, ref0: Array) -> Array:
         if isinstance(s.controller, CNNL2Controller)
         else 0.0
     )
-    qn = -k_null * (q0[7:] - tk[layout.TK_MASK + s.robot.n_joints :])
+    qn = -k_null * (
+        q0[7:] - tk[layout.TK_MASK + s.robot.n_joints : layout.TK_MASK + 2 * s.robot.n_joints]
+    )
     out: Array = np.linalg.lstsq(J, v - J @ qn, rcond=None)[0] + qn  # J^+ b, also if singular
     return out
 
@@ -160,13 +197,20 @@ def initial_state(scenario: Scenario) -> Array:
         v_m = np.array(ic.qd_m0, dtype=np.float64)
     else:
         v_m = _matched_rates(s, q0, tk, ref0)
-    x0 = np.zeros(s.robot.nq + s.robot.nv + layout.n_states(s.controller, n, m))
+    nc = layout.n_states(s.controller, n, m)
+    nbs = n_base_states(s.base_actuation)
+    x0 = np.zeros(s.robot.nq + s.robot.nv + nc + nbs)
     x0[: s.robot.nq] = q0
-    x0[s.robot.nq : s.robot.nq + 6] = zero_momentum_base_velocity(s.true_robot, q0, v_m)
+    x0[s.robot.nq : s.robot.nq + 6] = _start_base_velocity(s, q0, v_m)
     x0[s.robot.nq + 6 : s.robot.nq + s.robot.nv] = v_m
     c = s.controller
     if isinstance(c, CNNL2Controller) and c.derivative == "filter":
-        x0[-n:] = _matched_rates(s, q0, tk, ref0)  # alpha(0) = q_bar(0), W = 0
+        end = x0.shape[0] - nbs
+        x0[end - n : end] = _matched_rates(s, q0, tk, ref0)  # alpha(0) = q_bar(0), W = 0
+    if s.base_actuation.name == "reaction_wheels":  # wheels at rest in the world: h = 0
+        A = s.base_actuation.axis_matrix
+        end = x0.shape[0] - nbs
+        x0[end : end + A.shape[1]] = -(A.T @ x0[s.robot.nq + 3 : s.robot.nq + 6])
     return x0
 
 
@@ -241,7 +285,7 @@ def prepare(s: Scenario, *, tables: bool = True, sampling: Sampling | None = Non
     ref, taud, eff, bias = stage_tables(s, None if tables else 1)
     c = s.controller
     input_map = c.input_map if isinstance(c, CNNL2Controller) else CNNL2Controller().input_map
-    offsets, spans, width = layout.log_layout(n, m)
+    offsets, spans, width = layout.log_layout(n, m, s.base_actuation)
     q0 = np.array(s.initial_condition.q0)
     smp = nz = res = None
     compiled = isinstance(c, CompiledController)
@@ -251,7 +295,7 @@ def prepare(s: Scenario, *, tables: bool = True, sampling: Sampling | None = Non
     return Prepared(
         pt=_packed(s.true_robot), pn=_packed(s.robot), tk=_task_vector(s, q0),
         cp=layout.pack_controller(c), ip=layout.pack_inputs(input_map, s.reference.scale),
-        so=stop_options(s), ref=ref, taud=taud, eff=eff, bias=bias, x0=initial_state(s),
+        so=base_options(s, q0), ref=ref, taud=taud, eff=eff, bias=bias, x0=initial_state(s),
         L=layout.network_size(c, n, m), offsets=offsets, spans=spans, width=width, smp=smp,
         nz=nz, res=res,
     )  # fmt: skip
@@ -285,8 +329,10 @@ def _series(s: Scenario, log: Array, spans: dict[str, tuple[int, int]]) -> dict[
     data["base_quaternion"] = q[:, 3:7].copy()
     data["quaternion_norm"] = np.linalg.norm(q[:, 3:7], axis=1)
     data["base_attitude_angle"] = base_attitude_angle(q[:, 3:7]) if len(q) else np.zeros(0)
+    base_series(data)
     if len(q):
-        P, Lm = momentum(s.true_robot, q, v)
+        wheels = s.base_actuation if s.base_actuation.name == "reaction_wheels" else None
+        P, Lm = momentum(s.true_robot, q, v, wheels=wheels, wheel_speeds=data.get("wheel_speed"))
         data["linear_momentum"], data["angular_momentum"] = P, Lm
         data["center_of_mass"] = center_of_mass(s.true_robot, q)
     return data
@@ -361,7 +407,8 @@ def structure(scenario: Scenario) -> tuple[Any, ...]:
     s = scenario
     n, m = s.robot.n_joints, s.task_dim
     sampled = s.sampling is not None
-    return n, m, layout.n_states(s.controller, n, m), s.n_steps, s.log_every, sampled
+    return (n, m, layout.n_states(s.controller, n, m), s.n_steps, s.log_every, sampled,
+            base_structure(s))  # fmt: skip
 
 
 #: The fewest runs of one structure in a batch: 1 (no lockstep kernel, see :func:`lanes`).

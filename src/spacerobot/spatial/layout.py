@@ -62,12 +62,12 @@ IP_SIZE = 6
 LOG_GROUPS = (
     "t", "q", "v", "x", "xdot", "xd", "xd_dot", "z1", "z2", "tau", "tau_m", "tau_d", "qbar",
     "qbar_dot", "s_hat", "f1", "f1_hat", "f2_hat", "W1_fro", "W2_fro", "sigma_min",
-    "attitude_error",
+    "attitude_error", "base_wrench", "base_command", "wheel_speed", "base_totals",
 )  # fmt: skip
 (
     G_T, G_Q, G_V, G_X, G_XDOT, G_XD, G_XD1, G_Z1, G_Z2, G_TAU, G_TAUM, G_TAUD, G_QBAR, G_QBARD,
-    G_SHAT, G_F1, G_F1H, G_F2H, G_W1F, G_W2F, G_SIG, G_ATT,
-) = range(22)  # fmt: skip
+    G_SHAT, G_F1, G_F1H, G_F2H, G_W1F, G_W2F, G_SIG, G_ATT, G_BW, G_BC, G_WS, G_BT,
+) = range(26)  # fmt: skip
 #: Logged groups that are one number per sample.
 SCALAR_GROUPS = ("t", "W1_fro", "W2_fro", "sigma_min")
 
@@ -164,29 +164,36 @@ def pack_inputs(input_map: InputMap, scale: tuple[ArrayLike, float, float]) -> A
     return ip
 
 
-def log_widths(n: int, m: int) -> dict[str, int]:
-    """Columns of each logged group."""
+def log_widths(n: int, m: int, base: Any = None) -> dict[str, int]:
+    """Columns of each logged group; ``base``: the scenario's base actuation (the base groups
+    are empty without one)."""
+    from spacerobot.control.base import base_log_widths
+
     return {
         "t": 1, "q": 7 + n, "v": 6 + n, "x": 3, "xdot": 3, "xd": 3, "xd_dot": 3, "z1": m,
         "z2": n, "tau": n, "tau_m": n, "tau_d": n, "qbar": n, "qbar_dot": n, "s_hat": m,
         "f1": m, "f1_hat": m, "f2_hat": n, "W1_fro": 1, "W2_fro": 1, "sigma_min": 1,
-        "attitude_error": 3,
+        "attitude_error": 3, **base_log_widths(base, 6),
     }  # fmt: skip
 
 
-def log_width(n: int, m: int) -> int:
+def log_width(n: int, m: int, base: Any = None) -> int:
     """Columns of a log row."""
-    return sum(log_widths(n, m).values())
+    return sum(log_widths(n, m, base).values())
 
 
-def log_layout(n: int, m: int) -> tuple[NDArray[np.int64], dict[str, tuple[int, int]], int]:
-    """Offsets of the groups in a log row, their ``(offset, width)`` spans, and the width."""
-    widths = log_widths(n, m)
+def log_layout(
+    n: int, m: int, base: Any = None
+) -> tuple[NDArray[np.int64], dict[str, tuple[int, int]], int]:
+    """Offsets of the groups in a log row, the ``(offset, width)`` spans of those with columns,
+    and the width."""
+    widths = log_widths(n, m, base)
     offsets = np.zeros(len(LOG_GROUPS), dtype=np.int64)
     spans: dict[str, tuple[int, int]] = {}
     o = 0
     for g, name in enumerate(LOG_GROUPS):
         offsets[g] = o
-        spans[name] = (o, widths[name])
+        if widths[name]:
+            spans[name] = (o, widths[name])
         o += widths[name]
     return offsets, spans, o

@@ -54,10 +54,11 @@ def _derivative_into(tree, geom, cpl, x, tau, dx, ws):  # type: ignore[no-untype
     """dx = [dq/dt, dv/dt] of the state x under torque tau (cpl: the coupling table, empty
     for a robot without followers)."""
     nq = _k.n_coordinates(tree, cpl) + 7
+    none = np.zeros(0)  # no base wrench
     if cpl.shape[0] == 0:
-        _k.aba_into(tree, geom, x[:nq], x[nq:], tau, dx[nq:], ws)
+        _k.aba_into(tree, geom, x[:nq], x[nq:], tau, none, dx[nq:], ws)
     else:
-        _k.coupled_aba_into(tree, geom, cpl, x[:nq], x[nq:], tau, dx[nq:], ws)
+        _k.coupled_aba_into(tree, geom, cpl, x[:nq], x[nq:], tau, none, dx[nq:], ws)
     _k.configuration_rate_into(x[:nq], x[nq:], dx[:nq], ws[0])
 
 

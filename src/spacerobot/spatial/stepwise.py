@@ -103,7 +103,7 @@ class Plant:
         code, steps done)``, the code -1 while the run goes on."""
         p = self._p
         code, self.n_log, k = _sampled.advance(
-            p.pt, p.tk, p.so, p.ref, p.taud, p.eff, p.bias, self.x, k0, k1, last, applied,
+            p.pt, p.pn, p.tk, p.so, p.ref, p.taud, p.eff, p.bias, self.x, k0, k1, last, applied,
             command, self.xm, self._rec, self._Jr, p.offsets, p.smp, self.log, self.n_log,
             self._log_every, self._KS, self._xs, p.L, self._commit,
         )  # fmt: skip
