@@ -13,7 +13,12 @@ warm-up that includes numba compilation) for
 * ``pinocchio.abaInParallel`` on the same N states with one thread (Pinocchio's own batched
   C++ loop, the like-for-like comparison for the batched path);
 * for context, a whole 10-s ``simulate_plant`` run under constant torque (compiled RK4,
-  4 evaluations per step, invariants included), per evaluation.
+  4 evaluations per step, invariants included), per evaluation;
+* the closed loop with an actuated base against the same run free-floating (issue 18: three
+  reaction wheels cost at most 1.3x): satellite_7dof's circle with CNN-L2 for ``--loop``
+  seconds, free-floating, with three wheels and an attitude hold (the hold's coordinated law
+  adds a mass matrix, a bias and a solve per stage), and with three idle wheels (the wheel
+  states and their torque on the base only).
 """
 
 from __future__ import annotations
@@ -124,18 +129,39 @@ def simulation_run(robot: sp.SpatialRobot) -> Callable[[], object]:
     )
 
 
+def loop_runs(seconds: float) -> dict[str, Callable[[], object]]:
+    """satellite_7dof's circle for ``seconds``: free-floating, wheels holding the attitude,
+    idle wheels (one run each per call)."""
+    import dataclasses
+
+    s = dataclasses.replace(sp.circle_scenario("satellite_7dof"), t_final=seconds)
+    wheels = sp.ReactionWheels(
+        axes=[[1, 0, 0], [0, 1, 0], [0, 0, 1]], inertia=0.5, max_torque=60.0, max_speed=300.0
+    )
+    held = dataclasses.replace(s, base_actuation=wheels, base_controller=sp.AttitudeHold())
+    idle = dataclasses.replace(s, base_actuation=wheels)
+    return {
+        "loop_free": lambda: sp.simulate(s),
+        "loop_wheels": lambda: sp.simulate(held),
+        "loop_idle": lambda: sp.simulate(idle),
+    }
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--single", type=int, default=10_000, help="states per single loop")
     parser.add_argument("--batch", type=int, default=10_000, help="states per batched call")
     parser.add_argument("--repeats", type=int, default=9, help="timed repeats (median)")
+    parser.add_argument("--loop", type=float, default=2.0, help="closed-loop run length, s")
     args = parser.parse_args()
     robot, model, data = models("satellite_7dof")
     print("machine:", machine(("pinocchio", pin.__version__), load=True))
     err = check_against_pinocchio(robot, model, data)
     print(f"check: max relative |a - pinocchio.aba| over 1000 random states = {err:.2e} (<= 1e-10)")
+    steps = round(args.loop / 1e-3)
     rates = median_rates(
         {
+            **{key: (fn, steps) for key, fn in loop_runs(args.loop).items()},
             "single": (single_run(robot, args.single), args.single),
             "batch": (batch_run(robot, args.batch), args.batch),
             "pinocchio": (pinocchio_run(robot, model, data, args.single), args.single),
@@ -157,6 +183,17 @@ def main() -> None:
     for label, key in rows:
         rate = rates[key]
         print(f"  {label:58s} {rate:12,.0f} {1e6 / rate:8.3f} us {rate / pinoc:10.2f}")
+    free = rates["loop_free"]
+    print(f"closed loop, satellite_7dof circle with CNN-L2, {args.loop:g} s at dt = 1 ms "
+          f"(median of {args.repeats})")  # fmt: skip
+    print(f"  {'base':58s} {'steps/s':>12s} {'per step':>11s} {'cost':>10s}")
+    for label, key in (
+        ("free-floating", "loop_free"),
+        ("3 reaction wheels + attitude hold", "loop_wheels"),
+        ("3 idle reaction wheels (no controller)", "loop_idle"),
+    ):
+        rate = rates[key]
+        print(f"  {label:58s} {rate:12,.0f} {1e6 / rate:8.1f} us {free / rate:9.2f}x")
 
 
 if __name__ == "__main__":

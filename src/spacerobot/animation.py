@@ -179,9 +179,10 @@ def _body_poses(robot: Any, q: Array) -> Array:
     return np.stack([end_effector_pose(robot, q, frame=b) for b in robot.body_names], axis=1)
 
 
-def _box(pose: Array, half: float) -> Array:
-    """The 12 edges of a cube of half-size ``half`` at a pose, (12, 2, 3)."""
-    c = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float) * half
+def _box(pose: Array, half: float | Array) -> Array:
+    """The 12 edges of a box of half-sizes ``half`` (a number: a cube) at a pose, (12, 2, 3)."""
+    c = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
+    c = c * np.broadcast_to(np.asarray(half, dtype=float), (3,))
     w = c @ pose[:3, :3].T + pose[:3, 3]
     edges = [(a, b) for a in range(8) for b in range(a + 1, 8) if bin(a ^ b).count("1") == 1]
     return np.array([[w[a], w[b]] for a, b in edges])
@@ -198,7 +199,9 @@ def write_spatial_gif(
     view: tuple[float, float] = VIEW,
 ) -> Path:
     """Write the animation of a spatial run as a GIF: the body frames as a stick figure, the
-    base as a box, the desired path and the tool's trace.
+    base as a box (a mounted robot's spacecraft at its size), the desired path and the tool's
+    trace; the time, the base's attitude change and, with an actuated base, the wheel speeds
+    or the impulse so far are written in a corner.
 
     Parameters
     ----------
@@ -221,9 +224,14 @@ def write_spatial_gif(
     poses = _body_poses(robot, np.ascontiguousarray(q[idx]))
     origins = poses[:, :, :3, 3]
     reach = float(np.ptp(np.concatenate([origins.reshape(-1, 3), xd]), axis=0).max())
-    half = 0.12 * reach if reach > 0 else 0.1
+    craft = getattr(robot, "spacecraft", None)
+    if craft is not None and craft.size is not None:
+        half: float | Array = 0.5 * np.asarray(craft.size, dtype=float)
+    else:
+        half = 0.12 * reach if reach > 0 else 0.1
     P = _view_axes(*view)
     boxes = np.stack([_box(p[0], half) for p in poses])
+    notes = _corner_notes(data, idx)
     allp = np.concatenate([origins.reshape(-1, 3), xd, x, boxes.reshape(-1, 3)]) @ P.T
     margin = 0.05 * float(np.ptp(allp, axis=0).max() or 1.0)
     cv = _Canvas(allp.min(axis=0) - margin, allp.max(axis=0) + margin, size * _SUPER)
@@ -243,8 +251,26 @@ def write_spatial_gif(
             r = 2.0 * w
             g.ellipse((p[0] - r, p[1] - r, p[0] + r, p[1] + r), fill=(255, 127, 14))
         g.text((4 * w, 4 * w), f"t = {float(t[k]):5.2f} s", fill=(0, 0, 0), font_size=11 * w)
+        for line, text in enumerate(notes[j]):
+            g.text((4 * w, (18 + 13 * line) * w), text, fill=(0, 0, 0), font_size=10 * w)
         images.append(img.resize((size, size), Image.Resampling.LANCZOS))
     return _save_gif(path, images, fps)
+
+
+def _corner_notes(data: Mapping[str, Array], idx: Array) -> list[list[str]]:
+    """Per frame: the base attitude change and, where logged, the wheel speeds or the impulse
+    of the base actuators so far."""
+    out: list[list[str]] = []
+    angle = data.get("base_attitude_angle")
+    for k in idx:
+        lines = [] if angle is None else [f"base turned {np.degrees(float(angle[k])):.2f} deg"]
+        if "wheel_speed" in data:
+            speeds = ", ".join(f"{v:.0f}" for v in data["wheel_speed"][k])
+            lines.append(f"wheels {speeds} rad/s")
+        elif "base_impulse" in data:
+            lines.append(f"impulse {float(data['base_impulse'][k]):.1f} N s")
+        out.append(lines)
+    return out
 
 
 def write_animation(path: Path, result: Any, **options: Any) -> Path:

@@ -202,8 +202,29 @@ def _overview_spatial(fig: Any, result: SimulationResult) -> None:
     ax.legend()
     _error_and_torques(fig, result, 3)
     ax = fig.add_subplot(2, 2, 4)
-    ax.plot(d["t"], np.degrees(d["base_attitude_angle"]))
+    ax.plot(d["t"], np.degrees(d["base_attitude_angle"]), color="C0", label="attitude")
     ax.set(xlabel="t (s)", ylabel="angle (deg)", title="base attitude change")
+    _base_actuators(ax, result)
+
+
+def _base_actuators(ax: Any, result: SimulationResult) -> None:
+    """With an actuated base, on a second axis: the wheel speeds, or the impulse so far."""
+    d = result.data
+    if "wheel_speed" in d:
+        right = ax.twinx()
+        for j in range(d["wheel_speed"].shape[1]):
+            right.plot(d["t"], d["wheel_speed"][:, j], "--", lw=0.9, label=f"wheel {j + 1}")
+        right.set(ylabel="wheel speed (rad/s)")
+        ax.set_title("base attitude change and wheel speeds")
+    elif "base_impulse" in d:
+        right = ax.twinx()
+        right.plot(d["t"], d["base_impulse"], "--", color="C3", label="impulse")
+        right.set(ylabel="impulse (N s)")
+        ax.set_title("base attitude change and impulse")
+    else:
+        return
+    lines = ax.get_lines() + right.get_lines()
+    ax.legend(lines, [str(line.get_label()) for line in lines], fontsize="x-small")
 
 
 def schema_text() -> str:

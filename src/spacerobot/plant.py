@@ -109,7 +109,13 @@ def simulate_plant(
     **options
         Planar robots: ``method`` ("rk4" or "adaptive", DOP853 at ``rtol``/``atol``, default
         1e-10 and 1e-12). Spatial robots: ``renormalize`` (default True; False shows RK4's
-        quaternion drift).
+        quaternion drift). Both: ``base_actuation`` (a :class:`~spacerobot.BaseWrench`,
+        :class:`~spacerobot.ReactionWheels` or :class:`~spacerobot.Thrusters`; default none:
+        the free-floating base), its ``base_command`` (the wrench in base axes, the wheels'
+        motor torques or the thrusters' forces: a constant, or ``command(t, q, qd,
+        wheel_speeds)``, limits applied; default zero) and ``wheel_speeds0`` (the wheels'
+        speeds relative to the base at the start, rad/s; default zero). With a base
+        actuation the plant runs RK4, the kernel of the closed loop at every stage.
 
     Returns
     -------
@@ -122,7 +128,121 @@ def simulate_plant(
     ValueError
         For a bad argument; the message names it.
     """
+    actuation = options.pop("base_actuation", None)
+    command = options.pop("base_command", None)
+    wheel_speeds0 = options.pop("wheel_speeds0", None)
+    if actuation is not None and actuation.name != "free_floating":
+        return _simulate_actuated(
+            robot, tau, actuation, command, wheel_speeds0, q0=q0, qd_m0=qd_m0, qd0=qd0,
+            t_final=t_final, dt=dt, log_every=log_every, **options,
+        )  # fmt: skip
+    for name, value in (("base_command", command), ("wheel_speeds0", wheel_speeds0)):
+        if value is not None:
+            raise ValueError(f"{name}: give base_actuation (a wrench, wheels or thrusters) too")
     return engine_for(robot).simulate_plant(
         robot, tau, q0=q0, qd_m0=qd_m0, qd0=qd0, t_final=t_final, dt=dt, log_every=log_every,
         **options,
+    )  # fmt: skip
+
+
+def _command_size(robot: Any, actuation: Any) -> int:
+    if actuation.name == "wrench":
+        return 6 if engine_for(robot).KIND == "spatial" else 3
+    return int(actuation.count)
+
+
+def _simulate_actuated(
+    robot: Any,
+    tau: ArrayLike | TorqueFunction | None,
+    actuation: Any,
+    command: Any,
+    wheel_speeds0: ArrayLike | None,
+    *,
+    q0: ArrayLike,
+    qd_m0: ArrayLike | None,
+    qd0: ArrayLike | None,
+    t_final: float,
+    dt: float,
+    log_every: int,
+    **options: Any,
+) -> PlantResult:
+    """The open-loop plant with a base actuation under a command (``base_command``: constant
+    or ``command(t, q, qd, wheel_speeds)``), by classic RK4 on ``[q, qd, wheel speeds]``; each
+    stage calls the engine's ``base_actuated_dynamics`` (the closed loop's kernel)."""
+    from spacerobot.actuation import ACTUATIONS, ReactionWheels
+    from spacerobot.simulation.result import PlantResult
+
+    if not isinstance(actuation, tuple(ACTUATIONS.values())):
+        raise ValueError(f"base_actuation: expected BaseWrench, ReactionWheels or Thrusters, got "
+                         f"{shown(actuation)}")  # fmt: skip
+    eng = engine_for(robot)
+    spatial = eng.KIND == "spatial"
+    unknown = sorted(set(options) - ({"renormalize"} if spatial else {"method"}))
+    if unknown or options.get("method", "rk4") != "rk4":
+        raise ValueError(f"{(unknown or ['method'])[0]}: with base_actuation the plant runs RK4 "
+                         "and takes no other option")  # fmt: skip
+    renormalize = bool(options.get("renormalize", True))
+    steps = sample_steps(t_final, dt, log_every)
+    first = eng.simulate_plant(robot, None, q0=q0, qd_m0=qd_m0, qd0=qd0, t_final=dt, dt=dt)
+    q, qd = first.q[0].copy(), first.qd[0].copy()
+    nq, nv, n = q.size, qd.size, robot.n_joints
+    k = actuation.count if isinstance(actuation, ReactionWheels) else 0
+    speeds = np.zeros(k) if wheel_speeds0 is None else np.asarray(wheel_speeds0, dtype=float)
+    if speeds.shape != (k,):
+        raise ValueError(f"wheel_speeds0: expected {k} wheel speeds, got shape {speeds.shape}")
+    size = _command_size(robot, actuation)
+
+    def inputs(t: float, x: Array) -> tuple[Array, Array]:
+        qq, vv, ss = x[:nq], x[nq : nq + nv], x[nq + nv :]
+        u = np.zeros(n) if tau is None else tau(t, qq, vv) if callable(tau) else tau
+        c = command(t, qq, vv, ss) if callable(command) else command
+        u = np.asarray(u, dtype=np.float64)
+        c = np.zeros(size) if c is None else np.asarray(c, dtype=np.float64)
+        if u.shape != (n,):
+            raise ValueError(f"tau: expected shape ({n},), got {u.shape}")
+        if c.shape != (size,):
+            raise ValueError(f"base_command: expected shape ({size},), got {c.shape}")
+        return u, c
+
+    def rate(t: float, x: Array) -> tuple[Array, Array, Array]:
+        u, c = inputs(t, x)
+        qq, vv, ss = x[:nq], x[nq : nq + nv], x[nq + nv :]
+        acc, wacc, w = eng.base_actuated_dynamics(
+            robot, actuation, qq, vv, u, c, wheel_speeds=ss if k else None
+        )
+        dq = eng.configuration_derivative(robot, qq, vv)
+        return np.concatenate([dq, acc, wacc]), u, w
+
+    x = np.concatenate([q, qd, speeds])
+    X = np.empty((steps.size, x.size))
+    U = np.empty((steps.size, n))
+    W = np.empty((steps.size, 6 if spatial else 3))
+    j, h, status, done = 0, float(dt), 0, int(steps[-1])
+    for step in range(int(steps[-1]) + 1):
+        t = step * h
+        k1, u, w = rate(t, x)
+        if step == steps[j]:
+            X[j], U[j], W[j], j = x, u, w, j + 1
+        if step == steps[-1]:
+            break
+        k2 = rate(t + 0.5 * h, x + 0.5 * h * k1)[0]
+        k3 = rate(t + 0.5 * h, x + 0.5 * h * k2)[0]
+        k4 = rate(t + h, x + h * k3)[0]
+        x = x + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        if spatial and renormalize:
+            x[3:7] /= np.linalg.norm(x[3:7])
+        if not np.all(np.isfinite(x)):
+            status, done = -1, step
+            break
+    X, U, W = X[:j], U[:j], W[:j]
+    Q, V, S = X[:, :nq], X[:, nq : nq + nv], X[:, nq + nv :]
+    P, L = eng.momentum(robot, Q, V, wheels=actuation if k else None, wheel_speeds=S if k else None)
+    message = "reached t_final" if status == 0 else f"non-finite state after t = {done * h:.9g} s"
+    return PlantResult(
+        t=steps[:j].astype(np.float64) * h, q=Q, qd=V, tau=U, linear_momentum=P,
+        angular_momentum=L, center_of_mass=eng.center_of_mass(robot, Q),
+        kinetic_energy=eng.kinetic_energy(robot, Q, V), total_mass=robot.total_mass,
+        status=status, message=message, nfev=4 * done,
+        quaternion_norm=np.linalg.norm(Q[:, 3:7], axis=1) if spatial else None,
+        wheel_speeds=S.copy() if k else None, base_wrench=W,
     )  # fmt: skip

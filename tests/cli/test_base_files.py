@@ -3,9 +3,8 @@
 axis, a negative wheel inertia, thrusters that cannot span the wrench asked of them, a hold
 without an actuator each get exit 2, one line naming the field, and nothing written.
 
-The engines do not act on the base yet, so a file whose tables pass the checks is refused too
-(one line saying so): no run ignores them silently. That refusal is tested as such, and goes
-when the tables are wired.
+A file whose tables pass the checks runs with them: the result has the base series, the base
+metrics, and the written scenario keeps the tables.
 """
 
 from __future__ import annotations
@@ -84,9 +83,6 @@ BAD = [
      "base_actuation.max_forc", "did you mean 'max_force'"),
     ("negative_gain", SPATIAL + CUBE + HOLD.replace("kp = 4.0", "kp = -4.0"),
      "base_controller.kp", "greater than 0"),
-    ("valid_but_not_simulated", SPATIAL + WHEELS + HOLD, "base_actuation",
-     "does not simulate base actuation or base control yet"),
-    ("valid_hold_not_simulated", SPATIAL + CUBE + HOLD, "base_actuation", "yet"),
 ]
 # fmt: on
 
@@ -115,3 +111,28 @@ def test_a_zero_axis_is_one_line_on_a_real_stderr(
     run = cli_subprocess("simulate", path, "--out", tmp_path / "out")
     assert_bad_input(run, file=path, field="base_actuation.axes[1]", folder=tmp_path,
                      keep=[path.name])  # fmt: skip
+
+
+@pytest.mark.parametrize("tables", [WHEELS + HOLD, CUBE + POSE, CUBE + HOLD],
+                         ids=["wheels_attitude", "thrusters_pose", "thrusters_attitude"])  # fmt: skip
+def test_valid_tables_run_with_the_base_actuated(tables, scenario_file, cli, tmp_path) -> None:
+    """A valid file runs: status success, the base series in the data, the base metrics, and
+    the written scenario.toml keeps the tables (it reloads to the same actuation)."""
+    import json
+    import tomllib
+
+    path = scenario_file(SPATIAL + tables)
+    out = tmp_path / "out"
+    run = cli("simulate", path, "--out", out)
+    assert run.rc == 0 and ": success: " in run.out, run
+    metrics = json.loads((out / "summary.json").read_text())["metrics"]
+    assert {"time_saturated", "propellant", "max_base_drift"} <= set(metrics)
+    written = tomllib.loads((out / "scenario.toml").read_text())
+    assert written["base_actuation"]["type"] == tomllib.loads(tables)["base_actuation"]["type"]
+    again = base_parts(schema.ScenarioFile.model_validate(written))
+    assert again == base_parts(_spec(SPATIAL + tables))
+
+
+def test_a_none_hold_is_no_hold() -> None:
+    """``[base_controller] type = "none"`` (for a study's grid) is the same as no table."""
+    assert base_parts(_spec(SPATIAL + WHEELS + '[base_controller]\ntype = "none"\n'))[1] is None

@@ -645,10 +645,11 @@ class ThrustersSpec(_Model):
 
 
 class HoldSpec(_Model):
-    """Hold the base: its attitude ('attitude_hold') or its pose ('pose_hold') at the start."""
+    """Hold the base: its attitude ('attitude_hold') or its pose ('pose_hold') at the start;
+    'none' holds nothing (as leaving the table out: for a study's grid)."""
 
-    type: Literal["attitude_hold", "pose_hold"] = Field(
-        description="'attitude_hold' (any actuator) or 'pose_hold' (thrusters or a wrench)."
+    type: Literal["attitude_hold", "pose_hold", "none"] = Field(
+        description="'attitude_hold' (any actuator), 'pose_hold' (thrusters or a wrench) or 'none'."
     )
     kp: PositiveFloat = Field(
         1.0, description="Stiffness, 1/s^2 (commanded acceleration per error)."
@@ -658,6 +659,8 @@ class HoldSpec(_Model):
     def build(self) -> Any:
         from spacerobot.actuation import AttitudeHold, PoseHold
 
+        if self.type == "none":
+            return None
         cls = AttitudeHold if self.type == "attitude_hold" else PoseHold
         return cls(self.kp, self.kd)
 

@@ -699,3 +699,19 @@ def run(pt, pn, cp, ip, so, REF, TAUD, EFF, BIAS, x0, n_steps, log_every, L, p_i
             break
     release(owners)
     return status, n_log, k, x
+
+
+@_jit(**_OPTS)
+def nominal_at(pt, pn, cp, x, p_inputs):  # type: ignore[no-untyped-def]
+    """The controller's nominal model at the augmented state x, from Python: ``(J0 (2, n), M0
+    (n, n), c0 (n,))``, of the arm on the held base where ``cp`` ends with the free base
+    coordinates (for tests and users' checks; compiled on first use)."""
+    n = n_of(pt)
+    d = 3 + n
+    ws = cl_workspace(n, 0, p_inputs)
+    Kt, Kn, Mn, R, V = ws[0], ws[2], ws[3], ws[4], ws[5]
+    q = x[:d]
+    qd = x[d : 2 * d]
+    _measure(pt, q, qd, Kt, V)
+    _nominal_model(pt, pn, q, qd[3:], Kt, Kn, Mn, R, V, cp[CP_SIZE:])
+    return R[R_J0][:2].copy(), R[R_M0].copy(), V[V_C0][:n].copy()

@@ -304,7 +304,7 @@ def base_actuated_dynamics(
     if wheels and wheel_speeds is None:
         raise ValueError("wheel_speeds: give the wheel's speed with a reaction wheel")
     XB = np.zeros((N, (actuation.count if wheels else 0) + 2))
-    if wheels:
+    if wheels and wheel_speeds is not None:
         XB[:, : actuation.count] = _rows("wheel_speeds", wheel_speeds, N, actuation.count)
     ba = pack_base(actuation, None, "planar", np.zeros(3), robot.packed)
     QDD, DXB, W = np.empty((N, d)), np.zeros_like(XB), np.empty((N, 3))

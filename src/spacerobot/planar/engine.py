@@ -20,8 +20,9 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
+from spacerobot.actuation import ReactionWheels
 from spacerobot.control.base import free_coordinates, n_base_states, pack_base
 from spacerobot.control.controllers import CNNL2Controller
 from spacerobot.planar import _loop as _cl
@@ -100,7 +101,7 @@ def initial_state(s: Scenario, ref0: Array) -> Array:
     end = x0.shape[0] - nbs
     if isinstance(s.controller, CNNL2Controller) and s.controller.derivative == "filter":
         x0[end - n : end] = _matched_rates(s, q0, ref0, s.controller.k1)  # alpha(0), spec 2.5
-    if s.base_actuation.name == "reaction_wheels":  # the wheel at rest in the world: h = 0
+    if isinstance(s.base_actuation, ReactionWheels):  # the wheel at rest in the world: h = 0
         x0[end] = -s.base_actuation.axes[0][2] * qd_b[2]
     return x0
 
@@ -117,6 +118,16 @@ def _start_base_velocity(s: Scenario, q0: Array, qd_m: Array) -> Array:
         f = np.flatnonzero(free)
         qd_b[f] = -np.linalg.solve(H[np.ix_(f, f)], H[f, 3:] @ qd_m)
     return qd_b
+
+
+def task_model(scenario: Scenario, q: ArrayLike, qd: ArrayLike) -> tuple[Array, Array, Array]:
+    """The controller's nominal model at ``(q, qd)``: ``(J0 (2, n), M0 (n, n), c0 (n,))`` at
+    the zero-momentum base rates of qd_m, of the arm on the held base where the scenario
+    holds it (:mod:`spacerobot.control.base`, eq. 3)."""
+    s = scenario
+    x = np.concatenate([np.asarray(q, dtype=np.float64), np.asarray(qd, dtype=np.float64)])
+    J, M, c = _cl.nominal_at(s.true_robot.packed, s.robot.packed, _controller_vector(s), x, 1)
+    return J, M, c
 
 
 def base_options(s: Scenario) -> Array:

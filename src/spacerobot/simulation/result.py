@@ -266,6 +266,11 @@ class PlantResult:
         The integrator used.
     quaternion_norm : ndarray, shape (T,), optional
         Spatial robots: ``|quat0|`` of the stored configurations.
+    wheel_speeds : ndarray, shape (T, k), optional
+        With reaction wheels: their speeds relative to the base (rad/s); the angular momentum
+        then includes their spin momentum.
+    base_wrench : ndarray, shape (T, 6) or (T, 3), optional
+        With a base actuation: the wrench its actuators put on the base (base axes).
 
     References
     ----------
@@ -286,6 +291,8 @@ class PlantResult:
     nfev: int
     method: str = "rk4"
     quaternion_norm: Array | None = None
+    wheel_speeds: Array | None = None
+    base_wrench: Array | None = None
 
     def __post_init__(self) -> None:
         for field in dataclasses.fields(self):

@@ -554,7 +554,7 @@ def base_actuated_dynamics(
     if wheels and wheel_speeds is None:
         raise ValueError("wheel_speeds: give the wheels' speeds with reaction wheels")
     XB = np.zeros((N, (actuation.count if wheels else 0) + 2))
-    if wheels:
+    if wheels and wheel_speeds is not None:
         XB[:, : actuation.count] = _rows("wheel_speeds", wheel_speeds, N, actuation.count)
     ba = pack_base(actuation, None, "spatial", np.zeros(12))
     DV, DXB, W = np.empty((N, robot.nv)), np.zeros_like(XB), np.empty((N, 6))

@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from spacerobot.actuation import ReactionWheels
 from spacerobot.control.base import free_coordinates, n_base_states, pack_base
 from spacerobot.control.controllers import CNNL2Controller
 from spacerobot.control.user import CompiledController
@@ -158,6 +159,17 @@ def task_jacobian(scenario: Scenario, q: ArrayLike) -> tuple[Array, Array]:
     return x, J
 
 
+def task_model(scenario: Scenario, q: ArrayLike, v: ArrayLike) -> tuple[Array, Array, Array]:
+    """The controller's nominal model at ``(q, v)``: ``(J0 (m, n), M0 (n, n), c0 (n,))`` at
+    the zero-momentum base velocity of the joint rates, of the arm on the held base where the
+    scenario holds it (:mod:`spacerobot.control.base`, eq. 3)."""
+    tk = _task_vector(scenario, np.array(scenario.initial_condition.q0))
+    J, M, c = _cl.nominal_model(
+        _packed(scenario.robot), tk, np.array(q, dtype=np.float64), np.array(v, dtype=np.float64)
+    )
+    return J, M, c
+
+
 def _matched_rates(s: Scenario, q0: Array, tk: Array, ref0: Array) -> Array:
     """q_bar(0) with W = 0: J0^+ (-k1 z1 + xdot_d) + N q_null(0)."""
     x, J, _, _, _ = _cl.task_jacobian(_packed(s.robot), tk, q0)
@@ -207,7 +219,7 @@ def initial_state(scenario: Scenario) -> Array:
     if isinstance(c, CNNL2Controller) and c.derivative == "filter":
         end = x0.shape[0] - nbs
         x0[end - n : end] = _matched_rates(s, q0, tk, ref0)  # alpha(0) = q_bar(0), W = 0
-    if s.base_actuation.name == "reaction_wheels":  # wheels at rest in the world: h = 0
+    if isinstance(s.base_actuation, ReactionWheels):  # wheels at rest in the world: h = 0
         A = s.base_actuation.axis_matrix
         end = x0.shape[0] - nbs
         x0[end : end + A.shape[1]] = -(A.T @ x0[s.robot.nq + 3 : s.robot.nq + 6])

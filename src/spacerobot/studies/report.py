@@ -57,6 +57,7 @@ from spacerobot.studies._files import write_atomic
 from spacerobot.studies.figures import _Figure, _figures, _fmt, _png
 from spacerobot.studies.spec import StudySpec
 from spacerobot.studies.summary import (
+    _BASE_METRICS,
     _KEY_METRICS,
     _MAX_TABLE_ROWS,
     STATUSES,
@@ -112,6 +113,8 @@ def _varied_rows(spec: StudySpec, layout: _Layout) -> list[list[str]]:
 
 def _group_rows(stats: _Stats, layout: _Layout) -> tuple[list[str], list[list[str]]]:
     metrics = [m for m in _KEY_METRICS if m in stats.median.columns]
+    if "time_saturated" in stats.median.columns:  # an actuated base: what it did, too
+        metrics += [m for m in _BASE_METRICS if m in stats.median.columns]
     head = [*(layout.keys or ["group"]), "runs", "success", *(_metric(m).head() for m in metrics)]
     rows = []
     for k, g in enumerate(stats.fields.index[:_MAX_TABLE_ROWS]):

@@ -77,8 +77,17 @@ _METRICS = {
     "gamma_star_resid": _Metric(r"$\gamma^*$ (residual $\varepsilon$)", "gamma* (resid)", "-"),
     "gamma_star_taud": _Metric(r"$\gamma^*$ ($\tau_d$ only)", "gamma* (tau_d)", "-"),
     "elapsed_s": _Metric("wall time per run", "wall time", "s"),
+    "max_base_attitude_deg": _Metric("peak base attitude", "peak base attitude", "deg"),
+    "peak_wheel_speed": _Metric("peak wheel speed", "peak wheel speed", "rad/s"),
+    "time_saturated": _Metric("time at a base actuator's limit", "time saturated", "s"),
+    "propellant": _Metric(r"propellant $\sum\int |f|\,dt$", "propellant (impulse)", "N s"),
+    "max_base_drift": _Metric("base position drift", "base drift", "mm", 1e3),
 }
 _KEY_METRICS = ("rms_z1_5_10", "iae_z1", "gamma_star_ls", "max_abs_tau", "rms_tau", "settling_time_5mm")  # fmt: skip
+#: The base's metrics, in the group table of a study with an actuated base.
+_BASE_METRICS = (
+    "max_base_attitude_deg", "peak_wheel_speed", "time_saturated", "propellant", "max_base_drift",
+)  # fmt: skip
 _DIST_METRICS = ("rms_z1_5_10", "iae_z1", "gamma_star_ls", "max_abs_tau")
 _HEATMAP_METRICS = ("gamma_star_ls", "iae_z1", "rms_z1_5_10")
 _FIELD_UNITS = {
