@@ -81,7 +81,7 @@ def warm_runs(repeats: int) -> tuple[float, float]:
     def loop() -> None:
         log = np.zeros((p.n_rows, p.width))
         _cl.run(
-            p.pt, p.pn, p.cp, p.ip, p.so, p.ref, p.taud, p.eff, p.bias, p.x0,
+            p.pt, p.pn, p.cp, p.ip, p.so, p.ba, p.ref, p.taud, p.eff, p.bias, p.x0,
             s.n_steps, s.log_every, p.L, p.p_inputs, p.offsets, log,
         )  # fmt: skip
 

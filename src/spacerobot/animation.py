@@ -14,7 +14,7 @@ phi_i      : absolute link angles ``theta0 + alpha + q1 + ... + qi`` (rad).
 
 References
 ----------
-Design specification, sections 1.2 (kinematics) and 5.3 (the default circle).
+Design notes (``docs/design.md``), sections 1.2 (kinematics) and 5.3 (the default circle).
 """
 
 from __future__ import annotations
@@ -40,7 +40,7 @@ _SUPER = 2
 
 
 def chain_points(robot: PlanarRobot, q: Array) -> Array:
-    """Base CoM, joints and end-effector of each sample (spec section 1.2).
+    """Base CoM, joints and end-effector of each sample (design notes section 1.2).
 
     Parameters
     ----------

@@ -12,7 +12,7 @@ eta, b : actuator effectiveness in [0, 1] and bias (N m): a faulty joint applies
 
 References
 ----------
-Zhang et al. (2015), Table 1 (tau_d); design specification, section 5.2.
+Zhang et al. (2015), Table 1 (tau_d); design notes (``docs/design.md``), section 5.2.
 """
 
 from __future__ import annotations
@@ -103,7 +103,7 @@ class PaperDisturbance(Disturbance):
     frequency : float, optional
         n_c, in rad/s. Table 1: 0.02.
     components : tuple of int, optional
-        The component for each joint; its length must equal ``n_joints``. Spec section 5.2:
+        The component for each joint; its length must equal ``n_joints``. Design notes section 5.2:
         the first two, (0, 1).
 
     Raises
@@ -114,7 +114,7 @@ class PaperDisturbance(Disturbance):
 
     References
     ----------
-    Zhang et al. (2015), Table 1; design specification, section 5.2.
+    Zhang et al. (2015), Table 1; design notes (``docs/design.md``), section 5.2.
     """
 
     amplitude: float = 0.01
@@ -142,7 +142,7 @@ class PaperDisturbance(Disturbance):
 
         References
         ----------
-        Design specification, section 5.2 (decision).
+        Design notes (``docs/design.md``), section 5.2 (decision).
         """
         return cls(amplitude=5.0, frequency=2.0, components=tuple(components))
 

@@ -17,7 +17,7 @@ P, L  : linear momentum and angular momentum about the world origin.
 
 References
 ----------
-Design specification, sections 1.2 to 1.8; Featherstone (2008) for the spatial algorithms.
+Design notes (``docs/design.md``), sections 1.2 to 1.8; Featherstone (2008) for the spatial algorithms.
 """
 
 from __future__ import annotations

@@ -16,7 +16,7 @@ r_G, T  : system centre of mass and kinetic energy.
 
 References
 ----------
-Design specification, sections 1.5, 1.6 and 1.10.
+Design notes (``docs/design.md``), sections 1.5, 1.6 and 1.10.
 """
 
 from __future__ import annotations

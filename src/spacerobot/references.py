@@ -12,13 +12,13 @@ Glossary
 x_d, xdot_d, xddot_d, xdddot_d : desired end-effector position (m) and its first three time
     derivatives (m/s, m/s^2, m/s^3), each of shape (2,).
 c, R, R omega : centre (m), size (m) and speed (m/s) that scale the network inputs into
-    [-1, 1] (spec section 2.3: ``(x - c)/R``, ``(x_d - c)/R``, ``xdot_d/(R omega)``).
+    [-1, 1] (design notes section 2.3: ``(x - c)/R``, ``(x_d - c)/R``, ``xdot_d/(R omega)``).
 dim : 2 for the plane, 3 for space: the last axis of every returned array.
 s(tau) : the quintic rest-to-rest time law ``10 tau^3 - 15 tau^4 + 6 tau^5``, tau in [0, 1].
 
 References
 ----------
-Design specification, sections 2.3 and 5.3; Zhang et al. (2015), section 4 ("a circle in the
+Design notes (``docs/design.md``), sections 2.3 and 5.3; Zhang et al. (2015), section 4 ("a circle in the
 XY plane with radius 1 m").
 """
 
@@ -100,7 +100,7 @@ class Reference(abc.ABC):
         """``(c, R, R omega)``: centre (dim,) in m, size in m and speed in m/s, each size > 0.
 
         The network inputs are ``(x - c)/R``, ``(x_d - c)/R`` and ``xdot_d/(R omega)``
-        (spec section 2.3). Sizes and speeds are floored at ``SCALE_FLOOR``.
+        (design notes section 2.3). Sizes and speeds are floored at ``SCALE_FLOOR``.
         """
 
     @abc.abstractmethod
@@ -119,13 +119,13 @@ class Circle(Reference):
     Parameters
     ----------
     centre : tuple of float, length 2
-        c, the circle centre in m. Spec section 5.3: the nominal system CoM.
+        c, the circle centre in m. Design notes section 5.3: the nominal system CoM.
     radius : float, optional
         R > 0, in m. Paper: 1.
     omega : float, optional
-        omega, angular rate in rad/s (negative: clockwise). Spec section 5.3: 2 pi / 10.
+        omega, angular rate in rad/s (negative: clockwise). Design notes section 5.3: 2 pi / 10.
     phase : float, optional
-        phi0, the angle of ``x_d(0) - c`` in rad. Spec section 5.3: 1.4283662.
+        phi0, the angle of ``x_d(0) - c`` in rad. Design notes section 5.3: 1.4283662.
 
     Raises
     ------
@@ -156,7 +156,7 @@ class Circle(Reference):
             The nominal model; ``paper2015()`` if None.
         q0 : array_like, shape (3+n,), optional
             The initial configuration; default the paper's, :data:`spacerobot.PAPER_Q0`
-            (spec section 5.3: ``[0, 0, 0, pi/4, 2 pi/3]``).
+            (design notes section 5.3: ``[0, 0, 0, pi/4, 2 pi/3]``).
 
         Returns
         -------
@@ -166,7 +166,7 @@ class Circle(Reference):
 
         References
         ----------
-        Design specification, section 5.3.
+        Design notes (``docs/design.md``), section 5.3.
         """
         import spacerobot
 

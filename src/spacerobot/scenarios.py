@@ -3,7 +3,7 @@
 * :data:`ROBOT_PRESETS`: the shipped robots by name: ``paper2015`` (the paper's planar two-link
   arm, Table 1), ``satellite_7dof`` (a 7-joint arm on a satellite) and ``satellite_two_arms``
   (a boom with two arms), each with its comfortable home configuration and tool frame.
-* :func:`paper_scenario`: the cases C1 to C6 of the paper's numerical example (spec 5.4):
+* :func:`paper_scenario`: the cases C1 to C6 of the paper's numerical example (design notes section 5.4):
 
   | case | gains          | tau_d | figures (caption numbering) |
   |------|----------------|-------|-----------------------------|
@@ -19,7 +19,7 @@
 
 References
 ----------
-Zhang et al. (2015), section 4 and Table 1; design specification sections 5.1 to 5.4.
+Zhang et al. (2015), section 4 and Table 1; design notes (``docs/design.md``) sections 5.1 to 5.4.
 """
 
 from __future__ import annotations
@@ -169,7 +169,7 @@ def paper_scenario(
     initial_condition: str = "matched",
     t_final: float = 20.0,
 ) -> Scenario:
-    """The scenario of one case of the paper's numerical example (spec section 5.4).
+    """The scenario of one case of the paper's numerical example (design notes section 5.4).
 
     Parameters
     ----------
@@ -227,7 +227,7 @@ def circle_scenario(
     home is given, at the most dexterous posture a deterministic search finds
     (:func:`spacerobot.spatial.closed_form.start_configuration`). The circle has the given
     radius and normal, and its first point lies ``initial_error`` from the tool along the
-    in-plane axis u (a radial start error, as in spec 5.3): ``c = x(q_home) - (R -
+    in-plane axis u (a radial start error, as in design notes section 5.3): ``c = x(q_home) - (R -
     initial_error) u``, phi0 = 0. u is the projection on the plane of world x (or y) where a
     home (or ``initial_condition``) is given; after a searched start, of the direction from
     the arm's first joint to the tool (:func:`circle_axis`), so that the circle lies between

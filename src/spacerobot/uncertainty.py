@@ -8,7 +8,7 @@ bodies in index order).
 
 References
 ----------
-Design specification, section 2.7 (decision).
+Design notes (``docs/design.md``), section 2.7 (decision).
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@ use, so reading :mod:`spacerobot.analysis.metrics` compiles nothing.
 
 References
 ----------
-Zhang et al. (2015), eqs. (19), (20), (31), (32); design specification sections 1.11, 3, 4, 6.
+Zhang et al. (2015), eqs. (19), (20), (31), (32); design notes (``docs/design.md``) sections 1.11, 3, 4, 6.
 """
 
 from __future__ import annotations

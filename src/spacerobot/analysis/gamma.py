@@ -2,7 +2,7 @@
 
 ``gamma* = sqrt( int ||y||^2 dt / int ||Gamma||^2 dt )`` with ``y = [lambda1 z1; lambda2 z2]``
 and ``Gamma = [tau_d; eps1; eps2]``. The approximation errors eps_i cannot be known online; they
-are estimated in three ways (design specification section 3):
+are estimated in three ways (design notes (``docs/design.md``) section 3):
 
 ``ls`` (default)
     ``eps_i = f_i - W_i*^T Theta`` with ridge least-squares "optimal" weights W_i*.
@@ -19,7 +19,7 @@ z1, z2   : position error (m), shape ``(T, m)``, eq. (8); joint-rate error (rad/
            shape ``(T, n)``, eq. (12).
 tau_d    : joint disturbance torque (N m), shape ``(T, n)``.
 Theta    : CNN basis Theta(X) per sample, shape ``(T, L)``, eq. (6); shared by both networks.
-f1, f2   : "honest" uncertainty signals of spec section 2.6, shapes ``(T, m)`` and ``(T, n)``.
+f1, f2   : "honest" uncertainty signals of design notes section 2.6, shapes ``(T, m)`` and ``(T, n)``.
 f_i_hat  : the network outputs ``What_i^T Theta`` logged by the simulator.
 mu       : ridge weight; the penalty is ``mu N ||W||_F^2`` with N the number of samples.
 
@@ -28,7 +28,7 @@ The sum of ||y||^2 and ||Gamma||^2 mixes units (m, rad/s, N m); so does the pape
 References
 ----------
 Zhang et al. (2015), eqs. (5)-(7) (CNN and eps_i), (31) (L2 inequality), (32) (the index);
-design specification section 3.
+design notes (``docs/design.md``) section 3.
 """
 
 from __future__ import annotations
@@ -73,7 +73,7 @@ def ridge_weights(Theta: ArrayLike, f: ArrayLike, mu: float = 1e-3) -> Array:
     f : array_like, shape (T, m)
         Target values per sample.
     mu : float, optional
-        Ridge weight (>= 0), per sample. Default 1e-3 (spec section 3).
+        Ridge weight (>= 0), per sample. Default 1e-3 (design notes section 3).
 
     Returns
     -------
@@ -82,7 +82,7 @@ def ridge_weights(Theta: ArrayLike, f: ArrayLike, mu: float = 1e-3) -> Array:
 
     References
     ----------
-    Zhang et al. (2015), eq. (7) (``f_i = W_i*^T Theta_i + eps_i``); design specification
+    Zhang et al. (2015), eq. (7) (``f_i = W_i*^T Theta_i + eps_i``); design notes (``docs/design.md``)
     section 3, item 1.
     """
     A = _matrix("Theta", Theta)
@@ -119,7 +119,7 @@ class GammaReport:
     W1_ls, W2_ls : ndarray, shape (L, m) and (L, n)
         Ridge weights W_1*, W_2* (read-only), fitted over the whole run.
     W1_ls_fro2, W2_ls_fro2 : float
-        ``||W_i*||_F^2``: candidates for Theorem 4's W_Mi (spec section 4).
+        ``||W_i*||_F^2``: candidates for Theorem 4's W_Mi (design notes section 4).
     int_y2 : float
         ``int ||y||^2 dt`` over the window.
     int_gamma2_ls, int_gamma2_resid, int_gamma2_taud : float (resid: float or None)
@@ -136,7 +136,7 @@ class GammaReport:
 
     References
     ----------
-    Zhang et al. (2015), eq. (32); design specification section 3.
+    Zhang et al. (2015), eq. (32); design notes (``docs/design.md``) section 3.
     """
 
     ls: float | None
@@ -226,9 +226,9 @@ def gamma_star(
     Theta : array_like, shape (T, L)
         CNN basis per sample (shared by both networks).
     f1 : array_like, shape (T, m)
-        ``xdot - J0 qd_m`` (m/s), spec section 2.6.
+        ``xdot - J0 qd_m`` (m/s), design notes section 2.6.
     f2 : array_like, shape (T, n)
-        ``qdd_m - M0^-1 (tau_m + tau_d - c0)`` (rad/s^2), spec section 2.6.
+        ``qdd_m - M0^-1 (tau_m + tau_d - c0)`` (rad/s^2), design notes section 2.6.
     f1_hat, f2_hat : array_like, shapes (T, m) and (T, n), or None
         Logged network outputs ``What_i^T Theta``; None makes ``resid`` None.
     lambda1, lambda2 : float, optional
@@ -251,7 +251,7 @@ def gamma_star(
 
     References
     ----------
-    Zhang et al. (2015), eqs. (7), (31), (32); design specification sections 2.6 and 3.
+    Zhang et al. (2015), eqs. (7), (31), (32); design notes (``docs/design.md``) sections 2.6 and 3.
     """
     tt, w = _window(t, t_start)
     T = tt.size

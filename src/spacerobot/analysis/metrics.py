@@ -18,7 +18,7 @@ so they are accurate to well below the sampling interval for smooth signals.
 References
 ----------
 Zhang et al. (2015), section 4 (Figs. 2 and 5 to 8: convergence and steady error);
-design specification sections 5.4 and 6 (the prototype's table of t_settle, IAE and rms).
+design notes (``docs/design.md``) sections 5.4 and 6 (the prototype's table of t_settle, IAE and rms).
 """
 
 from __future__ import annotations
@@ -95,7 +95,7 @@ def first_crossing(t: ArrayLike, e: ArrayLike, level: float) -> float | None:
 
     References
     ----------
-    Design specification section 6, item 4 (time to 10 % of ``|z1(0)|``).
+    Design notes (``docs/design.md``) section 6, item 4 (time to 10 % of ``|z1(0)|``).
     """
     tt = _times(t)
     ee = _series("e", e, tt.size)[:, 0]
@@ -126,7 +126,7 @@ def settling_time(t: ArrayLike, e: ArrayLike, band: float) -> float | None:
 
     References
     ----------
-    Design specification section 6, item 3 (``t_settle(5 mm)``).
+    Design notes (``docs/design.md``) section 6, item 3 (``t_settle(5 mm)``).
     """
     tt = _times(t)
     ee = _series("e", e, tt.size)[:, 0]
@@ -308,7 +308,7 @@ def tracking_metrics(
 
     References
     ----------
-    Zhang et al. (2015), eq. (8) (z1) and section 4; design specification sections 1.10
+    Zhang et al. (2015), eq. (8) (z1) and section 4; design notes (``docs/design.md``) sections 1.10
     (invariants), 5.3 (``|z1(0)| = 0.119 m``) and 6 (the prototype's reference metrics).
     """
     tt = _times(t)

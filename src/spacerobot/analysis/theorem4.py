@@ -2,7 +2,7 @@
 
 Theorem 4 asks for bounds on the nominal model over the workspace of a run:
 ``Delta_J = sup ||J_G0||_2``, ``sigma_J = inf sigma_min(J_G0)`` (the corrected eq. (20) needs
-this lower bound; the paper prints the upper bound Delta_J, spec section 7 item 9) and
+this lower bound; the paper prints the upper bound Delta_J, design notes section 7 item 9) and
 ``Delta_Minv = sup ||M0^-1||_2`` (the paper's Delta_B0, item 10). J* depends on theta0 only
 through a rotation, so its norms and singular values are computed at theta0 = 0; H* depends on
 the joint angles only.
@@ -19,7 +19,7 @@ W_M1, W_M2      : bounds on ``tr(W_i*^T W_i*)``.
 
 References
 ----------
-Zhang et al. (2015), Theorem 4, eqs. (19), (20), (26)-(29); design specification sections
+Zhang et al. (2015), Theorem 4, eqs. (19), (20), (26)-(29); design notes (``docs/design.md``) sections
 1.11, 4 and 7 (items 9 and 10).
 """
 
@@ -55,7 +55,7 @@ _TOL = 1e-12
 
 @dataclasses.dataclass(frozen=True)
 class Bounds:
-    """Bounds on the nominal model over a region of joint space (spec section 1.11).
+    """Bounds on the nominal model over a region of joint space (design notes section 1.11).
 
     Attributes
     ----------
@@ -74,7 +74,7 @@ class Bounds:
 
     References
     ----------
-    Zhang et al. (2015), Assumption 2 and eq. (20); design specification section 1.11.
+    Zhang et al. (2015), Assumption 2 and eq. (20); design notes (``docs/design.md``) section 1.11.
     """
 
     delta_J: float
@@ -132,7 +132,7 @@ def bounds_along(robot: PlanarRobot, q: ArrayLike) -> Bounds:
 
     References
     ----------
-    Design specification section 1.11 ("along the default circle run").
+    Design notes (``docs/design.md``) section 1.11 ("along the default circle run").
     """
     Q = np.atleast_2d(np.asarray(q, dtype=np.float64))
     return _bounds_from(robot, Q, f"along a run of {Q.shape[0]} samples")[0]
@@ -225,7 +225,7 @@ def model_bounds(
 
     References
     ----------
-    Zhang et al. (2015), Assumption 2 and eq. (20); design specification section 1.11.
+    Zhang et al. (2015), Assumption 2 and eq. (20); design notes (``docs/design.md``) section 1.11.
     """
     if robot.n_joints != 2:
         raise ValueError(f"model_bounds needs a two-joint robot, got n = {robot.n_joints}")
@@ -265,7 +265,7 @@ class Theorem4Report:
 
     References
     ----------
-    Zhang et al. (2015), Theorem 4, eqs. (19), (20); design specification section 4.
+    Zhang et al. (2015), Theorem 4, eqs. (19), (20); design notes (``docs/design.md``) section 4.
     """
 
     k1: float
@@ -346,7 +346,7 @@ def _fmt(x: float | bool | None) -> str:
 
 
 def format_gain_table(reports: Sequence[Theorem4Report]) -> str:
-    """A plain-text table of gamma_min for several gain pairs (spec section 4's table).
+    """A plain-text table of gamma_min for several gain pairs (design notes section 4's table).
 
     Parameters
     ----------
@@ -359,7 +359,7 @@ def format_gain_table(reports: Sequence[Theorem4Report]) -> str:
 
     References
     ----------
-    Design specification section 4 (prototype example table).
+    Design notes (``docs/design.md``) section 4 (prototype example table).
     """
 
     def cell(g: float | None) -> str:
@@ -507,7 +507,7 @@ def check_gains(
 
     References
     ----------
-    Zhang et al. (2015), Theorem 4, eqs. (19), (20), (29); design specification sections 4
+    Zhang et al. (2015), Theorem 4, eqs. (19), (20), (29); design notes (``docs/design.md``) sections 4
     and 7 (items 9 and 10).
     """
     t = _terms(eta1, eta2, rho1, lambda1, lambda2, W_M1, W_M2, bounds)

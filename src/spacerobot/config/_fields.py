@@ -44,7 +44,9 @@ def _has_bool(value: Any, depth: int = 0) -> bool:
 
 
 class Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False, strict=False)
+    model_config = ConfigDict(
+        extra="forbid", frozen=True, allow_inf_nan=False, strict=False, defer_build=True
+    )
 
     @pydantic.model_validator(mode="before")
     @classmethod

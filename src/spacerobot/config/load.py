@@ -439,7 +439,7 @@ def workspace_annulus(robot: PlanarRobot) -> tuple[float, float]:
     """Radii of the annulus about the (fixed) system CoM that the end-effector can reach.
 
     With zero momentum ``r_e - r_G = sum_k V_k e(phi_k)`` with the virtual-manipulator lengths
-    ``V_k = |seg_k| (1 - sum_{i>k} m_i / M) - m_k a_k / M`` (spec 1.7 for n = 2).
+    ``V_k = |seg_k| (1 - sum_{i>k} m_i / M) - m_k a_k / M`` (design notes section 1.7 for n = 2).
     """
     m = (robot.base_mass, *robot.link_masses)
     M = sum(m)

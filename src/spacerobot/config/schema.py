@@ -202,12 +202,13 @@ class TrueRobotSpec(_Model):
 
     uncertainty: Literal["paper", "pert30", "random", "ideal", "com_offset", "none"] = Field(
         "paper",
-        description="Spec 2.7: 'paper' (base x0.9, body 1 x1.1, further bodies x1.3), 'pert30', "
+        description="Design notes section 2.7: 'paper' (base x0.9, body 1 x1.1, further bodies x1.3), 'pert30', "
         "'random' (x U(1-delta,1+delta)), 'ideal' (the nominal model), 'com_offset' (planar: "
         "a_i perturbed, L_i kept), 'none' (the plant given here).",
     )
     delta: Annotated[float, Field(ge=0, lt=1)] = Field(
-        0.3, description="delta, relative half-width of 'random' and 'com_offset' (spec: 0.3)."
+        0.3,
+        description="delta, relative half-width of 'random' and 'com_offset' (design notes: 0.3).",
     )
     seed: Annotated[int, Field(ge=0, le=2**63 - 1)] = Field(
         0, description="Seed of the random presets."
@@ -246,7 +247,7 @@ class TrueRobotSpec(_Model):
 
 
 class InputMapSpec(_Model):
-    """The Chebyshev networks' input X (spec 2.3)."""
+    """The Chebyshev networks' input X (design notes section 2.3)."""
 
     kind: Literal["velocity_free", "velocity"] = Field(
         _default(InputMap, "kind"),
@@ -254,7 +255,7 @@ class InputMapSpec(_Model):
         "spatial) or 'velocity' (planar; needs derivative = 'filter').",
     )
     z1_scale: PositiveFloat = Field(
-        _default(InputMap, "z1_scale"), description="Scale of tanh(z1 / s), m (spec: 0.1)."
+        _default(InputMap, "z1_scale"), description="Scale of tanh(z1 / s), m (design notes: 0.1)."
     )
     qd_scale: PositiveFloat = Field(
         _default(InputMap, "qd_scale"), description="Joint-rate scale of the 'velocity' map, rad/s."
@@ -310,10 +311,10 @@ class CNNSpec(_Model):
     )
     derivative: Literal["analytic", "filter"] = Field(
         _cnn("derivative"),
-        description="dq_bar/dt: 'analytic' (option A) or 'filter' (option B), spec 2.5.",
+        description="dq_bar/dt: 'analytic' (option A) or 'filter' (option B), design notes section 2.5.",
     )
     filter_time: PositiveFloat = Field(
-        _cnn("filter_time"), description="tau_f of option B, s (spec: 0.01)."
+        _cnn("filter_time"), description="tau_f of option B, s (design notes: 0.01)."
     )
     k_null: NonNegative | None = Field(
         None, description="Spatial: joint-centering gain of the null-space term, 1/s (default 1)."
@@ -398,7 +399,7 @@ class PythonControllerSpec(_Model):
 
 
 class CircleSpec(_Model):
-    """A circle. Planar default: the paper's (spec 5.3), centred on the system CoM, R = 1 m,
+    """A circle. Planar default: the paper's (design notes section 5.3), centred on the system CoM, R = 1 m,
     10 s a lap. Spatial default: R = 0.15 m in a tilted plane, 5 s a lap, started 0.05 m
     from the tool."""
 
@@ -472,7 +473,7 @@ class PaperDisturbanceSpec(_Model):
     """The paper's tau_d = a [2 sin(nc t), cos(2 nc t), -4 sin(nc t)] (Table 1)."""
 
     type: Literal["paper", "visible"] = Field(
-        description="'paper' (a = 0.01, nc = 0.02) or 'visible' (a = 5, nc = 2, spec 5.2)."
+        description="'paper' (a = 0.01, nc = 0.02) or 'visible' (a = 5, nc = 2, design notes section 5.2)."
     )
     amplitude: PositiveFloat | None = Field(None, description="a, N m.")
     frequency: PositiveFloat | None = Field(None, description="n_c, rad/s.")
@@ -543,7 +544,7 @@ class FaultSpec(_Model):
 
 
 class InitialConditionSpec(_Model):
-    """Initial configuration and joint rates (spec 5.3)."""
+    """Initial configuration and joint rates (design notes section 5.3)."""
 
     kind: Literal["matched", "rest", "explicit"] = Field(
         "matched", description="'matched' (z2(0) = 0), 'rest' (qdot = 0) or 'explicit' (qd_m0)."
@@ -568,7 +569,7 @@ class LimitsSpec(_Model):
     )
     singularity_threshold: PositiveFloat = Field(
         1e-3,
-        description="Stop when the manipulability falls below it: |det J_G0| planar (spec 7, "
+        description="Stop when the manipulability falls below it: |det J_G0| planar (design notes section 7, "
         "item 24), sigma_min(J0) spatial.",
     )
     divergence_limit: PositiveFloat | None = Field(
@@ -728,11 +729,11 @@ class ScenarioFile(_Model):
     )
     name: str = Field("scenario", max_length=200, description="A label for reports.")
     t_final: PositiveFloat | None = Field(
-        None, description="Duration, s (default: planar 20, the spec's; spatial 10)."
+        None, description="Duration, s (default: planar 20, the design notes'; spatial 10)."
     )
     dt: PositiveFloat = Field(
         1e-3,
-        description="The integrator's step (RK4), s (spec: 1e-3); not a controller rate: the "
+        description="The integrator's step (RK4), s (design notes: 1e-3); not a controller rate: the "
         "controller runs continuously (at every integrator stage); a sampled controller is set "
         "by [sampling].",
     )
@@ -742,7 +743,7 @@ class ScenarioFile(_Model):
         "evaluated at every stage.",
     )
     log_every: Annotated[int, Field(ge=1)] = Field(
-        10, description="Log every this many steps (spec: 10)."
+        10, description="Log every this many steps (design notes: 10)."
     )
     robot: RobotSpec = Field(
         default_factory=RobotSpec, description="Nominal robot (the controller's model)."

@@ -1,7 +1,7 @@
 """Chebyshev neural network basis, eqs. (5) to (7) of Zhang et al. (2015).
 
 ``Theta(X) = [1, T1(x1), .., TN(x1), T1(x2), .., TN(xp)]``: the constant once, then by input,
-then by degree (spec section 2.2), so ``L = 1 + N p``. First-kind polynomials with T1 = x.
+then by degree (design notes section 2.2), so ``L = 1 + N p``. First-kind polynomials with T1 = x.
 
 Glossary
 --------
@@ -82,7 +82,7 @@ class ChebyshevNetwork:
 
     References
     ----------
-    Zhang et al. (2015), eqs. (5) to (7); spec section 2.2.
+    Zhang et al. (2015), eqs. (5) to (7); design notes section 2.2.
     """
 
     n_inputs: int

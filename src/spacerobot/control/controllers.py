@@ -38,7 +38,7 @@ __all__ = [
     "TaskSpacePD",
 ]
 
-#: k1 of the "matched" initial joint rates for controllers without a k1 (spec section 5.3).
+#: k1 of the "matched" initial joint rates for controllers without a k1 (design notes section 5.3).
 BASELINE_MATCHED_K1 = 10.0
 DERIVATIVES = ("analytic", "filter")
 
@@ -69,7 +69,7 @@ class Controller:
     name: ClassVar[str] = "controller"
 
     def matched_k1(self) -> float:
-        """The k1 of the "matched" initial joint rates (spec section 5.3)."""
+        """The k1 of the "matched" initial joint rates (design notes section 5.3)."""
         return BASELINE_MATCHED_K1
 
     def to_dict(self) -> dict[str, Any]:
@@ -96,14 +96,14 @@ class CNNL2Controller(Controller):
     order : int
         Chebyshev order N (Table 1: 3, giving L = 55 with the paper robot's default input map).
     input_map : InputMap
-        How X is formed (spec section 2.3).
+        How X is formed (design notes section 2.3).
     networks : bool
         False holds W1_hat = W2_hat = 0: the plain backstepping law (see :class:`Backstepping`).
     derivative : {"analytic", "filter"}
         Option A (exact, default) or B (first-order command filter, time constant
-        ``filter_time``) for dq_bar/dt (spec section 2.5).
+        ``filter_time``) for dq_bar/dt (design notes section 2.5).
     filter_time : float
-        tau_f of option B, s (spec: 0.01).
+        tau_f of option B, s (design notes: 0.01).
     k_null : float, optional
         *Spatial*: joint-centering gain of the null-space term ``q_null = -k_null (q_m -
         q_home)``, 1/s (default 1; 0 turns it off).
@@ -112,7 +112,7 @@ class CNNL2Controller(Controller):
 
     References
     ----------
-    Zhang et al. (2015), eqs. (8) to (18); spec section 2.4.
+    Zhang et al. (2015), eqs. (8) to (18); design notes section 2.4.
     """
 
     name: ClassVar[str] = "cnn_l2"

@@ -1,6 +1,6 @@
 """Input maps of the Chebyshev networks: measured and desired signals scaled into [-1, 1].
 
-The paper never defines the network input X (spec section 7, item 16). The default is the
+The paper never defines the network input X (design notes section 7, item 16). The default is the
 spec's velocity-free map (section 2.3), whose time derivative is exact from measured positions
 and rates, so the analytic derivative of the virtual command needs no accelerations.
 
@@ -34,7 +34,7 @@ def basis_length(order: int, n_inputs: int) -> int:
 
 @dataclasses.dataclass(frozen=True)
 class InputMap:
-    """How the network input X is built (spec section 2.3, decision).
+    """How the network input X is built (design notes section 2.3, decision).
 
     Parameters
     ----------
@@ -47,11 +47,11 @@ class InputMap:
         xddot_d/(R omega^2); it needs the command-filter derivative (its rate would need
         accelerations).
     z1_scale : float
-        Scale of the position error channel, m (spec: 0.1).
+        Scale of the position error channel, m (design notes: 0.1).
     qd_scale : float
-        Joint-rate scale of the "velocity" map, rad/s (spec: 1).
+        Joint-rate scale of the "velocity" map, rad/s (design notes: 1).
     z1d_scale : float
-        Velocity-error scale of the "velocity" map, m/s (spec: 0.5).
+        Velocity-error scale of the "velocity" map, m/s (design notes: 0.5).
     centre : tuple of float, optional
         c, m: 2 values for a planar robot, 3 for a spatial one; default the reference's.
     radius, speed : float, optional

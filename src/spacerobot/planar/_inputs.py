@@ -1,5 +1,5 @@
 """Compiled network inputs of the planar engine: the channels X of an :class:`InputMap` and
-their exact time derivative Xd (spec section 2.3).
+their exact time derivative Xd (design notes section 2.3).
 
 The layout of the packed map ``ip`` is :mod:`spacerobot.planar.layout`'s ``IP_*``; the closed
 loop calls :func:`channels_from_kin` with the kinematic table of the plant, which already holds

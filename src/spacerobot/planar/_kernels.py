@@ -32,7 +32,7 @@ H     : (3+n, 3+n) generalized inertia;  c: (3+n,) Coriolis and centrifugal term
 
 The mass matrix is the composite sum ``H = sum_i m_i Jv_i^T Jv_i + I_i Jw_i^T Jw_i`` and the
 bias vector is ``c = sum_i Jv_i^T m_i (dJv_i/dt qd)``: in the plane the angular Jacobians are
-constant and no gyroscopic term exists, so these are the exact Lagrangian terms (spec 1.3-1.4).
+constant and no gyroscopic term exists, so these are the exact Lagrangian terms (design notes section 1.3-1.4).
 """
 
 from __future__ import annotations
@@ -143,7 +143,7 @@ def workspace(n):  # type: ignore[no-untyped-def]
 
 @_jit(**_INLINE)
 def angles_into(p, q, K):  # type: ignore[no-untyped-def]
-    """Absolute angles phi_0..phi_n with their cosines and sines into K (spec 1.2)."""
+    """Absolute angles phi_0..phi_n with their cosines and sines into K (design notes section 1.2)."""
     n = n_of(p)
     phi, ca, sa = K[PHI], K[COS], K[SIN]
     phi[0] = q[2]
@@ -159,7 +159,7 @@ def angles_into(p, q, K):  # type: ignore[no-untyped-def]
 
 @_jit(**_INLINE)
 def points_into(p, q, K):  # type: ignore[no-untyped-def]
-    """Pivots and CoMs from the base position and the angles already in K (spec 1.2)."""
+    """Pivots and CoMs from the base position and the angles already in K (design notes section 1.2)."""
     n = n_of(p)
     px, py, cx, cy, ca, sa = K[PX], K[PY], K[CX], K[CY], K[COS], K[SIN]
     b0 = p[0]
@@ -180,7 +180,7 @@ def points_into(p, q, K):  # type: ignore[no-untyped-def]
 
 @_jit(**_INLINE)
 def kinematics(p, q, K):  # type: ignore[no-untyped-def]
-    """Fill angles, pivots and CoMs of the configuration q into K (spec 1.2)."""
+    """Fill angles, pivots and CoMs of the configuration q into K (design notes section 1.2)."""
     angles_into(p, q, K)
     points_into(p, q, K)
 
@@ -309,7 +309,7 @@ def cholesky_solve(L, b, d):  # type: ignore[no-untyped-def]
 
 @_jit(**_INLINE)
 def forward_dynamics_from_kin(p, qd, tau, out, K, M):  # type: ignore[no-untyped-def]
-    """qdd from H qdd + c = [0, 0, 0, tau] (spec 1.5), the kinematics of q already in K."""
+    """qdd from H qdd + c = [0, 0, 0, tau] (design notes section 1.5), the kinematics of q already in K."""
     n = n_of(p)
     d = 3 + n
     H, Lc = M[MH], M[MLC]
@@ -326,7 +326,7 @@ def forward_dynamics_from_kin(p, qd, tau, out, K, M):  # type: ignore[no-untyped
 
 @_jit(**_INNER)
 def forward_dynamics_into(p, q, qd, tau, out, ws):  # type: ignore[no-untyped-def]
-    """qdd of the free-floating robot: H qdd + c = [0, 0, 0, tau] (spec 1.5)."""
+    """qdd of the free-floating robot: H qdd + c = [0, 0, 0, tau] (design notes section 1.5)."""
     K, M = ws
     kinematics(p, q, K)
     forward_dynamics_from_kin(p, qd, tau, out, K, M)
@@ -367,7 +367,7 @@ def hold_mask(H, free):  # type: ignore[no-untyped-def]
 
 @_jit(**_INNER)
 def reduced_from_kin(p, qd_m, K, M, Jstar, Hstar, cstar, qd_b, free):  # type: ignore[no-untyped-def]
-    """J* (2, n), H* (n, n), c* (n,) and the zero-momentum base rates (3,) (spec 1.7-1.8),
+    """J* (2, n), H* (n, n), c* (n,) and the zero-momentum base rates (3,) (design notes section 1.7-1.8),
     from the kinematics of q already in K. Leaves H, X = H_b^-1 H_bm and the factor of H_b
     in M (for :func:`generalized_jacobian_rate`).
 

@@ -64,7 +64,7 @@ As :mod:`spacerobot.planar._loop`; b is the lane index, B the number of lanes.
 
 References
 ----------
-Zhang et al. (2015), eqs. (8) to (18); design specification sections 2.4, 2.5 and 2.8.
+Zhang et al. (2015), eqs. (8) to (18); design notes (``docs/design.md``) sections 2.4, 2.5 and 2.8.
 """
 
 from __future__ import annotations
@@ -547,7 +547,7 @@ def _inverse_gram(J, a, inv):  # type: ignore[no-untyped-def]
 
 @_jit(**_LANE)
 def _nominal_model(p, x, kn, mn, J0, M0, c0, qd_b, col, acc, a, inv):  # type: ignore[no-untyped-def]
-    """J0, M0, c0 and the zero-momentum base rates of the nominal model at x (spec 1.9), as
+    """J0, M0, c0 and the zero-momentum base rates of the nominal model at x (design notes section 1.9), as
     ``_nominal_model``'s ``reduced_from_kin``, then A^-1 and |det J_G0| as ``_inverse_gram``.
 
     ``kn`` = (phi, ca, sa, px, py, cx, cy, om, qdf, vec) rows of the nominal table (angles to
@@ -1056,7 +1056,7 @@ def _cnn_law_filter(cp, ip, L, pn, x, ref, dx, ws):  # type: ignore[no-untyped-d
 
 @_jit(**_LANE)
 def _baseline_stage(cp, pn, x, ref, kn, vel, mn, R3, V4, e, inv, sc):  # type: ignore[no-untyped-def]
-    """Task-space PD through J0^T, or nominal computed torque (spec 2.6), as
+    """Task-space PD through J0^T, or nominal computed torque (design notes section 2.6), as
     ``_baseline_law``: tau into V4 = (c0, xe, xdot, tau, acc) rows (acc scratch); R3 = (J0,
     M0, Jd); e = (z10, z11, e0, e1, a0, a1, w0, w1) scratch rows; sc = (w, col)."""
     J0, M0, Jd = R3

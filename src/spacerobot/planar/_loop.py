@@ -26,11 +26,11 @@ Glossary
 pt, pn     : packed true and nominal robot parameters.
 cp, ip, so : packed controller gains, network input map, simulation options.
 x          : augmented state ``[q, qd, vec(W1_hat) (L*2), vec(W2_hat) (L*n), alpha (n, filter)]``.
-J0, M0, c0 : nominal J_G0, M0 = H*, c0 = c* (spec 1.9).
+J0, M0, c0 : nominal J_G0, M0 = H*, c0 = c* (design notes section 1.9).
 
 References
 ----------
-Zhang et al. (2015), eqs. (8) to (18); design specification sections 2.4, 2.5 and 2.8.
+Zhang et al. (2015), eqs. (8) to (18); design notes (``docs/design.md``) sections 2.4, 2.5 and 2.8.
 """
 
 from __future__ import annotations
@@ -119,7 +119,6 @@ from spacerobot.simulation._shared import (
     SO_DT,
     SO_LIMIT_ABORT,
     SO_SING,
-    SO_SIZE,
     SO_TAU_LIMIT,
     ST_DIV,
     ST_LIMIT,
@@ -183,7 +182,7 @@ def _measure(p, q, qd, K, V):  # type: ignore[no-untyped-def]
 
 @_jit(inline="always", **_INNER)
 def _nominal_model(pt, pn, q, qd_m, Kt, Kn, Mn, R, V, free):  # type: ignore[no-untyped-def]
-    """J0, M0 into R and c0 into V: the nominal reduced model at q (spec 1.9); ``free``: the
+    """J0, M0 into R and c0 into V: the nominal reduced model at q (design notes section 1.9); ``free``: the
     held base's mask (``cp[CP_SIZE:]``, empty free-floating; see ``reduced_from_kin``).
 
     The absolute angles depend on q and the mount angle only: when the nominal and true mount
@@ -454,7 +453,7 @@ def law_at(pt, pn, cp, ip, ref, x, dx, ws, L):  # type: ignore[no-untyped-def]
 
 
 @_jit(inline="always", **_OPTS)
-def rhs(pt, pn, cp, ip, so, ref, taud, eff, bias, t, x, dx, ws, L, lo, log, want_log):  # type: ignore[no-untyped-def]
+def rhs(pt, pn, cp, ip, so, ba, ref, taud, eff, bias, t, x, dx, ws, L, lo, log, want_log):  # type: ignore[no-untyped-def]
     """Augmented-state derivative; returns |det J_G0| (sqrt det J0 J0^T for n > 2).
 
     ``ws`` is :func:`cl_workspace`'s; ``log`` the row written when ``want_log``.
@@ -468,10 +467,10 @@ def rhs(pt, pn, cp, ip, so, ref, taud, eff, bias, t, x, dx, ws, L, lo, log, want
     _actuate(so, eff, bias, taud, V)
     qdd = V[V_QDD]
     forward_dynamics_from_kin(pt, qd, V[V_TAUA], qdd, Kt, Mt)  # Kt holds the kinematics of q
-    if so.shape[0] > SO_SIZE:
-        w, cmd = based_rates(so, x, dx, V[V_TAU][:n], qdd, Mt)
+    if ba is not None:  # (None: the free-floating base; numba prunes the branch)
+        w, cmd = based_rates(ba, x, dx, V[V_TAU][:n], qdd, Mt)
         if want_log:
-            log_base(log, lo, x, w, cmd, base_states(so))
+            log_base(log, lo, x, w, cmd, base_states(ba))
     for i in range(d):
         dx[i] = qd[i]
         dx[d + i] = qdd[i]
@@ -481,25 +480,23 @@ def rhs(pt, pn, cp, ip, so, ref, taud, eff, bias, t, x, dx, ws, L, lo, log, want
 
 
 @_jit(**_INNER)
-def base_states(so):  # type: ignore[no-untyped-def]
-    """How many base states end the augmented state: 0 free-floating (``so`` without a base
-    block), else the wheel speed (a wheel) and the two totals (:mod:`spacerobot.control.base`)."""
-    if so.shape[0] == SO_SIZE:
+def base_states(ba):  # type: ignore[no-untyped-def]
+    """How many base states end the augmented state: 0 free-floating (``ba`` None), else the
+    wheel speed (a wheel) and the two totals (:mod:`spacerobot.control.base`)."""
+    if ba is None:
         return 0
-    ba = so[SO_SIZE:]
     return (int(ba[BA_K]) if ba[BA_TYPE] == TYPE_WHEELS else 0) + 2
 
 
 @_jit(**_INNER)
-def based_rates(so, x, dx, tau, qdd, Mt):  # type: ignore[no-untyped-def]
+def based_rates(ba, x, dx, tau, qdd, Mt):  # type: ignore[no-untyped-def]
     """The base actuators on top of the free-floating accelerations qdd (its first 3 + n
     entries; Mt: the plant's stack, with the factor of H): the base controller's command for
     the arm's command tau (n,),
     limited; the base states' rates into the end of dx. Returns (base-frame wrench (3,),
     command)."""
-    ba = so[SO_SIZE:]
     N = x.shape[0]
-    nbs = base_states(so)
+    nbs = base_states(ba)
     d = 3 + tau.shape[0]
     q, qd, xb = x[:d], x[d : 2 * d], x[N - nbs :]
     cmd = _base.commands(ba, q, qd, tau, xb)
@@ -606,7 +603,7 @@ def rhs_at(pt, pn, cp, ip, so, ref, taud, eff, bias, t, x, L, p_inputs):  # type
     ws = cl_workspace(n_of(pt), L, p_inputs)
     dx = np.zeros(x.shape[0])
     no_log = np.full(len(LOG_GROUPS), -1, dtype=np.int64)
-    manip = rhs(pt, pn, cp, ip, so, ref, taud, eff, bias, t, x, dx, ws, L, no_log, dx, False)
+    manip = rhs(pt, pn, cp, ip, so, None, ref, taud, eff, bias, t, x, dx, ws, L, no_log, dx, False)
     return dx, manip
 
 
@@ -638,7 +635,7 @@ def _advance(x, dt, KS):  # type: ignore[no-untyped-def]
 
 
 @_jit(**_OPTS)
-def run(pt, pn, cp, ip, so, REF, TAUD, EFF, BIAS, x0, n_steps, log_every, L, p_inputs, lo, LOG):  # type: ignore[no-untyped-def]
+def run(pt, pn, cp, ip, so, ba, REF, TAUD, EFF, BIAS, x0, n_steps, log_every, L, p_inputs, lo, LOG):  # type: ignore[no-untyped-def]
     """Integrate the closed loop with RK4; returns (status, rows logged, steps done, x).
 
     The loop works on :func:`~spacerobot.planar._kernels.borrowed` views (no reference
@@ -672,7 +669,7 @@ def run(pt, pn, cp, ip, so, REF, TAUD, EFF, BIAS, x0, n_steps, log_every, L, p_i
                 for i in range(N):
                     xs[i] = xb[i] + a * KS[stage - 1, i]
             m = rhs(
-                pt, pn, cp, ip, so, REF[j], TAUD[j], EFF[j], BIAS[j], k * dt + a,
+                pt, pn, cp, ip, so, ba, REF[j], TAUD[j], EFF[j], BIAS[j], k * dt + a,
                 xb if stage == 0 else xs, KS[stage], ws, L, lo, LOG[n_log] if want else dummy,
                 want,
             )  # fmt: skip

@@ -77,7 +77,6 @@ from spacerobot.simulation._shared import (
     SO_DT,
     SO_LIMIT_ABORT,
     SO_SING,
-    SO_SIZE,
     SO_TAU_LIMIT,
     ST_CONTROLLER,
     ST_DIV,
@@ -183,7 +182,7 @@ def _saturate(so, V):  # type: ignore[no-untyped-def]
 
 
 @_jit(inline="always", **_INNER)
-def plant_at(pt, so, eff, bias, taud, x, dx, ws, u):  # type: ignore[no-untyped-def]
+def plant_at(pt, so, ba, eff, bias, taud, x, dx, ws, u):  # type: ignore[no-untyped-def]
     """The plant's rates at x under the held torque u: the true kinematics and tool motion
     (into V, for the log and the divergence check), the actuators (faults, disturbance), the
     forward dynamics; dx = [qd, qdd, 0 (the controller states hold)]."""
@@ -201,8 +200,8 @@ def plant_at(pt, so, eff, bias, taud, x, dx, ws, u):  # type: ignore[no-untyped-
     forward_dynamics_from_kin(pt, qd, V[V_TAUA], qdd, Kt, Mt)
     for i in range(2 * d, x.shape[0]):
         dx[i] = 0.0
-    if so.shape[0] > SO_SIZE:  # the base controller runs continuously, on the held command
-        based_rates(so, x, dx, u, qdd, Mt)
+    if ba is not None:  # the base controller runs continuously, on the held command
+        based_rates(ba, x, dx, u, qdd, Mt)
     for i in range(d):
         dx[i] = qd[i]
         dx[d + i] = qdd[i]
@@ -263,27 +262,27 @@ def _sample_status(manip, so, V):  # type: ignore[no-untyped-def]
 
 
 @_jit(**_INNER)
-def _first_stage(pt, so, REF, TAUD, EFF, BIAS, x, k, u, cmd, xm, rec, lo, smp, LOG, n_log, log_every, ws, KS, Vl, L, cnn):  # type: ignore[no-untyped-def]  # fmt: skip
+def _first_stage(pt, so, ba, REF, TAUD, EFF, BIAS, x, k, u, cmd, xm, rec, lo, smp, LOG, n_log, log_every, ws, KS, Vl, L, cnn):  # type: ignore[no-untyped-def]  # fmt: skip
     """The plant's first RK4 stage of step k (into KS[0]) and, every ``log_every`` steps,
     the log row; returns the rows logged."""
     n = n_of(pt)
     j = 2 * k
-    plant_at(pt, so, EFF[j], BIAS[j], TAUD[j], x, KS[0], ws, u)
+    plant_at(pt, so, ba, EFF[j], BIAS[j], TAUD[j], x, KS[0], ws, u)
     if k % log_every == 0:
         log_sampled(
             n, L, k * so[SO_DT], x, xm, REF[j], TAUD[j], ws[5], rec, cmd, u, lo, smp,
             LOG[n_log], cnn, Vl,
         )  # fmt: skip
-        if so.shape[0] > SO_SIZE:  # the base groups, evaluated again at x for the row
-            w, bc = based_rates(so, x, np.zeros(x.shape[0]), u, ws[5][V_QDD][: 3 + n].copy(),
+        if ba is not None:  # the base groups, evaluated again at x for the row
+            w, bc = based_rates(ba, x, np.zeros(x.shape[0]), u, ws[5][V_QDD][: 3 + n].copy(),
                                 ws[1])  # fmt: skip
-            log_base(LOG[n_log], lo, x, w, bc, base_states(so))
+            log_base(LOG[n_log], lo, x, w, bc, base_states(ba))
         return n_log + 1
     return n_log
 
 
 @_jit(**_INNER)
-def _other_stages(pt, so, REF, TAUD, EFF, BIAS, x, k, u, ws, KS, xs, user):  # type: ignore[no-untyped-def]
+def _other_stages(pt, so, ba, REF, TAUD, EFF, BIAS, x, k, u, ws, KS, xs, user):  # type: ignore[no-untyped-def]
     """RK4 stages 2 to 4 of step k under u, the step, and its checks: ST_NAN, ST_DIV or -1.
 
     ``user``: None, or ``(ufn, pn, cp, params, state, wl, us, continuous)``; with
@@ -306,7 +305,7 @@ def _other_stages(pt, so, REF, TAUD, EFF, BIAS, x, k, u, ws, KS, xs, user):  # t
                 for i in range(us.shape[0]):
                     us[i] = wl[5][V_TAU, i]
                 torque = us
-        plant_at(pt, so, EFF[j], BIAS[j], TAUD[j], xs, KS[stage], ws, torque)
+        plant_at(pt, so, ba, EFF[j], BIAS[j], TAUD[j], xs, KS[stage], ws, torque)
     big = _advance(x, dt, KS)
     if big != big:
         return ST_NAN
@@ -356,7 +355,7 @@ def _update(pt, pn, cp, ip, so, ref, t, xm, wl, KC, rec, L, ufn, params, state, 
 
 
 @_jit(**_OPTS)
-def run(pt, pn, cp, ip, so, REF, TAUD, EFF, BIAS, x0, n_steps, log_every, L, p_inputs, lo, LOG, smp, NZ, RES, ufn, params, state0, mode):  # type: ignore[no-untyped-def]  # fmt: skip
+def run(pt, pn, cp, ip, so, ba, REF, TAUD, EFF, BIAS, x0, n_steps, log_every, L, p_inputs, lo, LOG, smp, NZ, RES, ufn, params, state0, mode):  # type: ignore[no-untyped-def]  # fmt: skip
     """Integrate a sampled run; returns (status, rows logged, steps done, x), as
     :func:`spacerobot.planar._loop.run` does.
 
@@ -404,7 +403,7 @@ def run(pt, pn, cp, ip, so, REF, TAUD, EFF, BIAS, x0, n_steps, log_every, L, p_i
             for i in range(n):
                 u[i] = CMD[((k - D) // P) % nb, i]
         n_log = _first_stage(
-            pt, so, REF, TAUD, EFF, BIAS, xb, k, u, cmd, xm, rec, lo, smp, LOG, n_log,
+            pt, so, ba, REF, TAUD, EFF, BIAS, xb, k, u, cmd, xm, rec, lo, smp, LOG, n_log,
             log_every, wp, KS, Vl, L, cnn,
         )  # fmt: skip
         if stop < 0 and k == n_steps:
@@ -412,11 +411,11 @@ def run(pt, pn, cp, ip, so, REF, TAUD, EFF, BIAS, x0, n_steps, log_every, L, p_i
         if stop >= 0:
             status = stop
             break
-        if k % P == 0 and N - base_states(so) > 2 * d and mode == MODE_BUILTIN:
+        if k % P == 0 and N - base_states(ba) > 2 * d and mode == MODE_BUILTIN:
             _controller_step(pt, pn, cp, ip, REF[2 * k], xm, wl, KC, xs, L, T)
             for i in range(2 * d, N):
                 xb[i] = xm[i]
-        stop = _other_stages(pt, so, REF, TAUD, EFF, BIAS, xb, k, u, wp, KS, xs, user)
+        stop = _other_stages(pt, so, ba, REF, TAUD, EFF, BIAS, xb, k, u, wp, KS, xs, user)
         if stop >= 0:
             status = stop
             k += 1
@@ -454,7 +453,7 @@ def observe(pt, pn, cp, x, nz, res, xm, ws, rec):  # type: ignore[no-untyped-def
 
 
 @_jit(**_OPTS)
-def builtin_update(pt, pn, cp, ip, so, ref, xm, wl, KC, xs, rec, L, T):  # type: ignore[no-untyped-def]
+def builtin_update(pt, pn, cp, ip, so, ba, ref, xm, wl, KC, xs, rec, L, T):  # type: ignore[no-untyped-def]
     """A built-in controller's update at the measured state xm, for a loop driven from
     Python: as :func:`run`'s (the command, saturated, recorded for the log), then its states
     over the period into xm's controller part. Returns ``(command (n,), status)``, status -1
@@ -467,13 +466,13 @@ def builtin_update(pt, pn, cp, ip, so, ref, xm, wl, KC, xs, rec, L, T):  # type:
     _record(wl, rec, manip, f10, f11, s0, s1)
     stop = _sample_status(manip, so, V)
     cmd = V[V_TAU][:n].copy()
-    if xm.shape[0] - base_states(so) > 2 * d:
+    if xm.shape[0] - base_states(ba) > 2 * d:
         _controller_step(pt, pn, cp, ip, ref, xm, wl, KC, xs, L, T)
     return cmd, stop
 
 
 @_jit(**_OPTS)
-def advance(pt, so, REF, TAUD, EFF, BIAS, x, k0, k1, n_steps, u, cmd, xm, rec, lo, smp, LOG, n_log, log_every, wp, KS, xs, Vl, L, commit, cnn):  # type: ignore[no-untyped-def]  # fmt: skip
+def advance(pt, so, ba, REF, TAUD, EFF, BIAS, x, k0, k1, n_steps, u, cmd, xm, rec, lo, smp, LOG, n_log, log_every, wp, KS, xs, Vl, L, commit, cnn):  # type: ignore[no-untyped-def]  # fmt: skip
     """Integrate steps k0 .. k1 - 1 of the plant under the held torque u, logging as
     :func:`run` does (the controller values of ``rec``, from :func:`observe`); the step
     ``n_steps`` is the last (its first stage and log row only). With ``commit``, the
@@ -485,7 +484,7 @@ def advance(pt, so, REF, TAUD, EFF, BIAS, x, k0, k1, n_steps, u, cmd, xm, rec, l
     d = 3 + n_of(pt)
     for k in range(k0, k1):
         n_log = _first_stage(
-            pt, so, REF, TAUD, EFF, BIAS, x, k, u, cmd, xm, rec, lo, smp, LOG, n_log,
+            pt, so, ba, REF, TAUD, EFF, BIAS, x, k, u, cmd, xm, rec, lo, smp, LOG, n_log,
             log_every, wp, KS, Vl, L, cnn,
         )  # fmt: skip
         if k == n_steps:
@@ -493,7 +492,7 @@ def advance(pt, so, REF, TAUD, EFF, BIAS, x, k0, k1, n_steps, u, cmd, xm, rec, l
         if commit and k == k0:
             for i in range(2 * d, x.shape[0]):
                 x[i] = xm[i]
-        stop = _other_stages(pt, so, REF, TAUD, EFF, BIAS, x, k, u, wp, KS, xs, None)
+        stop = _other_stages(pt, so, ba, REF, TAUD, EFF, BIAS, x, k, u, wp, KS, xs, None)
         if stop >= 0:
             return stop, n_log, k + 1
     return -1, n_log, k1

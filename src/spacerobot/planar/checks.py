@@ -7,7 +7,7 @@ spatial-only field, a start of the wrong length, a log that would not fit in mem
 
 References
 ----------
-Design specification, sections 2.8 (integration) and 5.3 (initial conditions).
+Design notes (``docs/design.md``), sections 2.8 (integration) and 5.3 (initial conditions).
 """
 
 from __future__ import annotations

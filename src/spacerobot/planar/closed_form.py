@@ -9,7 +9,7 @@ that they agree bit for bit (positions) and to 1e-12 (the Jacobian).
 
 References
 ----------
-Design specification, sections 1.2, 1.3 and 1.7.
+Design notes (``docs/design.md``), sections 1.2, 1.3 and 1.7.
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ def _floats(q: ArrayLike) -> list[float]:
 def _points(
     robot: PlanarRobot, q: list[float]
 ) -> tuple[list[float], list[float], list[float], list[float]]:
-    """Pivots (px, py), n + 2 of them, and body CoMs (cx, cy), n + 1 (spec 1.2)."""
+    """Pivots (px, py), n + 2 of them, and body CoMs (cx, cy), n + 1 (design notes section 1.2)."""
     n = robot.n_joints
     ca = [math.cos(q[2])]
     sa = [math.sin(q[2])]
@@ -98,7 +98,7 @@ def center_of_mass(robot: PlanarRobot, q: ArrayLike) -> NDArray[np.float64]:
 
 
 def generalized_jacobian(robot: PlanarRobot, q: ArrayLike) -> NDArray[np.float64]:
-    """``J* = J_m - J_b H_b^-1 H_bm`` (2, n) at one configuration (spec 1.7)."""
+    """``J* = J_m - J_b H_b^-1 H_bm`` (2, n) at one configuration (design notes section 1.7)."""
     n = robot.n_joints
     px, py, cx, cy = _points(robot, _floats(q))
     m = _masses(robot)

@@ -14,7 +14,7 @@ J*   : generalized Jacobian (Umetani & Yoshida 1989);  H*, c*: zero-momentum red
 
 References
 ----------
-Design specification, sections 1.2 to 1.8; Zhang et al. (2015), eqs. (1) to (4).
+Design notes (``docs/design.md``), sections 1.2 to 1.8; Zhang et al. (2015), eqs. (1) to (4).
 """
 
 from __future__ import annotations
@@ -85,7 +85,7 @@ def end_effector(robot: PlanarRobot, q: ArrayLike, *, frame: str | None = None) 
 
     References
     ----------
-    Spec section 1.2 (x = r_e).
+    Design notes section 1.2 (x = r_e).
     """
     if frame is not None:
         _one_end_effector(frame=(frame, None))
@@ -145,7 +145,7 @@ def end_effector_jacobian(
 
     References
     ----------
-    Spec section 1.2.
+    Design notes section 1.2.
     """
     _one_end_effector(frame=(frame, None), reference=(reference, "local_world_aligned"))
     Q, single = _states(robot, q)
@@ -163,7 +163,7 @@ def mass_matrix(robot: PlanarRobot, q: ArrayLike) -> Array:
 
     References
     ----------
-    Spec section 1.3 (closed form for n = 2).
+    Design notes section 1.3 (closed form for n = 2).
     """
     Q, single = _states(robot, q)
     d = robot.n_coordinates
@@ -181,7 +181,7 @@ def nonlinear_terms(robot: PlanarRobot, q: ArrayLike, qd: ArrayLike) -> Array:
 
     References
     ----------
-    Spec section 1.4.
+    Design notes section 1.4.
     """
     Q, single = _states(robot, q)
     d = robot.n_coordinates
@@ -217,7 +217,7 @@ def forward_dynamics(
 
     References
     ----------
-    Spec section 1.5; Zhang et al. (2015), eq. (1).
+    Design notes section 1.5; Zhang et al. (2015), eq. (1).
     """
     # Single-state fast path: float64 vectors go straight to the kernel, which checks their
     # lengths (cheaper there than here) and returns 1 if one is wrong; anything else, and a
@@ -343,7 +343,7 @@ def generalized_jacobian(
 
     References
     ----------
-    Umetani & Yoshida (1989); spec section 1.7; the paper's J_G, eq. (3).
+    Umetani & Yoshida (1989); design notes section 1.7; the paper's J_G, eq. (3).
     """
     _one_end_effector(frame=(frame, None), position_only=(position_only, False))
     return _reduced(robot, q, _NO_RATES)[0]
@@ -358,7 +358,7 @@ def reduced_inertia(robot: PlanarRobot, q: ArrayLike) -> Array:
 
     References
     ----------
-    Spec section 1.8; the paper's M, eq. (4).
+    Design notes section 1.8; the paper's M, eq. (4).
     """
     return _reduced(robot, q, _NO_RATES)[1]
 
@@ -377,7 +377,7 @@ def reduced_nonlinear_terms(robot: PlanarRobot, q: ArrayLike, qd_m: ArrayLike) -
 
     References
     ----------
-    Spec section 1.8; the paper's C q_m-dot, eq. (4).
+    Design notes section 1.8; the paper's C q_m-dot, eq. (4).
     """
     return _reduced(robot, q, qd_m)[2]
 
@@ -392,7 +392,7 @@ def zero_momentum_base_velocity(robot: PlanarRobot, q: ArrayLike, qd_m: ArrayLik
 
     References
     ----------
-    Spec section 1.6.
+    Design notes section 1.6.
     """
     return _reduced(robot, q, qd_m)[3]
 
@@ -424,7 +424,7 @@ def momentum(
 
     References
     ----------
-    Spec section 1.6; :mod:`spacerobot.planar._base` (the wheel).
+    Design notes section 1.6; :mod:`spacerobot.planar._base` (the wheel).
     """
     Q, single = _states(robot, q)
     QD = _rows("qd", qd, Q.shape[0], robot.n_coordinates)
@@ -449,7 +449,7 @@ def center_of_mass(robot: PlanarRobot, q: ArrayLike) -> Array:
 
     References
     ----------
-    Spec section 1.6.
+    Design notes section 1.6.
     """
     Q, single = _states(robot, q)
     OUT = np.empty((Q.shape[0], 2))

@@ -10,7 +10,7 @@ its status and the data up to that point; it never raises.
 
 References
 ----------
-Design specification, sections 2.8 (integration) and 5.3 (initial conditions).
+Design notes (``docs/design.md``), sections 2.8 (integration) and 5.3 (initial conditions).
 """
 
 from __future__ import annotations
@@ -72,7 +72,7 @@ _MESSAGES = stop_messages(
 
 
 def _matched_rates(s: Scenario, q0: Array, ref0: Array, k1: float) -> Array:
-    """q_bar(0) with W_hat = 0: J0^+ (-k1 z1(0) + xdot_d(0)) (spec 5.3)."""
+    """q_bar(0) with W_hat = 0: J0^+ (-k1 z1(0) + xdot_d(0)) (design notes section 5.3)."""
     J0 = dynamics.generalized_jacobian(s.robot, q0)
     z1 = dynamics.end_effector(s.robot, q0) - ref0[0]
     v = -k1 * z1 + ref0[1]
@@ -100,7 +100,9 @@ def initial_state(s: Scenario, ref0: Array) -> Array:
     x0[6 + n : 6 + 2 * n] = qd_m
     end = x0.shape[0] - nbs
     if isinstance(s.controller, CNNL2Controller) and s.controller.derivative == "filter":
-        x0[end - n : end] = _matched_rates(s, q0, ref0, s.controller.k1)  # alpha(0), spec 2.5
+        x0[end - n : end] = _matched_rates(
+            s, q0, ref0, s.controller.k1
+        )  # alpha(0), design notes section 2.5
     if isinstance(s.base_actuation, ReactionWheels):  # the wheel at rest in the world: h = 0
         x0[end] = -s.base_actuation.axes[0][2] * qd_b[2]
     return x0
@@ -130,15 +132,14 @@ def task_model(scenario: Scenario, q: ArrayLike, qd: ArrayLike) -> tuple[Array, 
     return J, M, c
 
 
-def base_options(s: Scenario) -> Array:
-    """The run options ``so``: the stop options, then the base block where the base is actuated
-    (the held pose: the base's start; the base controller's model: the nominal robot)."""
-    so = stop_options(s)
+def base_block(s: Scenario) -> Array | None:
+    """The kernels' base block ``ba`` where the base is actuated (the held pose: the base's
+    start; the base controller's model: the nominal robot), None free-floating: the kernels
+    compiled for None have no base code at all (numba prunes ``ba is not None``)."""
     if s.base_actuation.name == "free_floating":
-        return so
+        return None
     q0 = np.asarray(s.initial_condition.q0, dtype=np.float64)
-    ba = pack_base(s.base_actuation, s.base_controller, "planar", q0[:3], s.robot.packed)
-    return np.concatenate([so, ba])
+    return pack_base(s.base_actuation, s.base_controller, "planar", q0[:3], s.robot.packed)
 
 
 def _controller_vector(s: Scenario) -> Array:
@@ -170,6 +171,7 @@ class Prepared:
     spans: dict[str, tuple[int, int]]
     width: int
     n_rows: int
+    ba: Array | None = None
     smp: NDArray[np.int64] | None = None
     nz: Array | None = None
     res: Array | None = None
@@ -251,7 +253,7 @@ def prepare(
         smp, nz, res, spans, width = _sampling_tables(s, spans, width, sampling)
     return Prepared(
         pt=s.true_robot.packed.copy(), pn=s.robot.packed.copy(), cp=_controller_vector(s),
-        ip=ip, so=base_options(s), ref=ref, taud=taud, eff=eff, bias=bias,
+        ip=ip, so=stop_options(s), ba=base_block(s), ref=ref, taud=taud, eff=eff, bias=bias,
         x0=initial_state(s, ref[0]), L=L, p_inputs=p_inputs,
         offsets=offsets, spans=spans, width=width, n_rows=steps // s.log_every + 1,
         smp=smp, nz=nz, res=res,
@@ -296,7 +298,7 @@ def metrics(scenario: Scenario, data: Mapping[str, Array]) -> dict[str, Any]:
 
     References
     ----------
-    Design specification, section 3 (gamma*).
+    Design notes (``docs/design.md``), section 3 (gamma*).
     """
     d = data
     from spacerobot.analysis.gamma import gamma_star
@@ -325,7 +327,7 @@ def simulate(scenario: Scenario) -> SimulationResult:
     log = np.zeros((p.n_rows, p.width))
     if p.smp is None:
         code, n_log, k, x = _cl.run(
-            p.pt, p.pn, p.cp, p.ip, p.so, p.ref, p.taud, p.eff, p.bias, p.x0,
+            p.pt, p.pn, p.cp, p.ip, p.so, p.ba, p.ref, p.taud, p.eff, p.bias, p.x0,
             s.n_steps, s.log_every, p.L, p.p_inputs, p.offsets, log,
         )  # fmt: skip
     else:
@@ -333,7 +335,7 @@ def simulate(scenario: Scenario) -> SimulationResult:
 
         with quiet_first_class_functions():
             code, n_log, k, x = _sampled.run(
-            p.pt, p.pn, p.cp, p.ip, p.so, p.ref, p.taud, p.eff, p.bias, p.x0,
+            p.pt, p.pn, p.cp, p.ip, p.so, p.ba, p.ref, p.taud, p.eff, p.bias, p.x0,
                 s.n_steps, s.log_every, p.L, p.p_inputs, p.offsets, log, p.smp, p.nz, p.res,
                 *_user_arguments(s),
             )  # fmt: skip
@@ -356,7 +358,7 @@ def network_size(scenario: Scenario) -> tuple[int, int]:
 
 #: About how long the first run of each kernel takes to compile on a 2-core machine, s
 #: (measured by ``benchmarks/bench_startup.py``; see ``benchmarks/RESULTS.md``).
-COMPILE_SECONDS = {"continuous": 30, "sampled": 45, "python": 25}
+COMPILE_SECONDS = {"continuous": 25, "sampled": 40, "python": 25}
 
 
 def compile_notice(scenario: Scenario) -> str | None:

@@ -1,7 +1,7 @@
 """Planar free-floating robot model: parameters as frozen data.
 
 A rigid base (body 0) carries a serial chain of ``n`` revolute links (bodies 1..n) in the plane.
-Conventions follow the design specification, section 1 (Umetani-Yoshida / Xu convention):
+Conventions follow the design notes (``docs/design.md``), section 1 (Umetani-Yoshida / Xu convention):
 
 Glossary
 --------
@@ -13,7 +13,7 @@ alpha    : mounting angle of joint 1: link 1 points along ``theta0 + alpha + q1`
 
 References
 ----------
-Zhang, Wang, Wei & Xiao (2015), Table 1; design specification section 1.1.
+Zhang, Wang, Wei & Xiao (2015), Table 1; design notes (``docs/design.md``) section 1.1.
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ from spacerobot._validate import number
 __all__ = ["PAPER_Q0", "PlanarRobot", "paper2015", "planar_robot"]
 
 PAPER_Q0 = (0.0, 0.0, 0.0, math.pi / 4, 2 * math.pi / 3)
-"""The paper robot's start ``[x0, y0, theta0, q1, q2]`` (m, rad; spec section 5.3)."""
+"""The paper robot's start ``[x0, y0, theta0, q1, q2]`` (m, rad; design notes section 5.3)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -273,7 +273,7 @@ def planar_robot(
 
 
 def paper2015() -> PlanarRobot:
-    """The two-link robot of Zhang et al. (2015), Table 1, with b0 = 0.5 m (spec section 1.1).
+    """The two-link robot of Zhang et al. (2015), Table 1, with b0 = 0.5 m (design notes section 1.1).
 
     Returns
     -------

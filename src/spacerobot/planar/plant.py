@@ -1,7 +1,7 @@
 """The planar plant: the full free-floating model, integrated open loop under joint torques.
 
 The state is ``x = [q, qd]`` of length ``2 (3+n)`` and obeys ``xdot = [qd, qdd(q, qd, tau)]``
-with ``H(q) qdd + c(q, qd) = [0, 0, 0, tau]`` (spec 1.5). Two integrators share one grid of
+with ``H(q) qdd + c(q, qd) = [0, 0, 0, tau]`` (design notes section 1.5). Two integrators share one grid of
 ``t_k = k dt``:
 
 * ``"rk4"``: fixed-step classic Runge-Kutta, the workhorse. The torque is evaluated at every
@@ -20,7 +20,7 @@ r_G, T   : system centre of mass (m) and kinetic energy (J).
 
 References
 ----------
-Design specification, sections 1.5, 1.6 and 1.10; Zhang et al. (2015), eq. (1).
+Design notes (``docs/design.md``), sections 1.5, 1.6 and 1.10; Zhang et al. (2015), eq. (1).
 """
 
 from __future__ import annotations
@@ -309,7 +309,7 @@ def simulate_plant(
         Initial coordinates ``[x0, y0, theta0, q1..qn]``.
     qd_m0 : array_like, shape (n,), optional
         Initial joint rates (default zeros); the base rates are then the zero-momentum ones,
-        ``qd_b = -H_b^-1 H_bm qd_m`` (spec 1.10). Not together with ``qd0``.
+        ``qd_b = -H_b^-1 H_bm qd_m`` (design notes section 1.10). Not together with ``qd0``.
     qd0 : array_like, shape (3+n,), optional
         All initial rates, base included (any momentum).
     t_final : float
@@ -335,7 +335,7 @@ def simulate_plant(
 
     References
     ----------
-    Spec sections 1.5, 1.6 and 1.10.
+    Design notes sections 1.5, 1.6 and 1.10.
     """
     method, rtol, atol = _options(options)
     steps = sample_steps(t_final, dt, log_every)

@@ -99,7 +99,7 @@ class Plant:
         advanced over the period; the log rows of the period show its values."""
         p = self._p
         cmd, code = _sampled.builtin_update(
-            p.pt, p.pn, p.cp, p.ip, p.so, p.ref[2 * k], self.xm, self._wl, self._KC, self._xs,
+            p.pt, p.pn, p.cp, p.ip, p.so, p.ba, p.ref[2 * k], self.xm, self._wl, self._KC, self._xs,
             self._rec, p.L, self.period * self.scenario.dt,
         )  # fmt: skip
         self._commit = self._law = True  # its new states enter x after the next first stage
@@ -114,7 +114,8 @@ class Plant:
         p = self._p
         self._cmd[:] = command
         code, self.n_log, k = _sampled.advance(
-            p.pt, p.so, p.ref, p.taud, p.eff, p.bias, self.x, k0, k1, last, applied, self._cmd,
+            p.pt, p.so, p.ba, p.ref, p.taud, p.eff, p.bias, self.x, k0, k1, last, applied,
+            self._cmd,
             self.xm, self._rec, p.offsets, p.smp, self.log, self.n_log, self._log_every,
             self._wp, self._KS, self._xs, self._Vl, p.L, self._commit, self._law and self._cnn,
         )  # fmt: skip

@@ -1,6 +1,6 @@
 """Reproduction of the paper's numerical example: ``spacerobot reproduce [--out DIR] [--quick]``.
 
-:func:`run` simulates the cases of spec section 5.4 (C1 to C6) and the variants the claims need,
+:func:`run` simulates the cases of design notes section 5.4 (C1 to C6) and the variants the claims need,
 and writes into one folder:
 
 * ``figures/``: Figs 1 to 12 of the paper by case (``fig01_C1_trajectory.png`` ...), the k1 and
@@ -30,7 +30,7 @@ orchestration in :mod:`spacerobot.reproduce.run`.
 
 References
 ----------
-Zhang, Wang, Wei & Xiao (2015), section 4; design specification sections 5.4 and 6.
+Zhang, Wang, Wei & Xiao (2015), section 4; design notes (``docs/design.md``) sections 5.4 and 6.
 """
 
 from spacerobot.reproduce.run import run

@@ -13,7 +13,7 @@ held-out Monte Carlo plants (:mod:`spacerobot.reproduce.verdicts`).
 
 References
 ----------
-Design specification, section 6; Zhang et al. (2015), section 4 (C1).
+Design notes (``docs/design.md``), section 6; Zhang et al. (2015), section 4 (C1).
 """
 
 from __future__ import annotations
@@ -188,7 +188,7 @@ class Tuned:
 
 
 def matched_rates(s: Scenario) -> tuple[float, ...]:
-    """The joint rates of the matched start of a scenario (spec 5.3), W_hat = 0, nominal model.
+    """The joint rates of the matched start of a scenario (design notes section 5.3), W_hat = 0, nominal model.
 
     ``qdot_m(0) = J0^+ (-k1 z1(0) + xdot_d(0))`` with the scenario controller's k1.
     """

@@ -2,16 +2,16 @@
 
 | id              | what                                                            | length |
 |-----------------|-----------------------------------------------------------------|--------|
-| C1 ... C6       | spec section 5.4 (gains, tau_d on/off), matched start           | T      |
+| C1 ... C6       | design notes section 5.4 (gains, tau_d on/off), matched start           | T      |
 | C1_visible      | C1 with the "visible" disturbance a = 5 N m, n_c = 2 rad/s      | T      |
-| C1_rest, C4_rest| C1 and C4 started from rest (k2 study, spec 5.3)                | T      |
-| C1_nocnn_rest   | C1 from rest with W_hat = 0 (plain backstepping, spec 6.1)      | T      |
+| C1_rest, C4_rest| C1 and C4 started from rest (k2 study, design notes section 5.3)                | T      |
+| C1_nocnn_rest   | C1 from rest with W_hat = 0 (plain backstepping, design notes section 6.1)      | T      |
 | C6_long         | C6 over the long horizon (asymptotic-tracking claim)            | T_long |
-| C6_ideal        | p_true = p_nom and no tau_d, long horizon (spec 6.5)            | T_long |
+| C6_ideal        | p_true = p_nom and no tau_d, long horizon (design notes section 6.5)            | T_long |
 
 References
 ----------
-Design specification, sections 5.2 to 5.4 and 6.
+Design notes (``docs/design.md``), sections 5.2 to 5.4 and 6.
 """
 
 from __future__ import annotations
@@ -54,7 +54,7 @@ class CaseSpec:
         One line for the report.
     scenario : Scenario
     uncertainty : str
-        The plant's uncertainty preset (spec section 2.7).
+        The plant's uncertainty preset (design notes section 2.7).
     """
 
     id: str
@@ -87,15 +87,19 @@ _ROWS = (
     _Row(
         "C1_visible",
         "C1",
-        "C1 with the visible disturbance a = 5 N m, n_c = 2 rad/s (spec 5.2; not in the paper)",
+        "C1 with the visible disturbance a = 5 N m, n_c = 2 rad/s (design notes section 5.2; not in the paper)",
         visible=True,
     ),
-    _Row("C1_rest", "C1", "C1 started from rest (spec 5.3)", initial_condition="rest"),
-    _Row("C4_rest", "C4", "C4 started from rest (spec 5.3)", initial_condition="rest"),
+    _Row(
+        "C1_rest", "C1", "C1 started from rest (design notes section 5.3)", initial_condition="rest"
+    ),
+    _Row(
+        "C4_rest", "C4", "C4 started from rest (design notes section 5.3)", initial_condition="rest"
+    ),
     _Row(
         "C1_nocnn_rest",
         "C1",
-        "C1 from rest without the networks, W_hat = 0 (spec 6.1)",
+        "C1 from rest without the networks, W_hat = 0 (design notes section 6.1)",
         initial_condition="rest",
         networks=False,
     ),
@@ -103,7 +107,7 @@ _ROWS = (
     _Row(
         "C6_ideal",
         "C6",
-        "C6 with p_true = p_nom over the long horizon (spec 6.5)",
+        "C6 with p_true = p_nom over the long horizon (design notes section 6.5)",
         uncertainty="ideal",
         long=True,
     ),
@@ -131,7 +135,7 @@ def case_specs(t_final: float = 20.0, t_long: float = 60.0) -> list[CaseSpec]:
     Parameters
     ----------
     t_final : float
-        Length of the paper cases and the short variants, s (spec: 20).
+        Length of the paper cases and the short variants, s (design notes: 20).
     t_long : float
         Length of the two asymptotic-tracking runs (C6_long, C6_ideal), s.
 

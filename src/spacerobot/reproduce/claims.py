@@ -1,4 +1,4 @@
-"""The paper's claims (spec section 6), each with a rule fixed before the data, and their verdicts.
+"""The paper's claims (design notes section 6), each with a rule fixed before the data, and their verdicts.
 
 Every claim is a :class:`~spacerobot.reproduce.rules.ClaimRule` defined below, with its
 thresholds as module constants: the metric, the settings compared draw by draw over the Monte
@@ -21,7 +21,7 @@ Verdicts are exactly ``"holds"``, ``"holds only under a condition"``, ``"does no
 
 References
 ----------
-Zhang et al. (2015), section 4 and Theorem 4; design specification sections 5.2, 5.3 and 6.
+Zhang et al. (2015), section 4 and Theorem 4; design notes (``docs/design.md``) sections 5.2, 5.3 and 6.
 """
 
 from __future__ import annotations
@@ -487,7 +487,7 @@ def evaluate_claims(
     n_resamples: int = N_RESAMPLES,
     n_seeds: int = N_SEEDS,
 ) -> list[Claim]:
-    """The verdicts of all claims of spec section 6.
+    """The verdicts of all claims of design notes section 6.
 
     Parameters
     ----------

@@ -18,7 +18,7 @@ another gain). The runs go through ``spacerobot.simulate_batch`` (the planar loc
 
 References
 ----------
-Zhang et al. (2015), eq. (31) and Theorem 4; design specification section 3.
+Zhang et al. (2015), eq. (31) and Theorem 4; design notes (``docs/design.md``) section 3.
 """
 
 from __future__ import annotations

@@ -12,7 +12,7 @@ W_M1, W_M2   : Theorem 4's bounds on ``tr(W_i*^T W_i*)``; 1 or the ridge fit ``|
 
 References
 ----------
-Design specification, sections 3 (gamma*), 4 (Theorem 4), 5.4 and 6.
+Design notes (``docs/design.md``), sections 3 (gamma*), 4 (Theorem 4), 5.4 and 6.
 """
 
 from __future__ import annotations
@@ -91,9 +91,9 @@ METRIC_KEYS = (
 #: Ripple band: frequencies at or above this (Hz), after this time (s).
 RIPPLE_F_MIN = 1.0
 RIPPLE_T_START = 5.0
-#: The q2 band of the default circle (spec section 1.11), degrees.
+#: The q2 band of the default circle (design notes section 1.11), degrees.
 Q2_BAND_DEG = (70.0, 146.0)
-#: Start of the windowed gamma* (spec section 3), s.
+#: Start of the windowed gamma* (design notes section 3), s.
 GAMMA_T_START = 5.0
 
 
@@ -215,7 +215,7 @@ def extra_metrics(result: SimulationResult) -> dict[str, float | None]:
     -------
     dict
         ``time_to_1e`` (s, |z1| first at |z1(0)|/e), ``settling_time_5mm_first10`` and
-        ``iae_z1_first10`` (the run cut at 10 s, as the spec's k1 table), ``rms_z1_last10``
+        ``iae_z1_first10`` (the run cut at 10 s, as the design notes' k1 table), ``rms_z1_last10``
         (m, the last 10 s of a run of at least 20 s), ``ripple_z1dot_rms`` (m/s), ``ripple_peak_hz`` (Hz),
         ``W1_growth``, ``W2_growth`` and the gamma* over ``t >= 5 s`` (``*_from5``).
     """
@@ -338,7 +338,7 @@ def theorem4_rows(
     gains : mapping of case id to gains (k1, k2, eta1, eta2, rho1, ...)
     metrics : mapping of case id to :func:`case_metrics`
     bounds : sequence of (name, Bounds)
-        E.g. along the C1 run and over the q2 band of spec section 1.11.
+        E.g. along the C1 run and over the q2 band of design notes section 1.11.
 
     Returns
     -------
@@ -346,7 +346,7 @@ def theorem4_rows(
 
     References
     ----------
-    Zhang et al. (2015), eqs. (19), (20); design specification section 4.
+    Zhang et al. (2015), eqs. (19), (20); design notes (``docs/design.md``) section 4.
     """
     rows = []
     for cid, g in gains.items():
@@ -362,7 +362,7 @@ def theorem4_rows(
 
 
 def run_bounds(robot: PlanarRobot, q_along: Array) -> list[tuple[str, Bounds]]:
-    """The two sets of model bounds of the Theorem 4 table (spec section 1.11).
+    """The two sets of model bounds of the Theorem 4 table (design notes section 1.11).
 
     Parameters
     ----------

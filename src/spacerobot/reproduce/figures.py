@@ -1,4 +1,4 @@
-"""The figures of the reproduction: Figs 1 to 12 of the paper and the overlays of spec section 5.4.
+"""The figures of the reproduction: Figs 1 to 12 of the paper and the overlays of design notes section 5.4.
 
 Every function takes logged time series (``SimulationResult.data`` dicts) and returns a
 matplotlib Figure, sized for a paper column (3.5 in wide); :func:`save` writes it as PNG and PDF.
@@ -13,7 +13,7 @@ W_e1/2 : the paper's names for the weight estimates W1_hat, W2_hat (Figs 4 and 1
 
 References
 ----------
-Zhang et al. (2015), Figs 1-12; design specification section 5.4 (caption numbering).
+Zhang et al. (2015), Figs 1-12; design notes (``docs/design.md``) section 5.4 (caption numbering).
 """
 
 from __future__ import annotations
@@ -323,7 +323,7 @@ def _case_job(
 
 
 def _paper_jobs(data: Mapping[str, Data]) -> list[FigureJob]:
-    """Figs 1-12 (caption numbering, spec section 5.4)."""
+    """Figs 1-12 (caption numbering, design notes section 5.4)."""
     jobs = []
     for case, n in (("C1", 1), ("C6", 9)):
         jobs += [

@@ -9,7 +9,7 @@ the run's own ridge fit ``||W_i*_LS||_F^2``.
 
 References
 ----------
-Zhang et al. (2015), Theorem 4 and eq. (32); design specification sections 3 and 4.
+Zhang et al. (2015), Theorem 4 and eq. (32); design notes (``docs/design.md``) sections 3 and 4.
 """
 
 from __future__ import annotations

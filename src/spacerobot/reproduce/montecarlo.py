@@ -19,7 +19,7 @@ decay_ratio : rms |z1| over the last 10 s / rms |z1| on [5, 10] s (runs of at le
 
 References
 ----------
-Design specification, sections 2.7 (the "random" preset) and 6.
+Design notes (``docs/design.md``), sections 2.7 (the "random" preset) and 6.
 """
 
 from __future__ import annotations
@@ -54,7 +54,7 @@ __all__ = [
 
 Array = NDArray[np.float64]
 
-#: Ridge weights of the gamma* sensitivity (spec section 3: 1e-3 is the default).
+#: Ridge weights of the gamma* sensitivity (design notes section 3: 1e-3 is the default).
 MU_VALUES = (1e-4, 1e-3, 1e-2, 1e-1)
 #: Scenarios per batched call (bounds the logged data held at once).
 BLOCK = 32
@@ -97,7 +97,7 @@ class Population:
         return [int(c.generate_state(1, dtype=np.uint32)[0]) for c in children]
 
     def plants(self, nominal: PlanarRobot) -> list[PlanarRobot]:
-        """The true robots, draw by draw (the "random" preset of spec section 2.7)."""
+        """The true robots, draw by draw (the "random" preset of design notes section 2.7)."""
         return [true_robot(nominal, "random", delta=self.delta, seed=s) for s in self.seeds()]
 
     def training_seeds(self, n_train: int) -> list[int]:

@@ -1,7 +1,7 @@
 """The parameters of the reproduction, each with its value (read from the objects used) and source.
 
-A source is either the paper (Table 1, section 4) or the decision of the design specification
-that fills a gap the paper leaves (spec sections 1.1, 2.3, 2.5, 2.7, 2.8, 3, 5.2, 5.3, 7).
+A source is either the paper (Table 1, section 4) or the decision of the design notes (``docs/design.md``)
+that fills a gap the paper leaves (design notes sections 1.1, 2.3, 2.5, 2.7, 2.8, 3, 5.2, 5.3, 7).
 """
 
 from __future__ import annotations
@@ -61,18 +61,30 @@ def _controller_rows(scenario: Scenario) -> list[dict[str, Any]]:
     assert isinstance(c, CNNL2Controller)
     channels, basis = engine_for(scenario).network_size(scenario)
     return [
-        _row("k1, k2", f"{c.k1:g}, {c.k2:g} (C1; other cases per spec 5.4)", "-", PAPER, "gains"),
+        _row(
+            "k1, k2",
+            f"{c.k1:g}, {c.k2:g} (C1; other cases per design notes section 5.4)",
+            "-",
+            PAPER,
+            "gains",
+        ),
         _row("eta1, eta2", f"{c.eta1:g}, {c.eta2:g}", "-", PAPER, "leakage gains, eqs. (17)-(18)"),
         _row("xi1, xi2", f"{c.xi1:g}, {c.xi2:g}", "-", PAPER, "adaptation gains, eqs. (17)-(18)"),
         _row(
             "rho1",
             c.rho1,
             "-",
-            PAPER + " (as rho1; varrho1 in the text, spec 7 item 18)",
+            PAPER + " (as rho1; varrho1 in the text, design notes section 7 item 18)",
             "eq. (16)",
         ),
         _row("N", c.order, "-", "paper, section 3 / Table 1", "Chebyshev order"),
-        _row("W_hat(0)", "0", "-", PAPER + " (the estimate, spec 7 item 14)", "initial weights"),
+        _row(
+            "W_hat(0)",
+            "0",
+            "-",
+            PAPER + " (the estimate, design notes section 7 item 14)",
+            "initial weights",
+        ),
         _row(
             "X",
             f"{c.input_map.kind}, {channels} channels, L = {basis}",

@@ -93,7 +93,7 @@ def _intro(s: Mapping[str, Any]) -> list[Block]:
             "p",
             '"End-Effector Trajectory Tracking Control of Space Robot with L2 Gain Performance", '
             "Math. Probl. Eng. 2015, art. 175342. The paper reports no numbers; every number "
-            "below is simulated by spacerobot from the design specification, and every verdict "
+            "below is simulated by spacerobot from the design notes (``docs/design.md``), and every verdict "
             "is computed from these numbers by a stated rule.",
         ),
         Block(
@@ -217,9 +217,9 @@ def _metrics(s: Mapping[str, Any]) -> list[Block]:
             "One column per case. rms_z1_5_10: rms |z1| on [5, 10] s; settling_time_5mm: from "
             "when |z1| stays within 5 mm; convergence_time_10pct / time_to_1e: first time |z1| "
             "reaches 10 % / 1/e of |z1(0)|; overshoot: max |z1| after that; *_first10: the run "
-            "cut at 10 s (the spec's k1 table); ripple_z1dot_rms: rms of the velocity error "
+            "cut at 10 s (the design notes' k1 table); ripple_z1dot_rms: rms of the velocity error "
             "above 1 Hz after 5 s; W*_growth: max ||W_i||_F over the second half / first half; "
-            f"gamma*: spec section 3 (mu = {_mu_of(s)}), *_from5 over [5 s, T]; "
+            f"gamma*: design notes section 3 (mu = {_mu_of(s)}), *_from5 over [5 s, T]; "
             "gamma_star_ls_z1: the ls variant with y = z1 alone.",
         ),
     ]
@@ -348,7 +348,7 @@ def _theorem4(s: Mapping[str, Any]) -> list[Block]:
         Block(
             "p",
             "Printed (20) uses Delta_J = sup ||J_G0|| in -rho1 Delta_J^2 (the wrong inequality "
-            "direction); the corrected (20) uses sigma_J = inf sigma_min(J_G0) (spec section 7, "
+            "direction); the corrected (20) uses sigma_J = inf sigma_min(J_G0) (design notes section 7, "
             "item 9). gamma_min: the smallest gamma for which (19) and (20) hold (n/a: infeasible "
             "for every gamma). W_M = 1 is an assumption; LS is ||W_i*_LS||_F^2 of that run. "
             "Margins k - rhs are evaluated at gamma = the run's gamma*_LS: a negative margin "
@@ -518,7 +518,7 @@ def _mu_sensitivity(s: Mapping[str, Any]) -> list[Block]:
         Block("h2", "Sensitivity of gamma* to the ridge weight mu"),
         Block(
             "p",
-            f"The main value uses mu = {m['main_mu']:g} (spec section 3). C1 on the paper's plant "
+            f"The main value uses mu = {m['main_mu']:g} (design notes section 3). C1 on the paper's plant "
             f"(the full run) for every mu; max / min over mu: {spread}. Below: the L2 claim "
             "decided with each mu (its ratios over the Monte Carlo plants): "
             + mu_verdicts(m["l2"], m["main_mu"]),

@@ -20,7 +20,7 @@ Output layout::
 
 References
 ----------
-Design specification, sections 5.4 (cases and figures) and 6 (claims).
+Design notes (``docs/design.md``), sections 5.4 (cases and figures) and 6 (claims).
 """
 
 from __future__ import annotations
@@ -461,7 +461,7 @@ def run(
 
     References
     ----------
-    Zhang et al. (2015), section 4; design specification sections 5.4 and 6.
+    Zhang et al. (2015), section 4; design notes (``docs/design.md``) sections 5.4 and 6.
     """
     settings = QUICK if quick else FULL
     if plan is not None:

@@ -6,7 +6,7 @@ left out (they are large); ``W1_fro`` and ``W2_fro`` are kept.
 
 References
 ----------
-Design specification, section 2.8 (logging every 10 steps).
+Design notes (``docs/design.md``), section 2.8 (logging every 10 steps).
 """
 
 from __future__ import annotations

@@ -20,7 +20,7 @@ After the paper's cases have run, this stage
 
 References
 ----------
-Design specification, sections 3, 4 and 6.
+Design notes (``docs/design.md``), sections 3, 4 and 6.
 """
 
 from __future__ import annotations

@@ -7,7 +7,7 @@ read-only result is built. Studies, the reproduction and the CLI read the same n
 
 References
 ----------
-Design specification, sections 5.4 and 6 (metrics), 3 (gamma*).
+Design notes (``docs/design.md``), sections 5.4 and 6 (metrics), 3 (gamma*).
 """
 
 from __future__ import annotations
@@ -274,7 +274,7 @@ class PlantResult:
 
     References
     ----------
-    Spec sections 1.6 (invariants) and 1.10 (what to monitor).
+    Design notes sections 1.6 (invariants) and 1.10 (what to monitor).
     """
 
     t: Array

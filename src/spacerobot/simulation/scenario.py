@@ -10,7 +10,7 @@ scenario that exists can run.
 
 References
 ----------
-Design specification, sections 2.8 (integration) and 5.3 (initial conditions).
+Design notes (``docs/design.md``), sections 2.8 (integration) and 5.3 (initial conditions).
 """
 
 from __future__ import annotations
@@ -54,7 +54,7 @@ KINDS = ("matched", "rest", "explicit")
 
 @dataclasses.dataclass(frozen=True)
 class InitialCondition:
-    """Initial configuration and joint rates (spec section 5.3).
+    """Initial configuration and joint rates (design notes section 5.3).
 
     Parameters
     ----------
@@ -108,7 +108,7 @@ class Scenario:
     robot : PlanarRobot or SpatialRobot
         The nominal model the controller uses (Table 1 for the paper).
     true_robot : PlanarRobot or SpatialRobot
-        The plant that is simulated (spec section 2.7): the same kind and structure.
+        The plant that is simulated (design notes section 2.7): the same kind and structure.
     controller : Controller
     reference : Reference
         Planar references for planar robots, 3-D ones for spatial robots.
@@ -118,19 +118,19 @@ class Scenario:
         Loss of effectiveness and bias per joint.
     initial_condition : InitialCondition
     t_final : float
-        Duration, s (spec: 20).
+        Duration, s (design notes: 20).
     dt : float
-        The integrator's (RK4) step, s (spec: 1e-3); the controller runs continuously, at
+        The integrator's (RK4) step, s (design notes: 1e-3); the controller runs continuously, at
         every integrator stage, whatever dt is.
     log_every : int
-        Log every this many steps (spec: 10).
+        Log every this many steps (design notes: 10).
     torque_limit : float or None
         |tau_i| limit in N m; None for no limit.
     torque_limit_mode : {"saturate", "abort"}
         Saturate the command, or stop the run with status "torque_limit".
     singularity_threshold : float
         Stop with status "singularity" when the manipulability of the nominal J0 falls below it:
-        |det J_G0| for planar robots (spec 7, item 24), its smallest singular value for
+        |det J_G0| for planar robots (design notes section 7, item 24), its smallest singular value for
         spatial ones.
     divergence_limit : float
         Stop with status "diverged" when |z1| exceeds it, m.

@@ -34,7 +34,7 @@ sigma_min  : smallest singular value of J0 (the singularity measure).
 
 References
 ----------
-Zhang et al. (2015), eqs. (8) to (18); design specification sections 2.4, 2.5 and 2.8; Lee,
+Zhang et al. (2015), eqs. (8) to (18); design notes (``docs/design.md``) sections 2.4, 2.5 and 2.8; Lee,
 Leok & McClamroch (2010) for e_R and E.
 """
 
@@ -53,7 +53,6 @@ from spacerobot.simulation._shared import (
     SO_DT,
     SO_LIMIT_ABORT,
     SO_SING,
-    SO_SIZE,
     SO_TAU_LIMIT,
     ST_DIV,
     ST_LIMIT,
@@ -544,24 +543,22 @@ def _plant_rate(pt, q, v, tau, dq, dv):  # type: ignore[no-untyped-def]
 
 
 @njit(**_OPTS)
-def base_states(so):  # type: ignore[no-untyped-def]
-    """How many base states end the augmented state: 0 free-floating (``so`` without a base
-    block), else the wheel speeds (wheels) and the two totals (:mod:`spacerobot.control.base`)."""
-    if so.shape[0] == SO_SIZE:
+def base_states(ba):  # type: ignore[no-untyped-def]
+    """How many base states end the augmented state: 0 free-floating (``ba`` None), else the
+    wheel speeds (wheels) and the two totals (:mod:`spacerobot.control.base`)."""
+    if ba is None:
         return 0
-    ba = so[SO_SIZE:]
     return (int(ba[BA_K]) if ba[BA_TYPE] == TYPE_WHEELS else 0) + 2
 
 
 @njit(**_OPTS)
-def base_plant_rate(pt, pn, so, x, dx, tau, taua, n):  # type: ignore[no-untyped-def]
+def base_plant_rate(pt, pn, ba, x, dx, tau, taua, n):  # type: ignore[no-untyped-def]
     """The plant's rates with the base actuated: the base controller's command for the arm's
     commanded torques tau (:func:`spacerobot.spatial._base.commands`), then the actuators and
     the dynamics under the applied torques taua; the base states' rates into the end of dx.
     Returns (base wrench (6,), actuator command)."""
-    ba = so[SO_SIZE:]
     N = x.shape[0]
-    nbs = base_states(so)
+    nbs = base_states(ba)
     q, v, xb = x[: n + 7], x[n + 7 : 13 + 2 * n], x[N - nbs :]
     cmd = _base.commands(pn, ba, q, v, tau, xb)
     w = np.empty(6)
@@ -572,11 +569,11 @@ def base_plant_rate(pt, pn, so, x, dx, tau, taua, n):  # type: ignore[no-untyped
 
 
 @njit(**_OPTS)
-def log_base(log, lo, so, x, w, cmd):  # type: ignore[no-untyped-def]
+def log_base(log, lo, ba, x, w, cmd):  # type: ignore[no-untyped-def]
     """The base groups of a log row: the base wrench, the actuators' command, the wheel speeds
     and the totals (impulse, time saturated)."""
     N = x.shape[0]
-    nbs = base_states(so)
+    nbs = base_states(ba)
     _put(log, lo[G_BW], w)
     _put(log, lo[G_BC], cmd)
     for i in range(nbs - 2):
@@ -615,7 +612,7 @@ def law_at(pt, pn, tk, cp, ip, so, ref, x, dx, L):  # type: ignore[no-untyped-de
 
 
 @njit(**_OPTS)
-def rhs(pt, pn, tk, cp, ip, so, ref, taud, eff, bias, t, x, dx, L, lo, log, want_log):  # type: ignore[no-untyped-def]
+def rhs(pt, pn, tk, cp, ip, so, ba, ref, taud, eff, bias, t, x, dx, L, lo, log, want_log):  # type: ignore[no-untyped-def]
     """Augmented-state derivative into dx; returns (sigma_min(J0), |x - x_d|, torque limit
     met).
 
@@ -632,17 +629,15 @@ def rhs(pt, pn, tk, cp, ip, so, ref, taud, eff, bias, t, x, dx, L, lo, log, want
     q, v = x[: n + 7], x[n + 7 : 13 + 2 * n]
     hit = False
     taum = np.zeros(n)
-    based = so.shape[0] > SO_SIZE
-    w, cmd = np.zeros(0), np.zeros(0)
     if ok:
         hit = _saturate(tau, so[SO_TAU_LIMIT])
         taum = eff * tau + bias  # actuator faults: tau_m = eta tau + b
-        if based:
-            w, cmd = base_plant_rate(pt, pn, so, x, dx, tau, taum + taud, n)
-        else:
+        if ba is None:  # the free-floating base (numba prunes the other branch)
             _plant_rate(pt, q, v, taum + taud, dx[: n + 7], dx[n + 7 : 13 + 2 * n])
-    if want_log and based and ok:
-        log_base(log, lo, so, x, w, cmd)
+        else:
+            w, cmd = base_plant_rate(pt, pn, ba, x, dx, tau, taum + taud, n)
+            if want_log:
+                log_base(log, lo, ba, x, w, cmd)
     if want_log:
         z1 = xs - _desired(ref, m)[0]
         f1 = xsd - _matvec(J, v[6:])
@@ -694,7 +689,7 @@ def _stage(x, h, k, out):  # type: ignore[no-untyped-def]
 
 
 @njit(**_OPTS)
-def run(pt, pn, tk, cp, ip, so, REF, TAUD, EFF, BIAS, x0, n_steps, log_every, L, lo, LOG):  # type: ignore[no-untyped-def]
+def run(pt, pn, tk, cp, ip, so, ba, REF, TAUD, EFF, BIAS, x0, n_steps, log_every, L, lo, LOG):  # type: ignore[no-untyped-def]
     """Integrate the closed loop with RK4; returns (status, rows logged, steps done, x)."""
     N = x0.shape[0]
     dt = so[SO_DT]
@@ -713,7 +708,24 @@ def run(pt, pn, tk, cp, ip, so, REF, TAUD, EFF, BIAS, x0, n_steps, log_every, L,
         want = k % log_every == 0
         row = LOG[n_log] if want else dummy
         sig, z1n, hit = rhs(
-            pt, pn, tk, cp, ip, so, REF[j], TAUD[j], EFF[j], BIAS[j], t, x, ks[0], L, lo, row, want
+            pt,
+            pn,
+            tk,
+            cp,
+            ip,
+            so,
+            ba,
+            REF[j],
+            TAUD[j],
+            EFF[j],
+            BIAS[j],
+            t,
+            x,
+            ks[0],
+            L,
+            lo,
+            row,
+            want,
         )
         if want:
             n_log += 1
@@ -739,6 +751,7 @@ def run(pt, pn, tk, cp, ip, so, REF, TAUD, EFF, BIAS, x0, n_steps, log_every, L,
                 cp,
                 ip,
                 so,
+                ba,
                 REF[r],
                 TAUD[r],
                 EFF[r],

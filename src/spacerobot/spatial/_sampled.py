@@ -40,7 +40,6 @@ from spacerobot.simulation._shared import (
     SO_DT,
     SO_LIMIT_ABORT,
     SO_SING,
-    SO_SIZE,
     SO_TAU_LIMIT,
     ST_CONTROLLER,
     ST_DIV,
@@ -191,7 +190,7 @@ def _controller_step(pt, pn, tk, cp, ip, so, ref, xm, KC, xs, L, T, n):  # type:
 
 
 @njit(**_OPTS)
-def plant_at(pt, pn, so, eff, bias, taud, x, dx, u, n):  # type: ignore[no-untyped-def]
+def plant_at(pt, pn, so, ba, eff, bias, taud, x, dx, u, n):  # type: ignore[no-untyped-def]
     """The plant's rates at x under the held torque u (faults, disturbance), and the base
     actuators' where the base is actuated (their controller runs continuously, on the held
     command u); the controller states hold. Returns the actuators' output tau_m, or zeros for
@@ -200,8 +199,8 @@ def plant_at(pt, pn, so, eff, bias, taud, x, dx, u, n):  # type: ignore[no-untyp
         return np.zeros(n), False
     taum = eff * u + bias
     dx[13 + 2 * n :] = 0.0
-    if so.shape[0] > SO_SIZE:
-        base_plant_rate(pt, pn, so, x, dx, u, taum + taud, n)
+    if ba is not None:
+        base_plant_rate(pt, pn, ba, x, dx, u, taum + taud, n)
     else:
         _plant_rate(pt, x[: n + 7], x[n + 7 : 13 + 2 * n], taum + taud, dx[: n + 7],
                     dx[n + 7 : 13 + 2 * n])  # fmt: skip
@@ -209,11 +208,11 @@ def plant_at(pt, pn, so, eff, bias, taud, x, dx, u, n):  # type: ignore[no-untyp
 
 
 @njit(**_OPTS)
-def _first_stage(pt, pn, tk, so, REF, TAUD, EFF, BIAS, x, k, u, xm, rec, Jr, lo, smp, LOG, n_log, log_every, KS, L, n):  # type: ignore[no-untyped-def]  # fmt: skip
+def _first_stage(pt, pn, tk, so, ba, REF, TAUD, EFF, BIAS, x, k, u, xm, rec, Jr, lo, smp, LOG, n_log, log_every, KS, L, n):  # type: ignore[no-untyped-def]  # fmt: skip
     """The plant's first stage of step k into KS[0] and, every ``log_every`` steps, the log
     row. Returns ``(rows logged, status)``: ST_NAN, ST_DIV or -1."""
     j = 2 * k
-    taum, finite = plant_at(pt, pn, so, EFF[j], BIAS[j], TAUD[j], x, KS[0], u, n)
+    taum, finite = plant_at(pt, pn, so, ba, EFF[j], BIAS[j], TAUD[j], x, KS[0], u, n)
     if not finite:
         return n_log, ST_NAN
     m = int(tk[TK_DIM])
@@ -238,9 +237,9 @@ def _first_stage(pt, pn, tk, so, REF, TAUD, EFF, BIAS, x, k, u, xm, rec, Jr, lo,
             row[smp[SMP_QM] + i] = xm[i]
         for i in range(6 + n):
             row[smp[SMP_QDM] + i] = xm[7 + n + i]
-        if so.shape[0] > SO_SIZE:
-            w, cmd = base_plant_rate(pt, pn, so, x, np.zeros(x.shape[0]), u, taum + TAUD[j], n)
-            log_base(row, lo, so, x, w, cmd)
+        if ba is not None:
+            w, cmd = base_plant_rate(pt, pn, ba, x, np.zeros(x.shape[0]), u, taum + TAUD[j], n)
+            log_base(row, lo, ba, x, w, cmd)
         n_log += 1
     if np.sqrt(np.sum((p - ref[0]) ** 2)) > so[SO_DIV_Z1]:
         return n_log, ST_DIV
@@ -248,7 +247,7 @@ def _first_stage(pt, pn, tk, so, REF, TAUD, EFF, BIAS, x, k, u, xm, rec, Jr, lo,
 
 
 @njit(**_OPTS)
-def _other_stages(pt, pn, tk, so, REF, TAUD, EFF, BIAS, x, k, u, KS, xs, n, user):  # type: ignore[no-untyped-def]
+def _other_stages(pt, pn, tk, so, ba, REF, TAUD, EFF, BIAS, x, k, u, KS, xs, n, user):  # type: ignore[no-untyped-def]
     """RK4 stages 2 to 4 of step k under u, the step and its checks: ST_NAN, ST_DIV or -1.
 
     ``user``: None, or ``(ufn, pn, params, state, continuous)``; with ``continuous`` the user
@@ -267,7 +266,7 @@ def _other_stages(pt, pn, tk, so, REF, TAUD, EFF, BIAS, x, k, u, KS, xs, n, user
             if continuous:
                 torque = user_law(ufn, pt, pn, tk, xs, k * dt + a, REF[j], params, state)[0]
                 _saturate(torque, so[SO_TAU_LIMIT])
-        if not plant_at(pt, pn, so, EFF[j], BIAS[j], TAUD[j], xs, KS[s + 1], torque, n)[1]:
+        if not plant_at(pt, pn, so, ba, EFF[j], BIAS[j], TAUD[j], xs, KS[s + 1], torque, n)[1]:
             return ST_NAN
     big = 0.0
     for i in range(N):
@@ -284,7 +283,7 @@ def _other_stages(pt, pn, tk, so, REF, TAUD, EFF, BIAS, x, k, u, KS, xs, n, user
 
 
 @njit(**_OPTS)
-def run(pt, pn, tk, cp, ip, so, REF, TAUD, EFF, BIAS, x0, n_steps, log_every, L, lo, LOG, smp, NZ, RES, ufn, params, state0, mode):  # type: ignore[no-untyped-def]  # fmt: skip
+def run(pt, pn, tk, cp, ip, so, ba, REF, TAUD, EFF, BIAS, x0, n_steps, log_every, L, lo, LOG, smp, NZ, RES, ufn, params, state0, mode):  # type: ignore[no-untyped-def]  # fmt: skip
     """Integrate a sampled run; returns (status, rows logged, steps done, x), as
     :func:`spacerobot.spatial._loop.run` does (the schedule of
     :func:`spacerobot.planar._sampled.run`)."""
@@ -318,7 +317,7 @@ def run(pt, pn, tk, cp, ip, so, REF, TAUD, EFF, BIAS, x0, n_steps, log_every, L,
         if k >= D and (k - D) % P == 0:
             u[:] = CMD[((k - D) // P) % nb]
         n_log, s1 = _first_stage(
-            pt, pn, tk, so, REF, TAUD, EFF, BIAS, x, k, u, xm, rec, Jr, lo, smp, LOG, n_log,
+            pt, pn, tk, so, ba, REF, TAUD, EFF, BIAS, x, k, u, xm, rec, Jr, lo, smp, LOG, n_log,
             log_every, KS, L, n,
         )  # fmt: skip
         if stop < 0:
@@ -328,10 +327,10 @@ def run(pt, pn, tk, cp, ip, so, REF, TAUD, EFF, BIAS, x0, n_steps, log_every, L,
         if stop >= 0:
             status = stop
             break
-        if k % P == 0 and N - base_states(so) > 13 + 2 * n and mode == MODE_BUILTIN:
+        if k % P == 0 and N - base_states(ba) > 13 + 2 * n and mode == MODE_BUILTIN:
             _controller_step(pt, pn, tk, cp, ip, so, REF[2 * k], xm, KC, xs, L, T, n)
             x[13 + 2 * n :] = xm[13 + 2 * n :]
-        stop = _other_stages(pt, pn, tk, so, REF, TAUD, EFF, BIAS, x, k, u, KS, xs, n, user)
+        stop = _other_stages(pt, pn, tk, so, ba, REF, TAUD, EFF, BIAS, x, k, u, KS, xs, n, user)
         if stop >= 0:
             status = stop
             k += 1
@@ -360,7 +359,7 @@ def observe(pt, pn, tk, x, nz, res, xm, rec, Jr):  # type: ignore[no-untyped-def
 
 
 @njit(**_OPTS)
-def builtin_update(pt, pn, tk, cp, ip, so, ref, xm, KC, xs, rec, Jr, L, T):  # type: ignore[no-untyped-def]
+def builtin_update(pt, pn, tk, cp, ip, so, ba, ref, xm, KC, xs, rec, Jr, L, T):  # type: ignore[no-untyped-def]
     """A built-in controller's update at the measured state xm, for a loop driven from
     Python, as :func:`run`'s; its states over the period into xm's controller part. Returns
     ``(command (n,), status)``, status -1 to go on."""
@@ -370,13 +369,13 @@ def builtin_update(pt, pn, tk, cp, ip, so, ref, xm, KC, xs, rec, Jr, L, T):  # t
     )
     finite = xm.shape[0] >= 0  # True, typed as a plain bool (one version of _recorded)
     stop = _recorded(so, ok, sig, finite, (tau, z2, qbar, qbd, f2h, s_hat, f1h), J, rec, Jr)
-    if xm.shape[0] - base_states(so) > 13 + 2 * n:
+    if xm.shape[0] - base_states(ba) > 13 + 2 * n:
         _controller_step(pt, pn, tk, cp, ip, so, ref, xm, KC, xs, L, T, n)
     return tau, stop
 
 
 @njit(**_OPTS)
-def advance(pt, pn, tk, so, REF, TAUD, EFF, BIAS, x, k0, k1, n_steps, u, cmd, xm, rec, Jr, lo, smp, LOG, n_log, log_every, KS, xs, L, commit):  # type: ignore[no-untyped-def]  # fmt: skip
+def advance(pt, pn, tk, so, ba, REF, TAUD, EFF, BIAS, x, k0, k1, n_steps, u, cmd, xm, rec, Jr, lo, smp, LOG, n_log, log_every, KS, xs, L, commit):  # type: ignore[no-untyped-def]  # fmt: skip
     """Integrate steps k0 .. k1 - 1 of the plant under the held torque u (``cmd``: the last
     command, for the log); the step ``n_steps`` is the last. With ``commit``, the controller
     states of xm replace x's after the first stage of step k0 (see
@@ -389,7 +388,7 @@ def advance(pt, pn, tk, so, REF, TAUD, EFF, BIAS, x, k0, k1, n_steps, u, cmd, xm
     k = k0
     for k in range(k0, k1):
         n_log, stop = _first_stage(
-            pt, pn, tk, so, REF, TAUD, EFF, BIAS, x, k, u, xm, rec, Jr, lo, smp, LOG, n_log,
+            pt, pn, tk, so, ba, REF, TAUD, EFF, BIAS, x, k, u, xm, rec, Jr, lo, smp, LOG, n_log,
             log_every, KS, L, n,
         )  # fmt: skip
         if stop >= 0:
@@ -398,7 +397,7 @@ def advance(pt, pn, tk, so, REF, TAUD, EFF, BIAS, x, k0, k1, n_steps, u, cmd, xm
             return ST_OK, n_log, k
         if commit and k == k0:
             x[13 + 2 * n :] = xm[13 + 2 * n :]
-        stop = _other_stages(pt, pn, tk, so, REF, TAUD, EFF, BIAS, x, k, u, KS, xs, n, None)
+        stop = _other_stages(pt, pn, tk, so, ba, REF, TAUD, EFF, BIAS, x, k, u, KS, xs, n, None)
         if stop >= 0:
             return stop, n_log, k + 1
     return -1, n_log, k1

@@ -11,7 +11,7 @@ task (:func:`spacerobot.spatial.closed_form.start_configuration`). Both run when
 
 References
 ----------
-Design specification, section 5.3 (initial conditions).
+Design notes (``docs/design.md``), section 5.3 (initial conditions).
 """
 
 from __future__ import annotations

@@ -27,7 +27,7 @@ P, L : linear momentum and angular momentum about the world origin, world frame.
 
 References
 ----------
-Featherstone (2008), chs. 5 to 7; Umetani & Yoshida (1989) for J*; design specification
+Featherstone (2008), chs. 5 to 7; Umetani & Yoshida (1989) for J*; design notes (``docs/design.md``)
 sections 1.2 to 1.8 (planar special case).
 """
 
@@ -389,7 +389,7 @@ def generalized_jacobian(
 
     References
     ----------
-    Umetani & Yoshida (1989); spec section 1.7; the paper's J_G, eq. (3).
+    Umetani & Yoshida (1989); design notes section 1.7; the paper's J_G, eq. (3).
     """
     J = _reduced(robot, q, None, frame, False)[0]
     return J[..., :3, :].copy() if position_only else J
@@ -404,7 +404,7 @@ def reduced_inertia(robot: SpatialRobot, q: ArrayLike) -> Array:
 
     References
     ----------
-    Spec section 1.8; the paper's M, eq. (4).
+    Design notes section 1.8; the paper's M, eq. (4).
     """
     return _reduced(robot, q, None, None, False)[1]
 
@@ -423,7 +423,7 @@ def reduced_nonlinear_terms(robot: SpatialRobot, q: ArrayLike, qd_m: ArrayLike) 
 
     References
     ----------
-    Spec section 1.8; the paper's C q_m-dot, eq. (4).
+    Design notes section 1.8; the paper's C q_m-dot, eq. (4).
     """
     return _reduced(robot, q, _given("qd_m", qd_m), None, True)[2]
 
@@ -438,7 +438,7 @@ def zero_momentum_base_velocity(robot: SpatialRobot, q: ArrayLike, qd_m: ArrayLi
 
     References
     ----------
-    Spec section 1.6.
+    Design notes section 1.6.
     """
     return _reduced(robot, q, _given("qd_m", qd_m), None, False)[3]
 
@@ -480,7 +480,7 @@ def momentum(
 
     References
     ----------
-    Spec section 1.6 (planar form); :mod:`spacerobot.spatial._base` (the wheels).
+    Design notes section 1.6 (planar form); :mod:`spacerobot.spatial._base` (the wheels).
     """
     V = _given("qd", qd)
     OUT, single = _invariants(robot, q, V)

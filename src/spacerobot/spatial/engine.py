@@ -17,7 +17,7 @@ phi_0(t)    : base attitude change ``2 acos(|quat0(0) . quat0(t)|)`` (rad).
 
 References
 ----------
-Design specification, sections 2.4 to 2.8 and 5.3 (initial conditions).
+Design notes (``docs/design.md``), sections 2.4 to 2.8 and 5.3 (initial conditions).
 """
 
 from __future__ import annotations
@@ -113,15 +113,14 @@ def _task_vector(s: Scenario, q0: Array) -> Array:
     return tk
 
 
-def base_options(s: Scenario, q0: Array) -> Array:
-    """The run options ``so``: the stop options, then the base block where the base is actuated
-    (the held pose: the base's start)."""
-    so = stop_options(s)
+def base_block(s: Scenario, q0: Array) -> Array | None:
+    """The kernels' base block ``ba`` where the base is actuated (the held pose: the base's
+    start), None free-floating: the kernels compiled for None have no base code at all (numba
+    prunes ``ba is not None``)."""
     if s.base_actuation.name == "free_floating":
-        return so
+        return None
     R0 = quaternion_matrix(q0[3:7])
-    ba = pack_base(s.base_actuation, s.base_controller, "spatial", np.r_[q0[:3], R0.ravel()])
-    return np.concatenate([so, ba])
+    return pack_base(s.base_actuation, s.base_controller, "spatial", np.r_[q0[:3], R0.ravel()])
 
 
 def _start_base_velocity(s: Scenario, q0: Array, v_m: Array) -> Array:
@@ -245,6 +244,7 @@ class Prepared:
     offsets: NDArray[np.int64]
     spans: dict[str, tuple[int, int]]
     width: int
+    ba: Array | None = None
     smp: NDArray[np.int64] | None = None
     nz: Array | None = None
     res: Array | None = None
@@ -307,7 +307,7 @@ def prepare(s: Scenario, *, tables: bool = True, sampling: Sampling | None = Non
     return Prepared(
         pt=_packed(s.true_robot), pn=_packed(s.robot), tk=_task_vector(s, q0),
         cp=layout.pack_controller(c), ip=layout.pack_inputs(input_map, s.reference.scale),
-        so=base_options(s, q0), ref=ref, taud=taud, eff=eff, bias=bias, x0=initial_state(s),
+        so=stop_options(s), ba=base_block(s, q0), ref=ref, taud=taud, eff=eff, bias=bias, x0=initial_state(s),
         L=layout.network_size(c, n, m), offsets=offsets, spans=spans, width=width, smp=smp,
         nz=nz, res=res,
     )  # fmt: skip
@@ -387,7 +387,7 @@ def simulate(scenario: Scenario) -> SimulationResult:
     log = np.zeros((s.n_steps // s.log_every + 1, p.width))
     if p.smp is None:
         code, n_log, k, x = _cl.run(
-            p.pt, p.pn, p.tk, p.cp, p.ip, p.so, p.ref, p.taud, p.eff, p.bias, p.x0, s.n_steps,
+            p.pt, p.pn, p.tk, p.cp, p.ip, p.so, p.ba, p.ref, p.taud, p.eff, p.bias, p.x0, s.n_steps,
             s.log_every, p.L, p.offsets, log,
         )  # fmt: skip
     else:
@@ -395,7 +395,7 @@ def simulate(scenario: Scenario) -> SimulationResult:
 
         with quiet_first_class_functions():
             code, n_log, k, x = _sampled.run(
-                p.pt, p.pn, p.tk, p.cp, p.ip, p.so, p.ref, p.taud, p.eff, p.bias, p.x0,
+                p.pt, p.pn, p.tk, p.cp, p.ip, p.so, p.ba, p.ref, p.taud, p.eff, p.bias, p.x0,
                 s.n_steps, s.log_every, p.L, p.offsets, log, p.smp, p.nz, p.res,
                 *user_function(s.controller, s.sampling is not None),
             )  # fmt: skip
@@ -438,7 +438,7 @@ def network_size(scenario: Scenario) -> tuple[int, int]:
 
 #: About how long the first run of each kernel takes to compile on a 2-core machine, s
 #: (measured by ``benchmarks/bench_startup.py``; see ``benchmarks/RESULTS.md``).
-COMPILE_SECONDS = {"continuous": 80, "sampled": 110, "python": 70}
+COMPILE_SECONDS = {"continuous": 60, "sampled": 90, "python": 65}
 
 
 def compile_notice(scenario: Scenario) -> str | None:
@@ -505,7 +505,8 @@ def control_signals(
     eff, bias = fault_tables(s.faults, times, n)
     dx = np.zeros_like(x)
     row = np.zeros(p.width)
-    _cl.rhs(p.pt, p.pn, p.tk, p.cp, p.ip, p.so, ref, np.ascontiguousarray(taud, dtype=np.float64),
+    _cl.rhs(p.pt, p.pn, p.tk, p.cp, p.ip, p.so, p.ba, ref,
+            np.ascontiguousarray(taud, dtype=np.float64),
             np.ascontiguousarray(eff[0]), np.ascontiguousarray(bias[0]), float(t), x, dx, p.L,
             p.offsets, row, True)  # fmt: skip
     out = {name: row[o : o + w].copy() for name, (o, w) in p.spans.items()}

@@ -21,7 +21,7 @@ r_G, T: system centre of mass and kinetic energy.
 
 References
 ----------
-Design specification, section 1.10 (the planar simulator, the same scheme).
+Design notes (``docs/design.md``), section 1.10 (the planar simulator, the same scheme).
 """
 
 from __future__ import annotations

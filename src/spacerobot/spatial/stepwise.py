@@ -89,7 +89,7 @@ class Plant:
         advanced over the period; the log rows of the period show its values."""
         p = self._p
         cmd, code = _sampled.builtin_update(
-            p.pt, p.pn, p.tk, p.cp, p.ip, p.so, p.ref[2 * k], self.xm, self._KC, self._xs,
+            p.pt, p.pn, p.tk, p.cp, p.ip, p.so, p.ba, p.ref[2 * k], self.xm, self._KC, self._xs,
             self._rec, self._Jr, p.L, self.period * self.scenario.dt,
         )  # fmt: skip
         self._commit = True  # its new states enter x after the next step's first stage
@@ -103,7 +103,8 @@ class Plant:
         code, steps done)``, the code -1 while the run goes on."""
         p = self._p
         code, self.n_log, k = _sampled.advance(
-            p.pt, p.pn, p.tk, p.so, p.ref, p.taud, p.eff, p.bias, self.x, k0, k1, last, applied,
+            p.pt, p.pn, p.tk, p.so, p.ba, p.ref, p.taud, p.eff, p.bias, self.x, k0, k1, last,
+            applied,
             command, self.xm, self._rec, self._Jr, p.offsets, p.smp, self.log, self.n_log,
             self._log_every, self._KS, self._xs, p.L, self._commit,
         )  # fmt: skip

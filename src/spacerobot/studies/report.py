@@ -38,7 +38,7 @@ IQR        : interquartile range, the 25 % to 75 % quantiles.
 
 References
 ----------
-Zhang et al. (2015), eqs. (8) and (32); design specification sections 3 and 6 (the metrics).
+Zhang et al. (2015), eqs. (8) and (32); design notes (``docs/design.md``) sections 3 and 6 (the metrics).
 """
 
 from __future__ import annotations
