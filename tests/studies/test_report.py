@@ -320,6 +320,30 @@ def test_a_tiny_study_runs_end_to_end_into_a_report(write_study, tmp_path):
     assert "Study tiny" in (out / "report.html").read_text(encoding="utf-8")
 
 
+def test_a_study_sweeping_the_delay_runs_and_reports(write_study, tmp_path):
+    """Issue 16: ``sampling.delay`` over 4 values x 8 plants (the shipped study_delay.toml's
+    grid and replicates, shortened to 1 s) runs and reports, each run at its own delay."""
+    spec, _ = load_study(EXAMPLES / "study_delay.toml")
+    delays = spec.grid["sampling.delay"]
+    assert len(delays) == 4 and spec.replicates == 8
+    path = write_study({
+        "name": "delay", "base": str(EXAMPLES / "sampled_C1.toml"), "seed": 2015,
+        "replicates": spec.replicates,
+        "overrides": {"t_final": 1.0, "true_robot.uncertainty": "random"},
+        "grid": {"sampling.delay": list(delays)},
+    })  # fmt: skip
+    out = tmp_path / "out"
+    frame = run_study(path, out, workers=1, progress=False)
+    assert len(frame) == 32 and set(frame["status"]) == {"success"}
+    assert sorted(set(frame["sampling.delay"])) == sorted(delays)
+    summary = summary_of(out)
+    assert [g["fields"]["sampling.delay"] for g in summary["groups"]] == list(delays)
+    assert "sampling.delay" in (out / "report.html").read_text(encoding="utf-8")
+    # the delay reached the runs: the rms torque differs between the delays of one plant
+    rms = frame.pivot_table(index=frame["index"] % 8, columns="sampling.delay", values="rms_tau")
+    assert (rms.nunique(axis=1) == 4).all()
+
+
 def _paired_frame(spec: StudySpec, factors: dict[str, float], offsets: dict[str, float]):
     """Draw j has a base value shared by every level (its plant): rms = base_j x factor of the
     level, iae = base_j + offset of the level; other metrics independent noise."""
