@@ -57,9 +57,7 @@ def test_cached_tells_a_compiled_kernel_from_a_new_one(tmp_path, monkeypatch) ->
 def test_the_notice_names_the_kernel_where_the_cache_lacks_it(scenario, words, monkeypatch):
     s = scenario()
     engine = engine_for(s)
-    monkeypatch.setattr(
-        importlib.import_module(f"{engine.__name__}.engine"), "cached", lambda kernel: False
-    )
+    monkeypatch.setattr(_shared, "cached", lambda kernel: False)
     notice = engine.compile_notice(s)
     assert notice is not None and notice.startswith(f"compiling {words} (once for this machine")
     assert "about" in notice and "numba's cache" in notice
@@ -70,8 +68,7 @@ def test_the_notice_names_the_kernel_where_the_cache_lacks_it(scenario, words, m
 
 @pytest.mark.parametrize("terminal", [True, False])
 def test_the_cli_says_it_before_a_cold_run_at_a_terminal(tmp_path, capsys, monkeypatch, terminal):
-    module = importlib.import_module("spacerobot.planar.engine")
-    monkeypatch.setattr(module, "cached", lambda kernel: False)
+    monkeypatch.setattr(_shared, "cached", lambda kernel: False)
     monkeypatch.setattr(sys.stderr, "isatty", lambda: terminal)
     scenario = tmp_path / "c1.toml"
     scenario.write_text('name = "C1"\nt_final = 0.1\n')

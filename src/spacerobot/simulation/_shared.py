@@ -48,11 +48,39 @@ def cached(dispatcher: Any) -> bool:
         return True
 
 
-def compile_notice(what: str, seconds: float) -> str:
-    """The line said before a kernel is compiled (once per machine)."""
+#: The loops a first run may compile, in words after the engine's name.
+_LOOP_WORDS = {
+    "continuous": "closed loop",
+    "sampled": "sampled-data loop",
+    "python": "plant for Python controllers",
+}
+
+
+def compile_notice(
+    scenario: Any, engine: str, kernels: Mapping[str, Any], seconds: Mapping[str, float]
+) -> str | None:
+    """The line said before an engine's first run of the scenario compiles its loop (once per
+    machine), or None where numba's cache holds it already.
+
+    ``kernels`` and ``seconds`` map each loop, "continuous", "sampled" (a sampling, or a
+    compiled user controller) and "python" (a Python controller), to the kernel that run
+    compiles first and about how long that takes on a 2-core machine.
+    """
+    from spacerobot.control.user import CompiledController, PythonController
+
+    c = scenario.controller
+    if isinstance(c, PythonController):
+        what = "python"
+    elif scenario.sampling is not None or isinstance(c, CompiledController):
+        what = "sampled"
+    else:
+        what = "continuous"
+    if cached(kernels[what]):
+        return None
     return (
-        f"compiling {what} (once for this machine and version of spacerobot: about "
-        f"{seconds:.0f} s on a 2-core machine; later runs load it from numba's cache)"
+        f"compiling the {engine} engine's {_LOOP_WORDS[what]} (once for this machine and "
+        f"version of spacerobot: about {seconds[what]:.0f} s on a 2-core machine; later runs "
+        "load it from numba's cache)"
     )
 
 

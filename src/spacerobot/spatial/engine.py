@@ -36,7 +36,6 @@ from spacerobot.control.user import CompiledController
 from spacerobot.disturbances import fault_tables
 from spacerobot.simulation._shared import (
     STATUS,
-    cached,
     quiet_first_class_functions,
     sampled_layout,
     stage_tables,
@@ -45,7 +44,7 @@ from spacerobot.simulation._shared import (
     stop_options,
     unpack_log,
 )
-from spacerobot.simulation._shared import compile_notice as compile_notice_line
+from spacerobot.simulation._shared import compile_notice as _compile_notice
 from spacerobot.simulation.result import (
     SimulationResult,
     base_series,
@@ -444,24 +443,10 @@ COMPILE_SECONDS = {"continuous": 60, "sampled": 90, "python": 65}
 def compile_notice(scenario: Scenario) -> str | None:
     """One line saying which spatial kernel a run of the scenario compiles first and about how
     long it takes, where numba's cache does not hold it yet; else None."""
-    from spacerobot.control.user import CompiledController, PythonController
     from spacerobot.spatial import _sampled
 
-    c = scenario.controller
-    if isinstance(c, PythonController):
-        kernel, what = _sampled.advance, "python"
-    elif scenario.sampling is not None or isinstance(c, CompiledController):
-        kernel, what = _sampled.run, "sampled"
-    else:
-        kernel, what = _cl.run, "continuous"
-    if cached(kernel):
-        return None
-    words = {
-        "continuous": "the spatial engine's closed loop",
-        "sampled": "the spatial engine's sampled-data loop",
-        "python": "the spatial engine's plant for Python controllers",
-    }
-    return compile_notice_line(words[what], COMPILE_SECONDS[what])
+    kernels = {"continuous": _cl.run, "sampled": _sampled.run, "python": _sampled.advance}
+    return _compile_notice(scenario, "spatial", kernels, COMPILE_SECONDS)
 
 
 def lanes() -> int:
