@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from spacerobot.control.allocation import DEFAULT_RIDGE, allocate
+from spacerobot.control.allocation import DEFAULT_RIDGE, allocate, cholesky_solve
 from spacerobot.control.base import (
     BA_FMAX,
     BA_FREE,
@@ -28,35 +28,6 @@ from spacerobot.control.base import (
 )
 
 _OPTS: dict[str, Any] = {"cache": True, "nogil": True, "error_model": "numpy", "boundscheck": False}
-
-
-@njit(**_OPTS)
-def _cholesky_solve(A, b):  # type: ignore[no-untyped-def]
-    """x with A x = b, A (d, d) symmetric positive definite (d may be 0)."""
-    d = A.shape[0]
-    L = np.zeros((d, d))
-    for j in range(d):
-        s = A[j, j]
-        for k in range(j):
-            s -= L[j, k] * L[j, k]
-        L[j, j] = np.sqrt(s)
-        for i in range(j + 1, d):
-            t = A[i, j]
-            for k in range(j):
-                t -= L[i, k] * L[j, k]
-            L[i, j] = t / L[j, j]
-    x = b.copy()
-    for i in range(d):
-        s = x[i]
-        for k in range(i):
-            s -= L[i, k] * x[k]
-        x[i] = s / L[i, i]
-    for i in range(d - 1, -1, -1):
-        s = x[i]
-        for k in range(i + 1, d):
-            s -= L[k, i] * x[k]
-        x[i] = s / L[i, i]
-    return x
 
 
 @njit(**_OPTS)
@@ -90,7 +61,9 @@ def coordinated_force(H, c, ba, a_h, tau):  # type: ignore[no-untyped-def]
         r[a] = s
         for b in range(nu):
             Huu[a, b] = H[i, rest[b]]
-    y = _cholesky_solve(Huu, r)
+    y = r  # Huu y = r, solved in place (NaN where Huu is not positive definite)
+    if not cholesky_solve(Huu, y):
+        y[:] = np.nan
     Q = np.zeros(nb)
     for a in range(nh):
         i = held[a]
@@ -206,8 +179,8 @@ def wheel_distribution(ba, want):  # type: ignore[no-untyped-def]
             for r in range(3):
                 G[i, r] += wheel_axis(ba, j, i) * wheel_axis(ba, j, r)
     y = want.copy()
-    if k >= 3:
-        y = _cholesky_solve(G, want)
+    if k >= 3 and not cholesky_solve(G, y):  # G y = want, in place
+        y[:] = np.nan
     for j in range(k):
         tau[j] = wheel_axis(ba, j, 0) * y[0] + wheel_axis(ba, j, 1) * y[1]
         tau[j] += wheel_axis(ba, j, 2) * y[2]

@@ -85,6 +85,37 @@ def _normal_equations(B, w, ridge):  # type: ignore[no-untyped-def]
 
 
 @njit(**_OPTS)
+def cholesky_solve(L, b):  # type: ignore[no-untyped-def]
+    """Solve A x = b in place, A (d, d) symmetric positive definite and given in the lower
+    triangle of ``L``: ``L`` becomes A's Cholesky factor and ``b`` becomes x. False, with both
+    left part-way, where A is not positive definite (a pivot not above 0)."""
+    d = b.shape[0]
+    for a in range(d):  # Cholesky, lower triangle in place
+        s = L[a, a]
+        for c in range(a):
+            s -= L[a, c] * L[a, c]
+        if not s > 0.0:
+            return False
+        L[a, a] = np.sqrt(s)
+        for r in range(a + 1, d):
+            t = L[r, a]
+            for c in range(a):
+                t -= L[r, c] * L[a, c]
+            L[r, a] = t / L[a, a]
+    for a in range(d):  # forward, then back substitution
+        s = b[a]
+        for c in range(a):
+            s -= L[a, c] * b[c]
+        b[a] = s / L[a, a]
+    for a in range(d - 1, -1, -1):
+        s = b[a]
+        for c in range(a + 1, d):
+            s -= L[c, a] * b[c]
+        b[a] = s / L[a, a]
+    return True
+
+
+@njit(**_OPTS)
 def _solve_free(H, g, f, state, z):  # type: ignore[no-untyped-def]
     """z_F solving H_FF z_F = g_F - H_FB f_B (z_B = f_B); False if H_FF is not positive
     definite (round-off)."""
@@ -109,28 +140,8 @@ def _solve_free(H, g, f, state, z):  # type: ignore[no-untyped-def]
         b[a] = s
         for c in range(nf):
             L[a, c] = H[i, idx[c]]
-    for a in range(nf):  # Cholesky, lower triangle in place
-        s = L[a, a]
-        for c in range(a):
-            s -= L[a, c] * L[a, c]
-        if not s > 0.0:
-            return False
-        L[a, a] = np.sqrt(s)
-        for r in range(a + 1, nf):
-            t = L[r, a]
-            for c in range(a):
-                t -= L[r, c] * L[a, c]
-            L[r, a] = t / L[a, a]
-    for a in range(nf):  # forward, then back substitution
-        s = b[a]
-        for c in range(a):
-            s -= L[a, c] * b[c]
-        b[a] = s / L[a, a]
-    for a in range(nf - 1, -1, -1):
-        s = b[a]
-        for c in range(a + 1, nf):
-            s -= L[c, a] * b[c]
-        b[a] = s / L[a, a]
+    if not cholesky_solve(L, b):
+        return False
     for a in range(nf):
         z[idx[a]] = b[a]
     return True
